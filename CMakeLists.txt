@@ -1,0 +1,93 @@
+cmake_minimum_required(VERSION 3.25)
+project(slung VERSION 0.1.0 LANGUAGES CXX)
+
+option(SLUNG_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(SLUNG_BUILD_BENCH "Build Google Benchmark benchmarks" OFF)
+option(SLUNG_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
+option(SLUNG_BUILD_VIEWER "Bundle the HTML viewer with npm (needs node/npm)" ON)
+option(SLUNG_BUILD_TEAM "Build the team planner (needs cargo for the Clarabel bridge)" ON)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+include(GNUInstallDirs)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(yaml-cpp REQUIRED)
+find_package(fmt REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(Threads REQUIRED)
+
+set(SLUNG_WARNINGS -Wall -Wextra -Wpedantic -Wno-unused-parameter)
+if(SLUNG_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# One static library per module (src/<module>/*.cpp); slung::slung links them all.
+# Modules depend one way: core -> model/geometry/bernstein -> flatness -> plan/team/control -> sim -> io.
+set(SLUNG_MODULE_TARGETS "")
+function(slung_module name)
+  cmake_parse_arguments(M "" "" "DEPS;EXTRA_LIBS;EXTRA_SOURCES" ${ARGN})
+  file(GLOB srcs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${name}/*.cpp)
+  add_library(slung_${name} STATIC ${srcs} ${M_EXTRA_SOURCES})
+  set_target_properties(slung_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME ${name})
+  target_include_directories(slung_${name} PUBLIC
+    $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  target_compile_options(slung_${name} PRIVATE ${SLUNG_WARNINGS})
+  target_link_libraries(slung_${name} PUBLIC ${M_DEPS} ${M_EXTRA_LIBS})
+  add_library(slung::${name} ALIAS slung_${name})
+  set(SLUNG_MODULE_TARGETS ${SLUNG_MODULE_TARGETS} slung_${name} PARENT_SCOPE)
+endfunction()
+
+slung_module(core EXTRA_LIBS Eigen3::Eigen fmt::fmt nlohmann_json::nlohmann_json)
+slung_module(model DEPS slung_core)
+slung_module(geometry DEPS slung_core)
+slung_module(bernstein DEPS slung_core)
+slung_module(flatness DEPS slung_core slung_bernstein)
+slung_module(plan DEPS slung_model slung_geometry)
+slung_module(control DEPS slung_model slung_geometry slung_plan)
+slung_module(sim DEPS slung_model slung_geometry slung_control slung_plan EXTRA_LIBS Threads::Threads)
+
+set(SLUNG_TEAM_AVAILABLE OFF)
+if(SLUNG_BUILD_TEAM)
+  include(cmake/ClarabelBridge.cmake OPTIONAL RESULT_VARIABLE _clarabel_cmake)
+endif()
+
+slung_module(io DEPS slung_core slung_geometry EXTRA_LIBS yaml-cpp)
+
+# HTML viewer (TypeScript bundled by npm at build time, embedded in the library): cmake/Viewer.cmake.
+if(SLUNG_BUILD_VIEWER)
+  include(cmake/Viewer.cmake OPTIONAL)
+endif()
+
+add_library(slung INTERFACE)
+add_library(slung::slung ALIAS slung)
+target_link_libraries(slung INTERFACE ${SLUNG_MODULE_TARGETS})
+
+add_subdirectory(apps/slung)
+
+if(SLUNG_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(SLUNG_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+
+# Install and export the CMake package slung::slung.
+include(CMakePackageConfigHelpers)
+install(DIRECTORY include/slung DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(TARGETS slung ${SLUNG_MODULE_TARGETS} EXPORT slungTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(EXPORT slungTargets NAMESPACE slung:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/slung)
+configure_package_config_file(cmake/slungConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/slungConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/slung)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/slungConfigVersion.cmake COMPATIBILITY SameMajorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/slungConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/slungConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/slung)

@@ -1,0 +1,6 @@
+file(GLOB app_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_executable(slung_cli ${app_srcs})
+set_target_properties(slung_cli PROPERTIES OUTPUT_NAME slung RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+target_compile_options(slung_cli PRIVATE ${SLUNG_WARNINGS})
+target_link_libraries(slung_cli PRIVATE slung::slung CLI11::CLI11)
+install(TARGETS slung_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -1,0 +1,26 @@
+#pragma once
+// Three tiers of failure (see ../shared/STYLE.md):
+//  1. bad input -> throw InvalidInput naming the field (CLI exit code 2);
+//  2. algorithm outcomes -> a Status in a result struct, never an exception;
+//  3. internal invariants -> SLUNG_ASSERT (compiled out with NDEBUG).
+#include <cassert>
+#include <stdexcept>
+#include <string>
+
+namespace slung {
+
+/// Bad input: malformed file, wrong type, NaN, non-positive mass, start inside an obstacle...
+/// `field()` is a dotted key path such as "vehicle.mass" or "obstacles[2].semi_axes".
+class InvalidInput : public std::runtime_error {
+ public:
+  InvalidInput(std::string field, const std::string& reason)
+      : std::runtime_error(field.empty() ? reason : field + ": " + reason), field_(std::move(field)) {}
+  const std::string& field() const noexcept { return field_; }
+
+ private:
+  std::string field_;
+};
+
+}  // namespace slung
+
+#define SLUNG_ASSERT(cond) assert(cond)

@@ -1,0 +1,83 @@
+#pragma once
+// In-memory scenario (format `slung-scenario/1`, docs/formats.md). Parsed and validated by
+// slung/io/scenario_io.hpp; everything here is in SI units and already checked.
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "slung/core/settings.hpp"
+#include "slung/core/types.hpp"
+
+namespace slung {
+
+enum class SystemKind { Single, Team };
+
+struct Obstacle {
+  enum class Shape { Ellipsoid, Box, Cylinder };
+  Shape shape = Shape::Ellipsoid;
+  std::string name;
+  // Ellipsoid: center, semi_axes, yaw (about z) [rad].
+  Vec3 center = Vec3::Zero();       // [m] (cylinder: z unused)
+  Vec3 semi_axes = Vec3::Ones();    // [m]
+  double yaw = 0.0;                 // [rad]
+  // Box: axis-aligned min/max corners.
+  Vec3 min = Vec3::Zero(), max = Vec3::Zero();  // [m]
+  // Vertical cylinder: center (x, y), radius, z range (may be +-infinity).
+  double radius = 0.0;              // [m]
+  double z_min = -1e9, z_max = 1e9; // [m]
+};
+
+struct VehicleParams {
+  double mass = 2.473;              // [kg] m_M
+  double radius = 0.35;             // [m] r_M, safety ellipsoid
+  double height = 0.3;              // [m] h_M, safety ellipsoid
+  double attitude_a = -7.904;       // A_h of (2.9) [1/s]
+  double attitude_b = 7.979;        // B_h of (2.9) [1/s]
+  double thrust_min = 0.0;          // [N] (0 -> default set by the parser, docs/formats.md)
+  double thrust_max = 0.0;          // [N]
+  double max_tilt = 0.6108652381980153;  // [rad] 35 deg
+  Vec3 inertia{0.03, 0.03, 0.05};   // [kg m^2] diagonal, truth model only
+};
+
+struct LoadParams {
+  double mass = 0.152;              // [kg] m_L
+  double radius = 0.05;             // [m] r_L
+};
+
+struct CableParams {
+  double length = 1.2;              // [m] l
+  double radius = 0.1;              // [m] r_C, safety ellipsoid
+};
+
+struct WorldParams {
+  bool has_bounds = false;
+  Vec3 lower = Vec3(-1e9, -1e9, 0.0);  // [m] floor at lower.z()
+  Vec3 upper = Vec3(1e9, 1e9, 1e9);
+  double floor_z() const { return lower.z(); }
+};
+
+struct TeamParams {
+  int count = 3;
+  double min_separation = 0.6;      // [m] between vehicle centres
+};
+
+struct Scenario {
+  std::string source;               // file name (for messages)
+  std::string name;
+  SystemKind system = SystemKind::Single;
+  double gravity = kDefaultGravity; // [m/s^2]
+  VehicleParams vehicle;
+  LoadParams load;
+  CableParams cable;
+  TeamParams team;                  // system: team only
+  Vec3 start_load = Vec3(0, 0, 1);  // [m] load at rest, cable vertical
+  Vec3 goal_load = Vec3(6, 0, 1);   // [m]
+  std::vector<Obstacle> obstacles;
+  WorldParams world;
+  PlannerSettings planner;
+  ControllerSettings controller;
+  SimulationSettings simulation;
+  TeamPlannerSettings team_planner;
+};
+
+}  // namespace slung

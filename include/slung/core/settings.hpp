@@ -1,0 +1,88 @@
+#pragma once
+// Settings structs with documented defaults. Every field can be overridden from the scenario's
+// optional `planner:`, `controller:`, `simulation:` and `team_planner:` sections (docs/formats.md).
+#include <array>
+#include <cstdint>
+#include <string>
+
+namespace slung {
+
+/// How the Minkowski sum of a system ellipsoid and an obstacle ellipsoid is over-approximated.
+enum class MinkowskiMethod {
+  TraceMin,     // seed (2.20): the member of the outer family minimising the trace
+  Directional,  // the member tight along the centre-to-centre direction (less conservative)
+};
+
+/// Single-vehicle AL-iLQR planner, seed Section 2.2 / Table 4.1.
+struct PlannerSettings {
+  int horizon = 80;                 // N_T, number of inputs
+  double dt = 0.05;                 // [s] discretization step (RK4)
+  int max_outer_iter = 30;          // augmented-Lagrangian updates
+  int max_inner_iter = 40;          // iLQR iterations per outer iteration (cold)
+  int max_total_iter = 400;         // total iLQR iterations over all outer iterations
+  double time_budget_s = 0.09;      // [s] wall-time budget (replanning runs at 10 Hz)
+  double constraint_tol = 1e-3;     // accepted violation of c(x) = p^T Q^-1 p - 1 >= 0 (dimensionless)
+  double inner_tol = 1e-4;          // relative cost decrease that ends an iLQR solve
+  double penalty_init = 10.0;       // initial mu
+  double penalty_scale = 10.0;      // mu <- mu * scale on insufficient progress
+  double penalty_max = 1e8;
+  double margin = 0.0;              // [m] extra clearance added to every obstacle semi-axis
+  MinkowskiMethod minkowski = MinkowskiMethod::Directional;
+  // Diagonal weights of (2.14), Table 4.1. State order [x_L q v_L w roll~ pitch~].
+  std::array<double, 14> q_diag{300, 300, 90, 30, 30, 30, 60, 60, 60, 10, 10, 10, 1000, 1000};
+  std::array<double, 14> l_diag{300, 300, 90, 30, 30, 30, 60, 60, 60, 10, 10, 10, 1000, 1000};
+  std::array<double, 3> r_diag{10, 200, 200};
+};
+
+/// SLQ model predictive controller, seed Section 2.3.
+struct ControllerSettings {
+  double dt = 0.01;                 // [s] MPC rate 100 Hz and its discretization step
+  int horizon_min = 30;             // H_min (steps)
+  int horizon_max = 60;             // H_max (steps)
+  double k_adaptive = 20.0;         // [steps/m] H = round(k * distance to goal)
+  int max_iter = 3;                 // SLQ iterations per MPC step (warm started)
+  int max_line_search = 6;
+  double k_line = 3.0;              // alpha = 10^(-k_line (i-1)/(max_line-1))
+  double stop_tol = 1e-6;           // stop_SLQ, relative
+  std::array<double, 14> q_diag{300, 300, 300, 30, 30, 30, 60, 60, 60, 10, 10, 10, 100, 100};
+  std::array<double, 14> l_diag{300, 300, 300, 30, 30, 30, 60, 60, 60, 10, 10, 10, 100, 100};
+  std::array<double, 3> r_diag{1, 20, 20};
+};
+
+/// Closed-loop simulation (seed 4.1), truth model and disturbances.
+struct SimulationSettings {
+  double duration = 20.0;           // [s] maximum flight time
+  double truth_rate = 1000.0;       // [Hz] truth-model integration rate
+  double attitude_rate = 500.0;     // [Hz] low-level attitude controller rate (>= 250)
+  double setpoint_delay = 0.02;     // [s] pure delay on thrust/attitude setpoints
+  double replan_rate = 10.0;        // [Hz]
+  double control_rate = 100.0;      // [Hz]
+  bool model_planner_delay = true;  // apply the planner's measured computation time as latency
+  // Sensor noise, standard deviations (realistic motion-capture + IMU defaults).
+  double noise_position = 0.002;    // [m]
+  double noise_velocity = 0.01;     // [m/s]
+  double noise_attitude = 0.003;    // [rad]
+  double noise_cable_angle = 0.005; // [rad] cable direction estimate
+  double noise_cable_rate = 0.02;   // [rad/s]
+  // Wind: constant mean + Ornstein-Uhlenbeck gusts, as a force on the vehicle [N].
+  std::array<double, 3> wind_mean{0, 0, 0};  // [N]
+  double wind_gust_std = 0.0;       // [N]
+  double wind_gust_tau = 1.0;       // [s]
+  double mass_mismatch = 0.0;       // relative error of the true masses, e.g. 0.05 = +5 %
+  std::uint64_t seed = 1;
+  double goal_tolerance = 0.15;     // [m] load distance to goal for `reached`
+  double goal_speed_tolerance = 0.2;  // [m/s]
+};
+
+/// Team planner, seed Chapter 3 / Table 4.3.
+struct TeamPlannerSettings {
+  int segments = 15;                // n_B
+  double segment_duration = 1.0;    // [s]
+  int samples = 20000;              // Algorithm 4/5 samples
+  int sector_vertices = 8;          // n_nu
+  double grid_resolution = 0.1;     // [m]
+  int threads = 0;                  // 0 = hardware concurrency
+  std::uint64_t seed = 1;
+};
+
+}  // namespace slung

@@ -1,0 +1,73 @@
+#pragma once
+// Planning/control model of one multirotor with a slung load: seed (2.1) translational part with
+// the first-order attitude response (2.9), state/input of (2.13). Derivation and sign conventions:
+// docs/model.md. q = x_M - x_L (from the load up to the vehicle), |q| = l.
+#include <Eigen/Core>
+
+#include "slung/core/scenario.hpp"
+#include "slung/core/types.hpp"
+
+namespace slung::model {
+
+inline constexpr int kNx = 14;
+inline constexpr int kNu = 3;
+using State = Eigen::Matrix<double, kNx, 1>;
+using Input = Eigen::Matrix<double, kNu, 1>;
+using StateMatrix = Eigen::Matrix<double, kNx, kNx>;
+using InputMatrix = Eigen::Matrix<double, kNx, kNu>;
+
+/// Index of each block of the state x = [x_L(3) q(3) v_L(3) w(3) roll~ pitch~].
+struct Idx {
+  static constexpr int xL = 0, q = 3, vL = 6, w = 9, roll = 12, pitch = 13;
+};
+/// Input u = [f, roll~_des, pitch~_des]: thrust [N] and yaw-compensated attitude setpoints [rad].
+struct UIdx {
+  static constexpr int f = 0, roll = 1, pitch = 2;
+};
+
+struct FirstOrderParams {
+  double mass_vehicle = 2.473;  // [kg]
+  double mass_load = 0.152;     // [kg]
+  double cable_length = 1.2;    // [m]
+  double gravity = kDefaultGravity;
+  double a = -7.904;            // [1/s] A_h
+  double b = 7.979;             // [1/s] B_h
+  static FirstOrderParams from(const Scenario& sc);
+};
+
+/// Thrust direction n = R~ e3 with R~ = R_y(pitch~) R_x(roll~), seed (2.10):
+/// n = [sin(pitch) cos(roll), -sin(roll), cos(pitch) cos(roll)].
+Vec3 thrust_direction(double roll, double pitch);
+/// Inverse of thrust_direction for a unit vector n (n_z > 0).
+void roll_pitch_from_direction(const Vec3& n, double& roll, double& pitch);
+
+/// Continuous dynamics xdot = f(x, u) and its analytic Jacobians. Immutable, shareable; no allocation.
+class SlungFirstOrder {
+ public:
+  explicit SlungFirstOrder(const FirstOrderParams& p);
+  const FirstOrderParams& params() const { return p_; }
+
+  void dynamics(const State& x, const Input& u, State& xdot) const;
+  void dynamics_jacobians(const State& x, const Input& u, State& xdot, StateMatrix& A, InputMatrix& B) const;
+
+  /// One RK4 step of length h (zero-order hold on u), and its exact Jacobians.
+  void step(const State& x, const Input& u, double h, State& next) const;
+  void step_jacobians(const State& x, const Input& u, double h, State& next, StateMatrix& Ad, InputMatrix& Bd) const;
+
+  /// Hover input (m_M + m_L) g, 0, 0 = u_des of (2.14).
+  Input hover_input() const;
+  /// State at rest with the load at x_L and the cable vertical.
+  State rest_state(const Vec3& load_position) const;
+
+  /// Cable tension magnitude implied by (x, u) (taut-cable model; negative = would go slack). [N]
+  double tension(const State& x, const Input& u) const;
+  /// Vehicle position x_L + q. [m]
+  static Vec3 vehicle_position(const State& x) { return x.segment<3>(Idx::xL) + x.segment<3>(Idx::q); }
+  /// Vehicle velocity v_L + w x q. [m/s]
+  static Vec3 vehicle_velocity(const State& x);
+
+ private:
+  FirstOrderParams p_;
+};
+
+}  // namespace slung::model

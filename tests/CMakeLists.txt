@@ -1,0 +1,28 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+# One test executable per module folder tests/unit/<module>/ so that a module can be built and run alone:
+#   cmake --build build --target test_model && ./build/tests/test_model
+file(GLOB unit_dirs LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/unit/*)
+foreach(dir ${unit_dirs})
+  if(IS_DIRECTORY ${dir})
+    get_filename_component(mod ${dir} NAME)
+    file(GLOB tsrcs CONFIGURE_DEPENDS ${dir}/*.cpp)
+    if(tsrcs)
+      add_executable(test_${mod} ${tsrcs})
+      target_compile_options(test_${mod} PRIVATE ${SLUNG_WARNINGS})
+      target_link_libraries(test_${mod} PRIVATE slung::slung GTest::gtest GTest::gtest_main)
+      target_compile_definitions(test_${mod} PRIVATE SLUNG_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+        SLUNG_CLI="$<TARGET_FILE:slung_cli>")
+      gtest_discover_tests(test_${mod} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${mod})
+    endif()
+  endif()
+endforeach()
+file(GLOB rsrcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/regression/*.cpp)
+if(rsrcs)
+  add_executable(test_regression ${rsrcs})
+  target_link_libraries(test_regression PRIVATE slung::slung GTest::gtest GTest::gtest_main)
+  target_compile_definitions(test_regression PRIVATE SLUNG_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    SLUNG_CLI="$<TARGET_FILE:slung_cli>")
+  add_dependencies(test_regression slung_cli)
+  gtest_discover_tests(test_regression DISCOVERY_TIMEOUT 60 PROPERTIES LABELS regression)
+endif()
