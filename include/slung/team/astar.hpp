@@ -1,0 +1,42 @@
+#pragma once
+// A* on the (inflated) occupancy grid, 26-connected, Euclidean step costs and heuristic
+// (admissible and consistent, so the returned path is a shortest grid path).
+#include <vector>
+
+#include "slung/core/types.hpp"
+#include "slung/team/map.hpp"
+
+namespace slung::team {
+
+enum class AStarStatus {
+  Found,
+  NoPath,          // goal not reachable through free cells
+  StartBlocked,    // start cell occupied or outside the grid
+  GoalBlocked,     // goal cell occupied or outside the grid
+  ExpansionLimit,  // max_expansions reached
+};
+
+const char* to_string(AStarStatus s);
+
+struct AStarSettings {
+  std::size_t max_expansions = 0;   // 0 = unlimited
+  bool allow_corner_cutting = false; // diagonal moves need the axis-neighbours free too
+};
+
+struct AStarResult {
+  AStarStatus status = AStarStatus::NoPath;
+  std::vector<Index3> cells;        // start cell .. goal cell
+  std::vector<Vec3> path;           // [m] start point, interior cell centres, goal point
+  double length = 0.0;              // [m] length of `path`
+  std::size_t expansions = 0;
+  bool found() const { return status == AStarStatus::Found; }
+};
+
+AStarResult astar(const OccupancyGrid& grid, const Vec3& start, const Vec3& goal,
+                  const AStarSettings& settings = {});
+
+/// Points at equal arc-length spacing along a polyline: n_points >= 2, first = path.front(),
+/// last = path.back() (seed Section 3.2.1: A* result interpolated to the n_B + 1 joints).
+std::vector<Vec3> resample_polyline(const std::vector<Vec3>& path, int n_points);
+
+}  // namespace slung::team

@@ -1,0 +1,118 @@
+#pragma once
+// Load trajectory generation of the team planner, seed Section 3.2 (Problem 2):
+//   A* on the inflated grid -> joints -> Algorithm 4 sampling with soft waypoints (3.15)-(3.17)
+//   -> safe flight corridors (axis-aligned boxes) -> load QP with corridor, acceleration (3.18)
+//   and clearance (3.19) constraints, solved with Clarabel.
+// Derivation of the bounds and every convention: docs/team_load.md.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "slung/bernstein/bernstein.hpp"
+#include "slung/core/scenario.hpp"
+#include "slung/core/status.hpp"
+#include "slung/team/astar.hpp"
+#include "slung/team/convex.hpp"
+#include "slung/team/map.hpp"
+
+namespace slung::team {
+
+inline constexpr double kDefaultBetaMin = 0.7853981633974483;  // [rad] 45 deg
+
+/// Fig. 3.3 bounds generalised to n vehicles (docs/team_load.md). beta is the cable elevation
+/// angle above the horizontal plane.
+struct TeamBounds {
+  int vehicles = 3;                 // n
+  double beta_min = kDefaultBetaMin;  // [rad] lowest allowed cable elevation
+  double beta_max = 0.0;            // [rad] acos(R_min / l), R_min = delta_I / (2 sin(pi / n))
+  double hover_radius = 0.0;        // [m] R_min, horizontal load-vehicle distance at beta_max
+  double tension_min = 0.0;         // [N] T_min = m_L g / (n sin beta_max)
+  double tension_max = 0.0;         // [N] T_max = m_L g / (n sin beta_min)
+  double theta_collision = 0.0;     // [rad] 2 asin(delta_I / (2 l cos beta_min)), horizontal angle
+                                    // between two cables whose vehicles are delta_I apart
+  double accel_max = 0.0;           // [m/s^2] a_max (horizontal)
+  double delta_max = 0.0;           // [m] l cos beta_min, max horizontal vehicle displacement
+};
+
+/// Throws InvalidInput (field named) when n < 2, masses/length/separation are not positive,
+/// the separation does not fit (delta_I >= 2 l sin(pi/n)... see docs) or beta_min >= beta_max.
+TeamBounds team_bounds(int vehicles, double load_mass, double gravity, double cable_length,
+                       double min_separation, double beta_min = kDefaultBetaMin);
+/// Same from scenario.team.count, scenario.load.mass, scenario.gravity, scenario.cable.length,
+/// scenario.team.min_separation.
+TeamBounds team_bounds(const Scenario& scenario, double beta_min = kDefaultBetaMin);
+
+struct LoadPlannerSettings {
+  int degree = 11;                  // d_L, seed (3.7)
+  int cost_order = 6;               // r of (3.12): eta_L
+  int continuity_order = 5;         // eta = 0..5 of (3.14)
+  int boundary_order = 5;           // eta = 0..eta_L-1 of (3.13): at rest at start and goal
+  double waypoint_weight = 100.0;   // w of (3.15)
+  double c_distance = 0.7;          // c_distance of Algorithm 4 (sampling radius scale)
+  double max_sampling_radius = 1.0; // [m] cap on epsilon^k
+  double check_dt = 0.05;           // [s] collision-check step of the samples (Algorithm 4 "dt")
+  bool sample_z = false;            // perturb z too (seed: only x, y are sampled)
+  double beta_min = kDefaultBetaMin;  // [rad] see TeamBounds
+  double inflation_margin = 0.05;   // [m] added to load.radius for the grid inflation
+  double column_height = -1.0;      // [m] free height above the load; < 0 -> cable.length
+  double corridor_max_extent = 3.0; // [m] cap on how far a corridor grows from its seed box
+  bool clearance_constraints = true;  // (3.19)
+  bool acceleration_constraints = true;  // (3.18)
+  double boundary_speed_tol = 1e-6; // internal
+  ConvexSettings qp;                // Clarabel settings of Problem 2
+};
+
+enum class LoadStage { None, AStarNoPath, SamplingInfeasible, LoadQpInfeasible };
+/// "none" | "astar_no_path" | "sampling_infeasible" | "load_qp_infeasible"
+const char* to_string(LoadStage s);
+
+/// Axis-aligned safe flight corridor of one segment: every point inside is free.
+struct Corridor {
+  Vec3 lower = Vec3::Zero();        // [m]
+  Vec3 upper = Vec3::Zero();        // [m]
+  bool contains(const Vec3& p, double tol = 0.0) const {
+    return (p.array() >= lower.array() - tol).all() && (p.array() <= upper.array() + tol).all();
+  }
+};
+
+struct LoadStageTimings {
+  double map_ms = 0.0;              // grid + inflation + distance transform
+  double astar_ms = 0.0;
+  double sampling_ms = 0.0;         // Algorithm 4 incl. KKT factorization
+  double corridor_ms = 0.0;
+  double qp_ms = 0.0;               // Problem 2 build + Clarabel
+  double total_ms = 0.0;
+};
+
+struct LoadTrajectoryResult {
+  Status status = Status::Infeasible;
+  LoadStage failed_stage = LoadStage::None;   // set when status != Solved
+  std::string message;
+  bernstein::PiecewiseBernstein trajectory;   // x_L(t), dim 3, degree d_L (valid when Solved)
+  bernstein::PiecewiseBernstein initial;      // best sample of Algorithm 4 (valid after sampling)
+  std::vector<Corridor> corridors;            // one per segment
+  std::vector<Vec3> astar_path;               // [m]
+  std::vector<Vec3> joints;                   // [m] n_B + 1 interpolated joints
+  std::vector<double> sampling_radius;        // [m] epsilon^k per joint
+  int samples = 0;
+  int feasible_samples = 0;
+  double best_sample_cost = 0.0;              // int |x_L^(6)|^2 dt of the best sample
+  double cost = 0.0;                          // int |x_L^(6)|^2 dt of the result
+  TeamBounds bounds;
+  ConvexResult qp;                            // Problem 2 solver output
+  LoadStageTimings timing;
+  bool ok() const { return status == Status::Solved; }
+};
+
+/// Plans the load trajectory of seed Problem 2 from scenario.start_load to scenario.goal_load
+/// (at rest) with scenario.team_planner (segments, segment_duration, samples, grid_resolution,
+/// threads, seed). Throws InvalidInput for bad settings or a start/goal outside the world.
+LoadTrajectoryResult plan_load_trajectory(const Scenario& scenario, const LoadPlannerSettings& settings = {});
+/// Same on a prebuilt map (inflated for the load; see load_map()).
+LoadTrajectoryResult plan_load_trajectory(const Scenario& scenario, const OccupancyGrid& map,
+                                          const LoadPlannerSettings& settings = {});
+/// The map plan_load_trajectory builds: inflation = load.radius + inflation_margin,
+/// column height (room for vehicles), with the distance field computed.
+OccupancyGrid load_map(const Scenario& scenario, const LoadPlannerSettings& settings = {});
+
+}  // namespace slung::team
