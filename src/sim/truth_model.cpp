@@ -1,0 +1,204 @@
+// Truth model: taut-cable slung load + multirotor rigid body, derivation in docs/truth_model.md.
+#include "slung/sim/truth_model.hpp"
+
+#include <cmath>
+#include <fmt/format.h>
+
+#include "slung/core/error.hpp"
+
+namespace slung::sim {
+
+namespace {
+
+constexpr double kTimeEps = 1e-9;  // [s]
+
+void require_positive(double v, const char* field) {
+  if (!(v > 0.0) || !std::isfinite(v))
+    throw InvalidInput(field, fmt::format("must be positive and finite, got {}", v));
+}
+
+}  // namespace
+
+TruthParams TruthParams::from(const Scenario& sc, bool apply_mass_mismatch) {
+  TruthParams p;
+  const double scale = apply_mass_mismatch ? 1.0 + sc.simulation.mass_mismatch : 1.0;
+  p.mass_vehicle = sc.vehicle.mass * scale;
+  p.mass_load = sc.load.mass * scale;
+  p.cable_length = sc.cable.length;
+  p.gravity = sc.gravity;
+  p.inertia = sc.vehicle.inertia;
+  return p;
+}
+
+TruthState TruthState::at_rest(const Vec3& load_position, double cable_length, double yaw) {
+  TruthState x;
+  x.load_position = load_position;
+  x.cable = Vec3(0, 0, cable_length);
+  x.attitude = quat_from_zyx(0.0, 0.0, yaw);
+  return x;
+}
+
+TruthVector pack(const TruthState& x) {
+  TruthVector v;
+  v.segment<3>(TruthIdx::xL) = x.load_position;
+  v.segment<3>(TruthIdx::vL) = x.load_velocity;
+  v.segment<3>(TruthIdx::q) = x.cable;
+  v.segment<3>(TruthIdx::w) = x.cable_rate;
+  v.segment<4>(TruthIdx::att) << x.attitude.w(), x.attitude.x(), x.attitude.y(), x.attitude.z();
+  v.segment<3>(TruthIdx::rate) = x.body_rate;
+  return v;
+}
+
+TruthState unpack(const TruthVector& v) {
+  TruthState x;
+  x.load_position = v.segment<3>(TruthIdx::xL);
+  x.load_velocity = v.segment<3>(TruthIdx::vL);
+  x.cable = v.segment<3>(TruthIdx::q);
+  x.cable_rate = v.segment<3>(TruthIdx::w);
+  x.attitude = Quat(v[TruthIdx::att], v[TruthIdx::att + 1], v[TruthIdx::att + 2], v[TruthIdx::att + 3]);
+  x.body_rate = v.segment<3>(TruthIdx::rate);
+  return x;
+}
+
+SlungDynamics::SlungDynamics(const TruthParams& p)
+    : p_(p), body_(p.mass_vehicle, p.inertia, p.gravity) {
+  require_positive(p.mass_load, "load.mass");
+  require_positive(p.cable_length, "cable.length");
+}
+
+void SlungDynamics::derivative(const TruthVector& x, const Actuation& u, const ExternalForces& ext,
+                               TruthVector& xdot, double* tension) const {
+  const double mM = p_.mass_vehicle, mL = p_.mass_load, l = p_.cable_length;
+  const Vec3 q = x.segment<3>(TruthIdx::q);
+  const Vec3 w = x.segment<3>(TruthIdx::w);
+  const Quat att(x[TruthIdx::att], x[TruthIdx::att + 1], x[TruthIdx::att + 2], x[TruthIdx::att + 3]);
+  const Vec3 om = x.segment<3>(TruthIdx::rate);
+
+  const Vec3 qdot = w.cross(q);
+  // Relative acceleration x_M'' - x_L'' without the tension: gravity cancels.
+  const Vec3 a_free = (MultirotorBody::thrust_vector(att, u.thrust) + ext.vehicle) / mM - ext.load / mL;
+  // |q| = l  =>  q . q'' + |q'|^2 = 0 with q'' = a_free - T q (1/m_M + 1/m_L) / l.
+  const double mu = mM * mL / (mM + mL);
+  const double T = mu * (q.dot(a_free) + qdot.squaredNorm()) / l;
+
+  xdot.segment<3>(TruthIdx::xL) = x.segment<3>(TruthIdx::vL);
+  xdot.segment<3>(TruthIdx::vL) = (T / l * q + ext.load) / mL - p_.gravity * Vec3::UnitZ();
+  xdot.segment<3>(TruthIdx::q) = qdot;
+  // q x q'' = l^2 w' for w' . q = 0; the tension term is parallel to q.
+  xdot.segment<3>(TruthIdx::w) = q.cross(a_free) / (l * l);
+  xdot.segment<4>(TruthIdx::att) = MultirotorBody::quaternion_rate(att, om);
+  xdot.segment<3>(TruthIdx::rate) = body_.angular_acceleration(om, u.moment);
+  if (tension) *tension = T;
+}
+
+double SlungDynamics::tension(const TruthState& x, const Actuation& u, const ExternalForces& ext) const {
+  TruthVector xd;
+  double T = 0.0;
+  derivative(pack(x), u, ext, xd, &T);
+  return T;
+}
+
+void SlungDynamics::step(TruthVector& x, const Actuation& u, const ExternalForces& ext, double h,
+                         double* min_tension) const {
+  TruthVector k1, k2, k3, k4;
+  double t1, t2, t3, t4;
+  derivative(x, u, ext, k1, &t1);
+  derivative(x + 0.5 * h * k1, u, ext, k2, &t2);
+  derivative(x + 0.5 * h * k2, u, ext, k3, &t3);
+  derivative(x + h * k3, u, ext, k4, &t4);
+  x += (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+  project(x);
+  if (min_tension) *min_tension = std::min(std::min(t1, t2), std::min(t3, t4));
+}
+
+void SlungDynamics::project(TruthVector& x) const {
+  const double mM = p_.mass_vehicle, mL = p_.mass_load, l = p_.cable_length;
+  const double r = mM / (mM + mL);
+  Vec3 q = x.segment<3>(TruthIdx::q);
+  Vec3 w = x.segment<3>(TruthIdx::w);
+  const Vec3 xc = x.segment<3>(TruthIdx::xL) + r * q;            // centre of mass
+  const Vec3 vc = x.segment<3>(TruthIdx::vL) + r * w.cross(q);   // its velocity
+  const double qn = q.norm();
+  SLUNG_ASSERT(qn > 0.0);
+  const Vec3 n = q / qn;
+  q = l * n;
+  w -= w.dot(n) * n;
+  x.segment<3>(TruthIdx::q) = q;
+  x.segment<3>(TruthIdx::w) = w;
+  x.segment<3>(TruthIdx::xL) = xc - r * q;
+  x.segment<3>(TruthIdx::vL) = vc - r * w.cross(q);
+  x.segment<4>(TruthIdx::att).normalize();
+}
+
+double SlungDynamics::energy(const TruthState& x) const {
+  const double mM = p_.mass_vehicle, mL = p_.mass_load;
+  const Vec3 vM = x.vehicle_velocity();
+  const double kinetic = 0.5 * mL * x.load_velocity.squaredNorm() + 0.5 * mM * vM.squaredNorm() +
+                         body_.rotational_energy(x.body_rate);
+  const double potential = p_.gravity * (mL * x.load_position.z() + mM * x.vehicle_position().z());
+  return kinetic + potential;
+}
+
+Vec3 SlungDynamics::momentum(const TruthState& x) const {
+  return p_.mass_load * x.load_velocity + p_.mass_vehicle * x.vehicle_velocity();
+}
+
+SlungTruthModel::SlungTruthModel(const TruthParams& p, const AttitudeControllerParams& ctrl,
+                                 const SimulationSettings& s)
+    : dyn_(p), ctrl_(ctrl, p.inertia, s.attitude_rate), delay_(s.setpoint_delay), h_(0.0) {
+  if (!(s.truth_rate >= 1000.0) || !std::isfinite(s.truth_rate))
+    throw InvalidInput("simulation.truth_rate", fmt::format("must be >= 1000 Hz, got {}", s.truth_rate));
+  if (!(s.attitude_rate >= 250.0) || s.attitude_rate > s.truth_rate)
+    throw InvalidInput("simulation.attitude_rate",
+                       fmt::format("must be in [250, truth_rate = {}] Hz, got {}", s.truth_rate, s.attitude_rate));
+  h_ = 1.0 / s.truth_rate;
+  reset(TruthState::at_rest(Vec3::Zero(), p.cable_length), hover_setpoint());
+}
+
+SlungTruthModel SlungTruthModel::from(const Scenario& sc) {
+  AttitudeControllerParams c;
+  c.thrust_min = sc.vehicle.thrust_min;
+  c.thrust_max = sc.vehicle.thrust_max;
+  return SlungTruthModel(TruthParams::from(sc, true), c, sc.simulation);
+}
+
+void SlungTruthModel::reset(const TruthState& x0, const AttitudeSetpoint& initial, double t0) {
+  t0_ = t0;
+  k_ = 0;
+  n_ctrl_ = 0;
+  xv_ = pack(x0);
+  dyn_.project(xv_);
+  x_ = unpack(xv_);
+  delay_.reset(initial);
+  ctrl_.reset();
+  u_ = Actuation{};
+  u_.thrust = initial.thrust;
+}
+
+TruthStepInfo SlungTruthModel::step(const ExternalForces& ext) {
+  TruthStepInfo info;
+  const double t = time();
+  // Controller runs at the first truth step at or after each of its sample times (exact when
+  // truth_rate is a multiple of attitude_rate, as with the defaults 1000/500 Hz).
+  if (t - t0_ >= static_cast<double>(n_ctrl_) * ctrl_.period() - kTimeEps) {
+    u_ = ctrl_.update(delay_.at(t), x_.attitude, x_.body_rate);
+    ++n_ctrl_;
+    info.controller_updated = true;
+  }
+  info.actuation = u_;
+  info.tension = dyn_.tension(x_, u_, ext);
+  info.tension_force = info.tension / params().cable_length * x_.cable;
+  dyn_.step(xv_, u_, ext, h_, &info.min_tension);
+  x_ = unpack(xv_);
+  ++k_;
+  return info;
+}
+
+AttitudeSetpoint SlungTruthModel::hover_setpoint(double yaw) const {
+  AttitudeSetpoint sp;
+  sp.thrust = (params().mass_vehicle + params().mass_load) * params().gravity;
+  sp.yaw = yaw;
+  return sp;
+}
+
+}  // namespace slung::sim
