@@ -1,0 +1,88 @@
+#pragma once
+// iLQR / SLQ core shared by the AL-iLQR planner (seed Algorithm 1, inner loop) and the SLQ MPC
+// (seed Algorithm 2): forward rollout with RK4, Gauss-Newton quadratization supplied by a cost
+// object, regularized backward Riccati pass, and a line search on the step length.
+// All buffers are allocated in the constructor; solve() allocates nothing.
+#include <chrono>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "slung/model/first_order.hpp"
+
+namespace slung::plan {
+
+using model::Input;
+using model::State;
+using model::StateMatrix;
+using model::InputMatrix;
+using InputStateMatrix = Eigen::Matrix<double, model::kNu, model::kNx>;
+using InputSquare = Eigen::Matrix<double, model::kNu, model::kNu>;
+
+/// Quadratic expansion of one stage cost l(x, u) (Gauss-Newton: second-order terms of the
+/// constraint functions are dropped, their outer products kept).
+struct StageExpansion {
+  State lx;
+  Input lu;
+  StateMatrix lxx;
+  InputSquare luu;
+  InputStateMatrix lux;
+};
+
+/// A cost over a horizon of N inputs: sum_k l_k(x_k, u_k) + l_N(x_N).
+class TrajectoryCost {
+ public:
+  virtual ~TrajectoryCost() = default;
+  virtual double stage(int k, const State& x, const Input& u) const = 0;
+  virtual double terminal(const State& x) const = 0;
+  virtual void stage_expansion(int k, const State& x, const Input& u, StageExpansion& e) const = 0;
+  virtual void terminal_expansion(const State& x, State& vx, StateMatrix& vxx) const = 0;
+};
+
+struct IlqrOptions {
+  int max_iter = 50;
+  double rel_tol = 1e-4;           // stop when the relative cost decrease is below this
+  double abs_tol = 1e-7;
+  int max_line_search = 8;
+  double k_line = 3.0;             // alpha_i = 10^(-k_line (i-1)/(max_line-1)), seed Algorithm 2
+  double reg_init = 1e-6;
+  double reg_max = 1e8;
+  std::chrono::steady_clock::time_point deadline = std::chrono::steady_clock::time_point::max();
+};
+
+struct IlqrInfo {
+  int iterations = 0;
+  double cost = 0.0;
+  bool converged = false;
+  bool numerical_error = false;
+  bool hit_deadline = false;
+};
+
+class Ilqr {
+ public:
+  Ilqr(const model::SlungFirstOrder& model, int max_horizon);
+
+  /// Optimizes u_[0..N) in place from x0 (u_ is the initial guess). States in x_[0..N].
+  IlqrInfo solve(const State& x0, int N, double dt, const TrajectoryCost& cost, const IlqrOptions& opt);
+
+  /// Rolls out u_ from x0 into x_ and returns the cost.
+  double rollout(const State& x0, int N, double dt, const TrajectoryCost& cost);
+
+  int max_horizon() const { return static_cast<int>(u_.size()); }
+  std::vector<State> x_;           // N+1 states
+  std::vector<Input> u_;           // N inputs
+  std::vector<InputStateMatrix> K_;  // feedback gains of the last backward pass
+  std::vector<Input> d_;           // feedforward steps of the last backward pass
+
+ private:
+  bool backward_pass(int N, const TrajectoryCost& cost, double reg, double& dv1, double& dv2);
+
+  const model::SlungFirstOrder& model_;
+  std::vector<State> xn_;
+  std::vector<Input> un_;
+  std::vector<StateMatrix> A_;
+  std::vector<InputMatrix> B_;
+  StageExpansion e_;
+};
+
+}  // namespace slung::plan

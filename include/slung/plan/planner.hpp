@@ -1,0 +1,66 @@
+#pragma once
+// Single-vehicle trajectory planner: augmented Lagrangian with an iLQR inner loop,
+// seed Section 2.2, Algorithm 1, (2.14) and (2.23)-(2.26).
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "slung/core/scenario.hpp"
+#include "slung/core/status.hpp"
+#include "slung/model/first_order.hpp"
+#include "slung/plan/ilqr.hpp"
+#include "slung/plan/safety.hpp"
+
+namespace slung::plan {
+
+struct PlanInfo {
+  Status status = Status::Infeasible;
+  std::string message;
+  int outer_iterations = 0;
+  int iterations = 0;           // total iLQR iterations
+  double cost = 0.0;            // J_T of (2.14) (without the augmented terms)
+  double max_violation = 0.0;   // max over all constraints of max(0, -c)
+  double solve_ms = 0.0;
+};
+
+struct Plan {
+  double dt = 0.05;             // [s] input period
+  double t0 = 0.0;              // [s] time of x[0]
+  std::vector<State> x;         // N+1 states of the planning model
+  std::vector<Input> u;         // N inputs (zero-order hold)
+  PlanInfo info;
+  bool valid() const { return !x.empty(); }
+};
+
+class Planner {
+ public:
+  /// Allocates every buffer (horizon from scenario.planner). Throws InvalidInput on bad settings.
+  explicit Planner(const Scenario& sc);
+  ~Planner();
+  Planner(const Planner&) = delete;
+  Planner& operator=(const Planner&) = delete;
+
+  /// Plans from x0 to rest at goal_load. With `warm` (a previous plan), its inputs and
+  /// multipliers shifted by (t0 - warm->t0) seed the solve.
+  Plan plan(const State& x0, const Vec3& goal_load, double t0 = 0.0, const Plan* warm = nullptr);
+
+  const model::SlungFirstOrder& model() const { return model_; }
+  const SafetyModel& safety() const { return safety_; }
+  SafetyModel& safety() { return safety_; }
+  const PlannerSettings& settings() const { return settings_; }
+  /// Quadratic cost J_T of (2.14) of a trajectory.
+  double tracking_cost(const std::vector<State>& x, const std::vector<Input>& u, const State& xf) const;
+  /// Max violation max(0, -c) of every planner constraint along a trajectory.
+  double max_violation(const std::vector<State>& x, const std::vector<Input>& u) const;
+
+ private:
+  class AlCost;
+  PlannerSettings settings_;
+  model::SlungFirstOrder model_;
+  SafetyModel safety_;
+  std::unique_ptr<AlCost> cost_;
+  Ilqr ilqr_;
+  Plan last_;  // multipliers are kept inside cost_
+};
+
+}  // namespace slung::plan

@@ -1,0 +1,155 @@
+#include "slung/plan/ilqr.hpp"
+
+#include <Eigen/Cholesky>
+#include <cmath>
+
+namespace slung::plan {
+
+Ilqr::Ilqr(const model::SlungFirstOrder& model, int max_horizon)
+    : x_(max_horizon + 1), u_(max_horizon), K_(max_horizon), d_(max_horizon), model_(model),
+      xn_(max_horizon + 1), un_(max_horizon), A_(max_horizon), B_(max_horizon) {
+  for (auto& u : u_) u = model.hover_input();
+  for (auto& k : K_) k.setZero();
+  for (auto& d : d_) d.setZero();
+}
+
+double Ilqr::rollout(const State& x0, int N, double dt, const TrajectoryCost& cost) {
+  x_[0] = x0;
+  double J = 0.0;
+  for (int k = 0; k < N; ++k) {
+    J += cost.stage(k, x_[k], u_[k]);
+    model_.step(x_[k], u_[k], dt, x_[k + 1]);
+  }
+  return J + cost.terminal(x_[N]);
+}
+
+bool Ilqr::backward_pass(int N, const TrajectoryCost& cost, double reg, double& dv1, double& dv2) {
+  State vx;
+  StateMatrix vxx;
+  cost.terminal_expansion(x_[N], vx, vxx);
+  dv1 = dv2 = 0.0;
+  State qx;
+  Input qu;
+  StateMatrix qxx;
+  InputSquare quu;
+  InputStateMatrix qux;
+  Eigen::Matrix<double, model::kNu, model::kNx> BtV;
+  StateMatrix AtV;
+  for (int k = N - 1; k >= 0; --k) {
+    cost.stage_expansion(k, x_[k], u_[k], e_);
+    const StateMatrix& A = A_[k];
+    const InputMatrix& B = B_[k];
+    qx = e_.lx;
+    qx.noalias() += A.transpose() * vx;
+    qu = e_.lu;
+    qu.noalias() += B.transpose() * vx;
+    AtV.noalias() = A.transpose() * vxx;
+    BtV.noalias() = B.transpose() * vxx;
+    qxx = e_.lxx;
+    qxx.noalias() += AtV * A;
+    quu = e_.luu;
+    quu.noalias() += BtV * B;
+    qux = e_.lux;
+    qux.noalias() += BtV * A;
+    InputSquare quu_reg = quu;
+    quu_reg.diagonal().array() += reg;
+    const Eigen::LLT<InputSquare> llt(quu_reg);
+    if (llt.info() != Eigen::Success) return false;
+    d_[k] = -llt.solve(qu);
+    K_[k] = -llt.solve(qux);
+    const Input& d = d_[k];
+    const InputStateMatrix& K = K_[k];
+    dv1 += d.dot(qu);
+    dv2 += 0.5 * d.dot(quu * d);
+    vx = qx;
+    vx.noalias() += K.transpose() * (quu * d);
+    vx.noalias() += K.transpose() * qu;
+    vx.noalias() += qux.transpose() * d;
+    vxx = qxx;
+    vxx.noalias() += K.transpose() * quu * K;
+    vxx.noalias() += K.transpose() * qux;
+    vxx.noalias() += qux.transpose() * K;
+    vxx = 0.5 * (vxx + vxx.transpose()).eval();
+  }
+  return true;
+}
+
+IlqrInfo Ilqr::solve(const State& x0, int N, double dt, const TrajectoryCost& cost, const IlqrOptions& opt) {
+  IlqrInfo info;
+  double J = rollout(x0, N, dt, cost);
+  if (!std::isfinite(J)) {
+    info.numerical_error = true;
+    info.cost = J;
+    return info;
+  }
+  double reg = opt.reg_init;
+  for (int it = 0; it < opt.max_iter; ++it) {
+    if (std::chrono::steady_clock::now() > opt.deadline) {
+      info.hit_deadline = true;
+      break;
+    }
+    // Linearize along the current trajectory (the states are recomputed to get the Jacobians).
+    State tmp;
+    for (int k = 0; k < N; ++k) model_.step_jacobians(x_[k], u_[k], dt, tmp, A_[k], B_[k]);
+    double dv1 = 0, dv2 = 0;
+    bool ok = false;
+    while (!ok) {
+      ok = backward_pass(N, cost, reg, dv1, dv2);
+      if (!ok) {
+        reg = std::max(reg * 10.0, 1e-6);
+        if (reg > opt.reg_max) {
+          info.numerical_error = true;
+          info.cost = J;
+          return info;
+        }
+      }
+    }
+    ++info.iterations;
+    // Line search (seed Algorithm 2 schedule) with a sufficient-decrease test.
+    bool accepted = false;
+    double Jnew = J;
+    for (int ls = 0; ls < opt.max_line_search; ++ls) {
+      const double alpha =
+          opt.max_line_search > 1 ? std::pow(10.0, -opt.k_line * ls / (opt.max_line_search - 1)) : 1.0;
+      xn_[0] = x0;
+      double Jt = 0.0;
+      for (int k = 0; k < N; ++k) {
+        un_[k] = u_[k] + alpha * d_[k];
+        un_[k].noalias() += K_[k] * (xn_[k] - x_[k]);
+        Jt += cost.stage(k, xn_[k], un_[k]);
+        model_.step(xn_[k], un_[k], dt, xn_[k + 1]);
+      }
+      Jt += cost.terminal(xn_[N]);
+      const double expected = -(alpha * dv1 + alpha * alpha * dv2);
+      if (std::isfinite(Jt) && Jt < J && (J - Jt) >= 1e-4 * expected) {
+        Jnew = Jt;
+        accepted = true;
+        break;
+      }
+    }
+    if (!accepted) {
+      reg = std::max(reg * 10.0, 1e-4);
+      if (reg > opt.reg_max) {
+        info.converged = true;  // no descent possible: a (local) minimum at this tolerance
+        break;
+      }
+      continue;
+    }
+    reg = std::max(opt.reg_init, reg * 0.3);
+    for (int k = 0; k < N; ++k) {
+      u_[k] = un_[k];
+      x_[k] = xn_[k];
+    }
+    x_[N] = xn_[N];
+    const double dec = J - Jnew;
+    J = Jnew;
+    if (dec < opt.rel_tol * std::abs(J) + opt.abs_tol) {
+      info.converged = true;
+      break;
+    }
+  }
+  info.cost = J;
+  return info;
+}
+
+}  // namespace slung::plan
