@@ -119,4 +119,32 @@ AttitudeSetpoint SetpointDelay::at(double t) {
   return current_;
 }
 
+FlightController::FlightController(const AttitudeControllerParams& p, const Vec3& inertia_diag,
+                                   const SimulationSettings& s)
+    : ctrl_(p, inertia_diag, s.attitude_rate), delay_(s.setpoint_delay) {
+  if (!(s.attitude_rate >= 250.0))
+    throw InvalidInput("simulation.attitude_rate", fmt::format("must be >= 250 Hz, got {}", s.attitude_rate));
+}
+
+void FlightController::reset(const AttitudeSetpoint& initial, double t0) {
+  ctrl_.reset();
+  delay_.reset(initial);
+  t0_ = t0;
+  n_updates_ = 0;
+  u_ = Actuation{};
+  u_.thrust = initial.thrust;
+}
+
+const Actuation& FlightController::actuation(double t, const Quat& attitude, const Vec3& body_rate, bool* updated) {
+  const bool due = t - t0_ >= static_cast<double>(n_updates_) * ctrl_.period() - kTimeEps;
+  if (due) {
+    u_ = ctrl_.update(delay_.at(t), attitude, body_rate);
+    // Skip sample times already passed (when the caller steps coarser than the controller).
+    do ++n_updates_;
+    while (t - t0_ >= static_cast<double>(n_updates_) * ctrl_.period() - kTimeEps);
+  }
+  if (updated) *updated = due;
+  return u_;
+}
+
 }  // namespace slung::sim

@@ -10,8 +10,6 @@ namespace slung::sim {
 
 namespace {
 
-constexpr double kTimeEps = 1e-9;  // [s]
-
 void require_positive(double v, const char* field) {
   if (!(v > 0.0) || !std::isfinite(v))
     throw InvalidInput(field, fmt::format("must be positive and finite, got {}", v));
@@ -145,7 +143,7 @@ Vec3 SlungDynamics::momentum(const TruthState& x) const {
 
 SlungTruthModel::SlungTruthModel(const TruthParams& p, const AttitudeControllerParams& ctrl,
                                  const SimulationSettings& s)
-    : dyn_(p), ctrl_(ctrl, p.inertia, s.attitude_rate), delay_(s.setpoint_delay), h_(0.0) {
+    : dyn_(p), fc_(ctrl, p.inertia, s), h_(0.0) {
   if (!(s.truth_rate >= 1000.0) || !std::isfinite(s.truth_rate))
     throw InvalidInput("simulation.truth_rate", fmt::format("must be >= 1000 Hz, got {}", s.truth_rate));
   if (!(s.attitude_rate >= 250.0) || s.attitude_rate > s.truth_rate)
@@ -165,26 +163,19 @@ SlungTruthModel SlungTruthModel::from(const Scenario& sc) {
 void SlungTruthModel::reset(const TruthState& x0, const AttitudeSetpoint& initial, double t0) {
   t0_ = t0;
   k_ = 0;
-  n_ctrl_ = 0;
   xv_ = pack(x0);
   dyn_.project(xv_);
   x_ = unpack(xv_);
-  delay_.reset(initial);
-  ctrl_.reset();
-  u_ = Actuation{};
-  u_.thrust = initial.thrust;
+  fc_.reset(initial, t0);
+  u_ = fc_.held();
 }
 
 TruthStepInfo SlungTruthModel::step(const ExternalForces& ext) {
   TruthStepInfo info;
   const double t = time();
-  // Controller runs at the first truth step at or after each of its sample times (exact when
-  // truth_rate is a multiple of attitude_rate, as with the defaults 1000/500 Hz).
-  if (t - t0_ >= static_cast<double>(n_ctrl_) * ctrl_.period() - kTimeEps) {
-    u_ = ctrl_.update(delay_.at(t), x_.attitude, x_.body_rate);
-    ++n_ctrl_;
-    info.controller_updated = true;
-  }
+  // The controller runs at the first truth step at or after each of its sample times (exactly on
+  // them when truth_rate is a multiple of attitude_rate, as with the defaults 1000/500 Hz).
+  u_ = fc_.actuation(t, x_.attitude, x_.body_rate, &info.controller_updated);
   info.actuation = u_;
   info.tension = dyn_.tension(x_, u_, ext);
   info.tension_force = info.tension / params().cable_length * x_.cable;

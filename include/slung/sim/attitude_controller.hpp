@@ -6,6 +6,7 @@
 // Reusable per vehicle by the team truth model.
 #include <deque>
 
+#include "slung/core/settings.hpp"
 #include "slung/core/types.hpp"
 #include "slung/sim/multirotor_body.hpp"
 
@@ -87,6 +88,35 @@ class SetpointDelay {
   double delay_;
   AttitudeSetpoint current_;
   std::deque<Entry> queue_;
+};
+
+/// One vehicle's flight controller as the truth model runs it: SetpointDelay + AttitudeController
+/// scheduled at SimulationSettings::attitude_rate with zero-order hold between updates. Reused per
+/// vehicle by the team truth model.
+class FlightController {
+ public:
+  /// Uses s.attitude_rate (>= 250 Hz, else InvalidInput) and s.setpoint_delay.
+  FlightController(const AttitudeControllerParams& p, const Vec3& inertia_diag, const SimulationSettings& s);
+
+  const AttitudeController& controller() const { return ctrl_; }
+  const SetpointDelay& delay_line() const { return delay_; }
+  double period() const { return ctrl_.period(); }  // [s]
+
+  /// Clears the controller; `initial` is the setpoint assumed held before t0.
+  void reset(const AttitudeSetpoint& initial, double t0 = 0.0);
+  /// Setpoint issued at time t (non-decreasing); it reaches the controller at t + setpoint_delay.
+  void command(double t, const AttitudeSetpoint& sp) { delay_.push(t, sp); }
+  /// Actuation to apply from time t (non-decreasing) until the next call. The controller runs when a
+  /// sample time t0 + k / attitude_rate is due (to within 1e-9 s); otherwise the held value is returned.
+  const Actuation& actuation(double t, const Quat& attitude, const Vec3& body_rate, bool* updated = nullptr);
+  const Actuation& held() const { return u_; }
+
+ private:
+  AttitudeController ctrl_;
+  SetpointDelay delay_;
+  double t0_ = 0.0;
+  long long n_updates_ = 0;
+  Actuation u_;
 };
 
 }  // namespace slung::sim

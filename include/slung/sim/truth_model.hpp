@@ -115,12 +115,13 @@ class SlungTruthModel {
   double time() const { return t0_ + static_cast<double>(k_) * h_; }  // [s]
   const TruthState& state() const { return x_; }
   const Actuation& actuation() const { return u_; }
+  const FlightController& flight_controller() const { return fc_; }
 
   /// Sets time, state and the setpoint assumed to have been held before t0 (fills the delay line),
   /// and resets the controller.
   void reset(const TruthState& x0, const AttitudeSetpoint& initial, double t0 = 0.0);
   /// Issues a setpoint at time t (it reaches the controller at t + setpoint_delay).
-  void command(double t, const AttitudeSetpoint& sp) { delay_.push(t, sp); }
+  void command(double t, const AttitudeSetpoint& sp) { fc_.command(t, sp); }
   /// Advances one truth period with the external forces held over it.
   TruthStepInfo step(const ExternalForces& ext = {});
   /// Tension [N] at the current state with the current actuation and `ext`.
@@ -130,12 +131,10 @@ class SlungTruthModel {
 
  private:
   SlungDynamics dyn_;
-  AttitudeController ctrl_;
-  SetpointDelay delay_;
+  FlightController fc_;
   double h_;             // [s] truth step
   double t0_ = 0.0;
   long long k_ = 0;      // truth steps since reset
-  long long n_ctrl_ = 0; // controller updates since reset
   TruthState x_;
   TruthVector xv_ = TruthVector::Zero();
   Actuation u_;

@@ -246,9 +246,8 @@ TEST(SlungTruthModel, ClosedLoopHoverHoldsRest) {
 }
 
 TEST(SlungTruthModel, FreeFallingLoadReportsSlack) {
-  // Thrust cut while the load is at rest below: the load would have to be pushed -> tension <= 0
-  // only if the vehicle falls faster than the load; with zero thrust both fall at g: T = 0. With a
-  // downward push on the vehicle the taut model needs T < 0 (slack).
+  // Zero thrust: vehicle and load both fall at g and T = 0. A downward push on the vehicle makes it
+  // fall faster than the load, which a taut cable could only prevent by pushing: T < 0 (slack).
   SimulationSettings set;
   SlungTruthModel truth(TruthParams{}, AttitudeControllerParams{}, set);
   AttitudeSetpoint off;
@@ -347,6 +346,79 @@ TEST(AttitudeController, ThrustLimitsApplied) {
   EXPECT_DOUBLE_EQ(c.update(sp, Quat::Identity(), Vec3::Zero()).thrust, 40.0);
   sp.thrust = -1.0;
   EXPECT_DOUBLE_EQ(c.update(sp, Quat::Identity(), Vec3::Zero()).thrust, 2.0);
+}
+
+TEST(AttitudeController, TiltStepIndependentOfYaw) {
+  // A yaw-compensated tilt step through setpoint_from_tilt gives the same roll~/pitch~ response at
+  // any heading (the planning model (2.9) has no yaw).
+  SimulationSettings set;
+  auto run = [&](double yaw, std::vector<Vec3>& out) {
+    SlungTruthModel truth(TruthParams{}, AttitudeControllerParams{}, set);
+    truth.reset(TruthState::at_rest(Vec3(0, 0, 1), truth.params().cable_length, yaw), truth.hover_setpoint(yaw));
+    truth.command(0.0, setpoint_from_tilt(truth.hover_setpoint().thrust, 0.1, -0.05, yaw));
+    for (int k = 0; k < 800; ++k) {
+      truth.step();
+      double r, p;
+      tilt_from_attitude(truth.state().attitude, r, p);
+      out.push_back(Vec3(r, p, zyx_from_quat(truth.state().attitude).z()));
+    }
+  };
+  std::vector<Vec3> a, b;
+  run(0.0, a);
+  run(1.3, b);
+  double max_diff = 0.0;
+  for (std::size_t k = 0; k < a.size(); ++k) max_diff = std::max(max_diff, (a[k] - b[k]).head<2>().norm());
+  EXPECT_LT(max_diff, 2e-3);
+  EXPECT_NEAR(b.back().x(), 0.1, 1e-3);
+  EXPECT_NEAR(b.back().y(), -0.05, 1e-3);
+  EXPECT_NEAR(b.back().z(), 1.3, 1e-3);
+}
+
+TEST(FlightController, ZeroOrderHoldAtAttitudeRate) {
+  SimulationSettings set;  // 1 kHz truth, 500 Hz controller
+  SlungTruthModel truth(TruthParams{}, AttitudeControllerParams{}, set);
+  truth.reset(TruthState::at_rest(Vec3(0, 0, 1), truth.params().cable_length), truth.hover_setpoint());
+  AttitudeSetpoint sp = truth.hover_setpoint();
+  sp.roll = 0.2;
+  truth.command(0.0, sp);
+  Vec3 held = Vec3::Zero();
+  int updates = 0;
+  for (int k = 0; k < 100; ++k) {
+    const TruthStepInfo info = truth.step();
+    EXPECT_EQ(info.controller_updated, k % 2 == 0) << k;
+    if (info.controller_updated) {
+      ++updates;
+      held = info.actuation.moment;
+    } else {
+      EXPECT_EQ(info.actuation.moment, held);
+    }
+  }
+  EXPECT_EQ(updates, 50);
+  // Non-commensurate rates: 300 Hz controller on the 1 kHz truth runs 300 times per second.
+  set.attitude_rate = 300.0;
+  SlungTruthModel t2(TruthParams{}, AttitudeControllerParams{}, set);
+  t2.reset(TruthState::at_rest(Vec3(0, 0, 1), t2.params().cable_length), t2.hover_setpoint());
+  updates = 0;
+  for (int k = 0; k < 1000; ++k) updates += t2.step().controller_updated ? 1 : 0;
+  EXPECT_EQ(updates, 300);
+}
+
+TEST(TruthDynamics, Rk4ConvergesAtFourthOrder) {
+  TruthParams p;
+  SlungDynamics dyn(p);
+  Actuation u;
+  u.thrust = 30.0;
+  u.moment = Vec3(0.02, -0.01, 0.003);
+  auto run = [&](double h) {
+    TruthVector x = pack(swinging_state(p.cable_length));
+    const int n = static_cast<int>(std::lround(0.5 / h));
+    for (int k = 0; k < n; ++k) dyn.step(x, u, {}, h);
+    return x;
+  };
+  const TruthVector ref = run(1.25e-4);
+  const double e1 = (run(4e-3) - ref).norm(), e2 = (run(2e-3) - ref).norm();
+  EXPECT_NEAR(std::log2(e1 / e2), 4.0, 0.5);
+  EXPECT_LT((run(1e-3) - ref).norm(), 1e-8);
 }
 
 // ---------------------------------------------------------------- (e) delay line
