@@ -1,0 +1,173 @@
+// Writer for `slung-result/1` JSON (docs/formats.md).
+#include "slung/io/result_io.hpp"
+
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <stdexcept>
+#include <string_view>
+
+#include <fmt/format.h>
+
+#if defined(_WIN32)
+#include <process.h>
+#define SLUNG_GETPID _getpid
+#else
+#include <unistd.h>
+#define SLUNG_GETPID getpid
+#endif
+
+namespace slung::io {
+namespace {
+
+using nlohmann::json;
+
+constexpr std::string_view kFormat = "slung-result/1";
+constexpr int kSignificantDigits = 9;
+
+/// Rounds to kSignificantDigits significant digits (the JSON dump then prints the shortest
+/// representation of the rounded double, so files stay small); non-finite -> null.
+json round_number(double x) {
+  if (!std::isfinite(x)) return nullptr;
+  if (x == 0.0) return 0.0;
+  char buf[40];
+  const auto res = std::to_chars(buf, buf + sizeof buf, x, std::chars_format::scientific, kSignificantDigits - 1);
+  double r = x;
+  std::from_chars(buf, res.ptr, r);
+  return r;
+}
+
+/// Applies round_number to every floating-point value of a JSON tree, in place.
+void round_tree(json& j) {
+  if (j.is_number_float()) {
+    j = round_number(j.get<double>());
+  } else if (j.is_structured()) {
+    for (auto& child : j) round_tree(child);
+  }
+}
+
+json vec3_list(const std::vector<Vec3>& v) {
+  json a = json::array();
+  for (const Vec3& p : v) a.push_back(json::array({p.x(), p.y(), p.z()}));
+  return a;
+}
+
+json quat_list(const std::vector<Quat>& v) {
+  json a = json::array();
+  for (const Quat& q : v) a.push_back(json::array({q.w(), q.x(), q.y(), q.z()}));
+  return a;
+}
+
+json double_list(const std::vector<double>& v) {
+  json a = json::array();
+  for (double x : v) a.push_back(x);
+  return a;
+}
+
+/// Every per-sample array is either empty (not recorded) or as long as `t`.
+void check_length(std::size_t n, std::size_t expected, const std::string& what) {
+  if (n != 0 && n != expected) {
+    throw std::logic_error(fmt::format("trajectory {}: {} samples, but t has {}", what, n, expected));
+  }
+}
+
+}  // namespace
+
+json trajectory_to_json(const Trajectory& tr) {
+  const std::size_t n = tr.t.size();
+  check_length(tr.load_position.size(), n, "load.position");
+  check_length(tr.load_velocity.size(), n, "load.velocity");
+  json j;
+  j["t"] = double_list(tr.t);
+  j["load"] = {{"position", vec3_list(tr.load_position)}, {"velocity", vec3_list(tr.load_velocity)}};
+  json vehicles = json::array();
+  for (std::size_t i = 0; i < tr.vehicles.size(); ++i) {
+    const VehicleTrack& v = tr.vehicles[i];
+    const std::string name = fmt::format("vehicles[{}]", i);
+    check_length(v.position.size(), n, name + ".position");
+    check_length(v.velocity.size(), n, name + ".velocity");
+    check_length(v.attitude.size(), n, name + ".attitude_wxyz");
+    check_length(v.thrust.size(), n, name + ".thrust");
+    vehicles.push_back({{"position", vec3_list(v.position)},
+                        {"velocity", vec3_list(v.velocity)},
+                        {"attitude_wxyz", quat_list(v.attitude)},
+                        {"thrust", double_list(v.thrust)}});
+  }
+  j["vehicles"] = std::move(vehicles);
+  json cables = json::array();
+  for (std::size_t i = 0; i < tr.cables.size(); ++i) {
+    check_length(tr.cables[i].tension.size(), n, fmt::format("cables[{}].tension", i));
+    cables.push_back({{"tension", vec3_list(tr.cables[i].tension)}});
+  }
+  j["cables"] = std::move(cables);
+  round_tree(j);
+  return j;
+}
+
+json result_to_json(const Result& r) {
+  json j;
+  j["format"] = kFormat;
+  j["system"] = r.system;
+  j["command"] = r.command;
+  j["status"] = std::string(to_string(r.status));
+  j["message"] = r.message;
+  j["timing"] = r.timing.is_null() ? json::object() : r.timing;
+  j["metrics"] = r.metrics.is_null() ? json::object() : r.metrics;
+  j["scenario"] = r.scenario.is_null() ? json::object() : r.scenario;
+  j["trajectory"] = trajectory_to_json(r.trajectory);
+  if (r.reference) j["reference"] = trajectory_to_json(*r.reference);
+  if (!r.extras.is_null()) {
+    if (!r.extras.is_object()) throw std::logic_error("Result::extras must be a JSON object");
+    // Standard keys are reserved even when absent from this result ("reference").
+    static constexpr std::string_view kReserved[] = {"format",   "system",   "command",    "status",   "message",
+                                                      "timing",   "metrics",  "scenario",   "trajectory", "reference"};
+    for (const auto& [key, value] : r.extras.items()) {
+      for (std::string_view reserved : kReserved) {
+        if (key == reserved) throw std::logic_error(fmt::format("Result::extras key '{}' collides with a standard key", key));
+      }
+      j[key] = value;
+    }
+  }
+  round_tree(j);
+  return j;
+}
+
+void write_file_atomic(const std::string& path, const std::string& contents) {
+  const std::string tmp = fmt::format("{}.tmp.{}", path, static_cast<long>(SLUNG_GETPID()));
+  std::FILE* f = std::fopen(tmp.c_str(), "wb");
+  if (!f) {
+    throw std::runtime_error(fmt::format("cannot write '{}': cannot create temporary file '{}': {}", path, tmp,
+                                         std::strerror(errno)));
+  }
+  const std::size_t written = contents.empty() ? 0 : std::fwrite(contents.data(), 1, contents.size(), f);
+  bool ok = written == contents.size();
+  int err = ok ? 0 : errno;
+  if (ok && std::fflush(f) != 0) {
+    ok = false;
+    err = errno;
+  }
+#if !defined(_WIN32)
+  if (ok && ::fsync(fileno(f)) != 0 && errno != EINVAL && errno != EROFS) {  // EINVAL: e.g. pipes, /dev/null
+    ok = false;
+    err = errno;
+  }
+#endif
+  if (std::fclose(f) != 0 && ok) {
+    ok = false;
+    err = errno;
+  }
+  if (ok && std::rename(tmp.c_str(), path.c_str()) != 0) {
+    ok = false;
+    err = errno;
+  }
+  if (!ok) {
+    std::remove(tmp.c_str());
+    throw std::runtime_error(fmt::format("cannot write '{}': {}", path, std::strerror(err)));
+  }
+}
+
+void write_result(const std::string& path, const Result& r) { write_file_atomic(path, result_to_json(r).dump() + "\n"); }
+
+}  // namespace slung::io

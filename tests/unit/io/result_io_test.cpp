@@ -1,0 +1,211 @@
+// `slung-result/1` writer: structure, rounding, extras merge, atomic writes.
+#include "slung/io/result_io.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <sstream>
+
+namespace slung::io {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+Trajectory make_trajectory(int n, int vehicles) {
+  Trajectory tr;
+  for (int k = 0; k < n; ++k) {
+    const double t = 0.01 * k;
+    tr.t.push_back(t);
+    tr.load_position.emplace_back(t, 2 * t, 1.0);
+    tr.load_velocity.emplace_back(1.0, 2.0, 0.0);
+  }
+  for (int i = 0; i < vehicles; ++i) {
+    VehicleTrack v;
+    CableTrack c;
+    for (int k = 0; k < n; ++k) {
+      v.position.emplace_back(i, 0.01 * k, 2.2);
+      v.velocity.emplace_back(0, 1, 0);
+      v.attitude.push_back(Quat(Eigen::AngleAxisd(0.1 * k, Vec3::UnitZ())));
+      v.thrust.push_back(25.0 + i);
+      c.tension.emplace_back(0, 0, 1.5 + i);
+    }
+    tr.vehicles.push_back(v);
+    tr.cables.push_back(c);
+  }
+  return tr;
+}
+
+std::string read_text(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+fs::path fresh_dir(const std::string& name) {
+  const fs::path dir = fs::path(::testing::TempDir()) / name;
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+TEST(ResultIo, TrajectoryStructure) {
+  const Trajectory tr = make_trajectory(5, 2);
+  const json j = trajectory_to_json(tr);
+  ASSERT_EQ(j["t"].size(), 5u);
+  EXPECT_DOUBLE_EQ(j["t"][3].get<double>(), 0.03);
+  EXPECT_EQ(j["load"]["position"].size(), 5u);
+  EXPECT_EQ(j["load"]["position"][4], json::array({0.04, 0.08, 1.0}));
+  EXPECT_EQ(j["load"]["velocity"][0], json::array({1.0, 2.0, 0.0}));
+  ASSERT_EQ(j["vehicles"].size(), 2u);
+  EXPECT_EQ(j["vehicles"][1]["position"][0], json::array({1.0, 0.0, 2.2}));
+  EXPECT_DOUBLE_EQ(j["vehicles"][1]["thrust"][2].get<double>(), 26.0);
+  // Quaternion order w, x, y, z.
+  const json q = j["vehicles"][0]["attitude_wxyz"][2];
+  ASSERT_EQ(q.size(), 4u);
+  EXPECT_NEAR(q[0].get<double>(), std::cos(0.1), 1e-9);
+  EXPECT_NEAR(q[3].get<double>(), std::sin(0.1), 1e-9);
+  EXPECT_DOUBLE_EQ(q[1].get<double>(), 0.0);
+  ASSERT_EQ(j["cables"].size(), 2u);
+  EXPECT_EQ(j["cables"][1]["tension"][4], json::array({0.0, 0.0, 2.5}));
+}
+
+TEST(ResultIo, MismatchedTrackLengthIsALogicError) {
+  Trajectory tr = make_trajectory(5, 1);
+  tr.vehicles[0].thrust.pop_back();
+  EXPECT_THROW(trajectory_to_json(tr), std::logic_error);
+  Trajectory empty_tracks = make_trajectory(5, 1);
+  empty_tracks.vehicles[0].thrust.clear();  // not recorded: allowed
+  EXPECT_NO_THROW(trajectory_to_json(empty_tracks));
+}
+
+TEST(ResultIo, ResultStructureAndRoundTripThroughText) {
+  Result r;
+  r.system = "single";
+  r.command = "simulate";
+  r.status = Status::Reached;
+  r.message = "goal reached";
+  r.timing = {{"plan_ms", 12.5}};
+  r.metrics = {{"min_clearance", 0.123456789012345}, {"bad", std::numeric_limits<double>::quiet_NaN()}};
+  r.scenario = {{"format", "slung-scenario/1"}, {"name", "gap"}};
+  r.trajectory = make_trajectory(4, 1);
+  r.reference = make_trajectory(4, 1);
+  const json j = result_to_json(r);
+  const json back = json::parse(j.dump());  // the text form parses to the same document
+  EXPECT_EQ(back, j);
+  EXPECT_EQ(back["format"], "slung-result/1");
+  EXPECT_EQ(back["system"], "single");
+  EXPECT_EQ(back["command"], "simulate");
+  EXPECT_EQ(back["status"], "reached");
+  EXPECT_EQ(back["message"], "goal reached");
+  EXPECT_DOUBLE_EQ(back["timing"]["plan_ms"].get<double>(), 12.5);
+  EXPECT_TRUE(back["metrics"]["bad"].is_null());  // non-finite -> null
+  EXPECT_DOUBLE_EQ(back["metrics"]["min_clearance"].get<double>(), 0.123456789);  // 9 significant digits
+  EXPECT_EQ(back["scenario"]["name"], "gap");
+  EXPECT_EQ(back["trajectory"]["t"].size(), 4u);
+  EXPECT_EQ(back["reference"], back["trajectory"]);
+  for (const char* key : {"format", "system", "command", "status", "message", "timing", "metrics", "scenario",
+                          "trajectory", "reference"})
+    EXPECT_TRUE(back.contains(key)) << key;
+
+  r.reference.reset();
+  EXPECT_FALSE(result_to_json(r).contains("reference"));
+}
+
+TEST(ResultIo, NumbersAreRoundedToNineSignificantDigits) {
+  Result r;
+  r.metrics = {{"a", 1.0 / 3.0}, {"b", 123456.7890123}, {"c", -2.5e-7 / 3.0}, {"d", 1e300}, {"i", 7},
+               {"inf", std::numeric_limits<double>::infinity()}};
+  const json j = result_to_json(r);
+  EXPECT_EQ(j["metrics"]["a"].dump(), "0.333333333");
+  EXPECT_EQ(j["metrics"]["b"].dump(), "123456.789");
+  EXPECT_EQ(j["metrics"]["c"].dump(), "-8.33333333e-08");
+  EXPECT_EQ(j["metrics"]["d"].dump(), "1e+300");
+  EXPECT_EQ(j["metrics"]["i"].dump(), "7");  // integers untouched
+  EXPECT_TRUE(j["metrics"]["inf"].is_null());
+}
+
+TEST(ResultIo, ExtrasAreMergedAtTopLevel) {
+  Result r;
+  r.extras = {{"corridors", json::array({json::array({1.0, 2.0})})}, {"sectors", {{"count", 3}}}};
+  const json j = result_to_json(r);
+  EXPECT_EQ(j["corridors"], json::array({json::array({1.0, 2.0})}));
+  EXPECT_EQ(j["sectors"]["count"], 3);
+  EXPECT_FALSE(j.contains("extras"));
+}
+
+TEST(ResultIo, ExtrasCollidingWithStandardKeysAreRejected) {
+  for (const char* key : {"status", "trajectory", "format", "reference"}) {
+    Result r;
+    r.extras = {{key, 1}};
+    EXPECT_THROW(result_to_json(r), std::logic_error) << key;
+  }
+  Result r;
+  r.extras = json::array({1, 2});
+  EXPECT_THROW(result_to_json(r), std::logic_error);
+}
+
+TEST(ResultIo, WriteResultProducesParseableFile) {
+  const fs::path dir = fresh_dir("slung_result_io_write");
+  const std::string path = (dir / "out.json").string();
+  Result r;
+  r.trajectory = make_trajectory(3, 1);
+  write_result(path, r);
+  const json j = json::parse(read_text(path));
+  EXPECT_EQ(j, result_to_json(r));
+  // Overwrites an existing file, and leaves no temporary behind.
+  r.message = "second";
+  write_result(path, r);
+  EXPECT_EQ(json::parse(read_text(path))["message"], "second");
+  int files = 0;
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    ++files;
+    EXPECT_EQ(entry.path().filename(), "out.json");
+  }
+  EXPECT_EQ(files, 1);
+}
+
+TEST(ResultIo, AtomicWriteFailsCleanlyWhenTheDirectoryIsMissing) {
+  const fs::path dir = fresh_dir("slung_result_io_missing");
+  const fs::path path = dir / "no_such_dir" / "out.json";
+  try {
+    write_file_atomic(path.string(), "hello");
+    FAIL() << "expected std::runtime_error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(path.string()), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(fs::exists(path));
+  EXPECT_TRUE(fs::is_empty(dir));  // no temporary left over either
+}
+
+TEST(ResultIo, AtomicWriteFailureKeepsTheOldFile) {
+  // The target is a directory: rename fails; the temporary is removed and nothing is clobbered.
+  const fs::path dir = fresh_dir("slung_result_io_rename");
+  const fs::path target = dir / "taken";
+  fs::create_directories(target / "inner");
+  EXPECT_THROW(write_file_atomic(target.string(), "data"), std::runtime_error);
+  EXPECT_TRUE(fs::is_directory(target / "inner"));
+  int entries = 0;
+  for ([[maybe_unused]] const auto& e : fs::directory_iterator(dir)) ++entries;
+  EXPECT_EQ(entries, 1);
+}
+
+TEST(ResultIo, AtomicWriteExactContents) {
+  const fs::path dir = fresh_dir("slung_result_io_exact");
+  const std::string path = (dir / "page.html").string();
+  static const char kRaw[] = "<html>\n\xc3\xa9\0tail";
+  const std::string text(kRaw, sizeof kRaw - 1);  // embedded NUL and UTF-8 survive
+  write_file_atomic(path, text);
+  std::ifstream in(path, std::ios::binary);
+  const std::string got((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(got, text);
+  write_file_atomic(path, "");
+  EXPECT_EQ(fs::file_size(path), 0u);
+}
+
+}  // namespace
+}  // namespace slung::io
