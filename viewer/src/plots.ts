@@ -136,7 +136,7 @@ export class Plots {
     const dec = decimateMinMax(x, ys, MAX_POINTS);
     const hlines = spec.hlines ?? [];
     const series: uPlot.Series[] = [
-      { label: 't [s]', value: (_u, v) => (v == null ? '—' : v.toFixed(2)) },
+      { label: 't [s]', value: (u: uPlot) => this.legendTime(view, u).toFixed(2) },
       ...spec.series.map(
         (s): uPlot.Series => ({
           label: s.label,
@@ -188,6 +188,8 @@ export class Plots {
             ctx.lineWidth = 1.5 * devicePixelRatio;
             ctx.setLineDash([6 * devicePixelRatio, 4 * devicePixelRatio]);
             ctx.font = `${11 * devicePixelRatio}px system-ui, sans-serif`;
+            ctx.textAlign = 'right'; // uPlot leaves its own alignment on the context
+            ctx.textBaseline = 'bottom';
             for (const h of hlines) {
               const y = u.valToPos(h.value, 'y', true);
               ctx.strokeStyle = h.color;
@@ -196,7 +198,7 @@ export class Plots {
               ctx.lineTo(u.bbox.left + u.bbox.width, y);
               ctx.stroke();
               ctx.fillStyle = h.color;
-              ctx.fillText(h.label, u.bbox.left + 4 * devicePixelRatio, y - 3 * devicePixelRatio);
+              ctx.fillText(h.label, u.bbox.left + u.bbox.width - 4 * devicePixelRatio, y - 2 * devicePixelRatio);
             }
             ctx.restore();
           },
