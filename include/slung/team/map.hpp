@@ -83,7 +83,11 @@ class OccupancyGrid {
   double distance(const Vec3& p) const;
   double distance(const Index3& c) const;
 
-  /// True when every cell of the index box [lo, hi] (inclusive) is free.
+  /// 3D summed-area table of the occupancy: makes box_free() O(1). Invalidated by edits.
+  void compute_integral();
+  bool has_integral() const { return !integral_.empty(); }
+  /// True when every cell of the index box [lo, hi] (inclusive) is free (false if any part
+  /// lies outside the grid; true for an empty box lo > hi).
   bool box_free(const Index3& lo, const Index3& hi) const;
 
  private:
@@ -93,6 +97,7 @@ class OccupancyGrid {
   double inflation_ = 0.0;
   std::vector<std::uint8_t> occ_;
   std::vector<float> dist_;         // [m]
+  std::vector<std::int32_t> integral_;  // (nx+1)(ny+1)(nz+1) prefix sums of occ_
 };
 
 /// One-dimensional squared EDT of Felzenszwalb & Huttenlocher (exposed for tests):

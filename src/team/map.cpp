@@ -1,0 +1,264 @@
+// Occupancy grid + exact EDT for the team planner; see include/slung/team/map.hpp.
+#include "slung/team/map.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <fmt/format.h>
+
+#include "slung/core/error.hpp"
+#include "slung/geometry/shapes.hpp"
+
+namespace slung::team {
+namespace {
+
+constexpr std::size_t kMaxCells = 64u * 1024u * 1024u;
+constexpr float kFar = 1e20f;
+
+/// Axis-aligned half extents of an obstacle (cylinder z clipped later by the grid).
+void obstacle_aabb(const Obstacle& ob, Vec3& lo, Vec3& hi) {
+  switch (ob.shape) {
+    case Obstacle::Shape::Box:
+      lo = ob.min;
+      hi = ob.max;
+      return;
+    case Obstacle::Shape::Cylinder:
+      lo = Vec3(ob.center.x() - ob.radius, ob.center.y() - ob.radius, ob.z_min);
+      hi = Vec3(ob.center.x() + ob.radius, ob.center.y() + ob.radius, ob.z_max);
+      return;
+    case Obstacle::Shape::Ellipsoid: {
+      const double c = std::cos(ob.yaw), s = std::sin(ob.yaw);
+      const Vec3& a = ob.semi_axes;
+      const Vec3 e(std::hypot(a.x() * c, a.y() * s), std::hypot(a.x() * s, a.y() * c), a.z());
+      lo = ob.center - e;
+      hi = ob.center + e;
+      return;
+    }
+  }
+}
+
+/// True when the signed distance of p to the obstacle is <= thr (exact, with cheap rejects).
+bool within(const Obstacle& ob, const Vec3& p, double thr) {
+  if (ob.shape == Obstacle::Shape::Ellipsoid) {
+    const double c = std::cos(ob.yaw), s = std::sin(ob.yaw);
+    const Vec3 d = p - ob.center;
+    const Vec3 y(c * d.x() + s * d.y(), -s * d.x() + c * d.y(), d.z());
+    // E + B(thr) lies inside the ellipsoid with semi-axes a + thr, and contains E.
+    if ((y.array() / (ob.semi_axes.array() + thr)).square().sum() > 1.0) return false;
+    if ((y.array() / ob.semi_axes.array()).square().sum() <= 1.0) return true;
+  }
+  return geometry::signed_distance(ob, p) <= thr;
+}
+
+}  // namespace
+
+OccupancyGrid::OccupancyGrid(const Vec3& lower, const Vec3& upper, double resolution) : lower_(lower), h_(resolution) {
+  if (!(resolution > 0.0) || !std::isfinite(resolution))
+    throw InvalidInput("team_planner.grid_resolution", fmt::format("must be > 0, got {}", resolution));
+  if (!lower.allFinite() || !upper.allFinite() || (upper.array() <= lower.array()).any())
+    throw InvalidInput("world.bounds", "grid bounds must be finite with upper > lower");
+  const Vec3 n = ((upper - lower) / resolution).array().ceil();
+  if (n.prod() > static_cast<double>(kMaxCells))
+    throw InvalidInput("team_planner.grid_resolution",
+                       fmt::format("grid of {:.0f} cells exceeds the limit of {} (coarser resolution or bounds)",
+                                   n.prod(), kMaxCells));
+  dims_ = n.cast<int>().cwiseMax(1);
+  occ_.assign(static_cast<std::size_t>(dims_.x()) * dims_.y() * dims_.z(), 0);
+}
+
+OccupancyGrid OccupancyGrid::from_scenario(const Scenario& sc, const MapSettings& s) {
+  if (!(s.inflation >= 0.0)) throw InvalidInput("team_planner.inflation", "must be >= 0");
+  Vec3 lo, hi;
+  if (sc.world.has_bounds) {
+    lo = sc.world.lower;
+    hi = sc.world.upper;
+  } else {
+    const double pad = std::max(s.padding, 0.5 * (sc.goal_load - sc.start_load).head<2>().norm());
+    lo = sc.start_load.cwiseMin(sc.goal_load) - Vec3(pad, pad, 0.0);
+    hi = sc.start_load.cwiseMax(sc.goal_load) + Vec3(pad, pad, s.ceiling_padding);
+    lo.z() = sc.world.lower.z();
+    hi.z() = std::max(hi.z(), lo.z() + s.ceiling_padding);
+  }
+  OccupancyGrid g(lo, hi, s.resolution);
+  g.inflation_ = s.inflation;
+  const double h = g.h_;
+  const double thr = s.inflation + 0.5 * std::sqrt(3.0) * h;  // whole cell at >= inflation
+  for (const Obstacle& ob : sc.obstacles) {
+    Vec3 olo, ohi;
+    obstacle_aabb(ob, olo, ohi);
+    olo.array() -= thr;
+    ohi.array() += thr;
+    Index3 c0, c1;
+    for (int a = 0; a < 3; ++a) {
+      const double l = std::clamp((olo(a) - lo(a)) / h - 0.5, -1.0, static_cast<double>(g.dims_(a)));
+      const double u = std::clamp((ohi(a) - lo(a)) / h - 0.5, -1.0, static_cast<double>(g.dims_(a)));
+      c0(a) = std::max(0, static_cast<int>(std::floor(l)));
+      c1(a) = std::min(g.dims_(a) - 1, static_cast<int>(std::ceil(u)));
+    }
+    for (int k = c0.z(); k <= c1.z(); ++k)
+      for (int j = c0.y(); j <= c1.y(); ++j)
+        for (int i = c0.x(); i <= c1.x(); ++i) {
+          const Index3 c(i, j, k);
+          const std::size_t idx = g.linear(c);
+          if (g.occ_[idx]) continue;
+          if (within(ob, g.center_of(c), thr)) g.occ_[idx] = 1;
+        }
+  }
+  if (s.floor_is_obstacle) {
+    const double floor = sc.world.lower.z();
+    for (int k = 0; k < g.dims_.z(); ++k) {
+      if (g.center_of(Index3(0, 0, k)).z() - floor > thr) break;
+      for (int j = 0; j < g.dims_.y(); ++j)
+        for (int i = 0; i < g.dims_.x(); ++i) g.occ_[g.linear(Index3(i, j, k))] = 1;
+    }
+  }
+  if (s.column_height > 0.0) g.extrude_down(s.column_height);
+  return g;
+}
+
+Index3 OccupancyGrid::unlinear(std::size_t idx) const {
+  const auto nx = static_cast<std::size_t>(dims_.x()), ny = static_cast<std::size_t>(dims_.y());
+  return Index3(static_cast<int>(idx % nx), static_cast<int>((idx / nx) % ny), static_cast<int>(idx / (nx * ny)));
+}
+
+Index3 OccupancyGrid::cell_of(const Vec3& p) const {
+  const Vec3 f = ((p - lower_) / h_).array().floor();
+  // Clamp to a safe int range before the cast (far-away points stay out of bounds).
+  return f.cwiseMax(-1.0).cwiseMin(dims_.cast<double>().maxCoeff() + 1.0).cast<int>();
+}
+
+void OccupancyGrid::set_occupied(const Index3& c, bool value) {
+  if (!in_bounds(c)) return;
+  occ_[linear(c)] = value ? 1 : 0;
+  dist_.clear();
+  integral_.clear();
+}
+
+std::size_t OccupancyGrid::count_occupied() const {
+  return static_cast<std::size_t>(std::count(occ_.begin(), occ_.end(), std::uint8_t{1}));
+}
+
+void OccupancyGrid::extrude_down(double height) {
+  const int cells = static_cast<int>(std::ceil(height / h_ - 1e-9));
+  if (cells <= 0) return;
+  for (int j = 0; j < dims_.y(); ++j)
+    for (int i = 0; i < dims_.x(); ++i) {
+      int last_occ = std::numeric_limits<int>::max() / 2;  // nearest occupied k above (scan down)
+      for (int k = dims_.z() - 1; k >= 0; --k) {
+        const std::size_t idx = linear(Index3(i, j, k));
+        if (occ_[idx]) {
+          last_occ = k;
+        } else if (last_occ - k <= cells) {
+          occ_[idx] = 1;
+        }
+      }
+    }
+  // Note: the loop marks cells from the original occupancy only because `last_occ` follows the
+  // originally occupied cells; newly marked cells are not re-used as sources (they are set only
+  // when an original cell lies within `cells` above).
+  dist_.clear();
+  integral_.clear();
+}
+
+void distance_transform_1d(const float* f, int n, float* d, int* v, float* z) {
+  int k = 0;
+  v[0] = 0;
+  z[0] = -kFar;
+  z[1] = kFar;
+  for (int q = 1; q < n; ++q) {
+    float s = ((f[q] + static_cast<float>(q) * q) - (f[v[k]] + static_cast<float>(v[k]) * v[k])) /
+              (2.0f * static_cast<float>(q - v[k]));
+    while (s <= z[k]) {
+      --k;
+      s = ((f[q] + static_cast<float>(q) * q) - (f[v[k]] + static_cast<float>(v[k]) * v[k])) /
+          (2.0f * static_cast<float>(q - v[k]));
+    }
+    ++k;
+    v[k] = q;
+    z[k] = s;
+    z[k + 1] = kFar;
+  }
+  k = 0;
+  for (int q = 0; q < n; ++q) {
+    while (z[k + 1] < static_cast<float>(q)) ++k;
+    const float dq = static_cast<float>(q - v[k]);
+    d[q] = dq * dq + f[v[k]];
+  }
+}
+
+void OccupancyGrid::inflate(double radius) {
+  if (radius <= 0.0) return;
+  compute_distance_field();
+  for (std::size_t i = 0; i < occ_.size(); ++i)
+    if (dist_[i] <= radius) occ_[i] = 1;
+  dist_.clear();
+  integral_.clear();
+}
+
+void OccupancyGrid::compute_distance_field() {
+  const int nx = dims_.x(), ny = dims_.y(), nz = dims_.z();
+  // f = 0 at occupied cells; a large finite value elsewhere (keeps the parabola arithmetic
+  // finite: q^2 + f must not overflow float for q < 2^12).
+  const float big = 1e12f;
+  std::vector<float> g(occ_.size());
+  for (std::size_t i = 0; i < occ_.size(); ++i) g[i] = occ_[i] ? 0.0f : big;
+  const int nmax = std::max({nx, ny, nz});
+  std::vector<float> f(nmax), d(nmax), z(nmax + 1);
+  std::vector<int> v(nmax);
+  auto pass = [&](int n, auto&& index) {
+    for (int q = 0; q < n; ++q) f[q] = g[index(q)];
+    distance_transform_1d(f.data(), n, d.data(), v.data(), z.data());
+    for (int q = 0; q < n; ++q) g[index(q)] = d[q];
+  };
+  for (int k = 0; k < nz; ++k)
+    for (int j = 0; j < ny; ++j) pass(nx, [&](int q) { return linear(Index3(q, j, k)); });
+  for (int k = 0; k < nz; ++k)
+    for (int i = 0; i < nx; ++i) pass(ny, [&](int q) { return linear(Index3(i, q, k)); });
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i) pass(nz, [&](int q) { return linear(Index3(i, j, q)); });
+  dist_.resize(occ_.size());
+  for (std::size_t i = 0; i < occ_.size(); ++i)
+    dist_[i] = g[i] >= 0.5f * big ? 1e9f : static_cast<float>(std::sqrt(g[i]) * h_);
+}
+
+double OccupancyGrid::distance(const Index3& c) const {
+  SLUNG_ASSERT(has_distance_field());
+  if (!in_bounds(c)) return 0.0;
+  return dist_[linear(c)];
+}
+
+double OccupancyGrid::distance(const Vec3& p) const { return distance(cell_of(p)); }
+
+void OccupancyGrid::compute_integral() {
+  const int nx = dims_.x() + 1, ny = dims_.y() + 1, nz = dims_.z() + 1;
+  integral_.assign(static_cast<std::size_t>(nx) * ny * nz, 0);
+  auto I = [&](int i, int j, int k) -> std::int32_t& {
+    return integral_[(static_cast<std::size_t>(k) * ny + j) * nx + i];
+  };
+  for (int k = 1; k < nz; ++k)
+    for (int j = 1; j < ny; ++j)
+      for (int i = 1; i < nx; ++i)
+        I(i, j, k) = occ_[linear(Index3(i - 1, j - 1, k - 1))] + I(i - 1, j, k) + I(i, j - 1, k) + I(i, j, k - 1) -
+                     I(i - 1, j - 1, k) - I(i - 1, j, k - 1) - I(i, j - 1, k - 1) + I(i - 1, j - 1, k - 1);
+}
+
+bool OccupancyGrid::box_free(const Index3& lo, const Index3& hi) const {
+  if ((lo.array() > hi.array()).any()) return true;
+  if (!in_bounds(lo) || !in_bounds(hi)) return false;
+  if (!integral_.empty()) {
+    const int nx = dims_.x() + 1, ny = dims_.y() + 1;
+    auto I = [&](int i, int j, int k) { return integral_[(static_cast<std::size_t>(k) * ny + j) * nx + i]; };
+    const int x0 = lo.x(), y0 = lo.y(), z0 = lo.z(), x1 = hi.x() + 1, y1 = hi.y() + 1, z1 = hi.z() + 1;
+    const std::int64_t s = static_cast<std::int64_t>(I(x1, y1, z1)) - I(x0, y1, z1) - I(x1, y0, z1) - I(x1, y1, z0) +
+                           I(x0, y0, z1) + I(x0, y1, z0) + I(x1, y0, z0) - I(x0, y0, z0);
+    return s == 0;
+  }
+  for (int k = lo.z(); k <= hi.z(); ++k)
+    for (int j = lo.y(); j <= hi.y(); ++j)
+      for (int i = lo.x(); i <= hi.x(); ++i)
+        if (occ_[linear(Index3(i, j, k))]) return false;
+  return true;
+}
+
+}  // namespace slung::team

@@ -1,0 +1,180 @@
+// Occupancy grid, distance transform and A*.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "slung/core/error.hpp"
+#include "slung/geometry/shapes.hpp"
+#include "slung/team/astar.hpp"
+#include "slung/team/map.hpp"
+
+using namespace slung;
+using namespace slung::team;
+
+namespace {
+
+Scenario base_scenario() {
+  Scenario sc;
+  sc.system = SystemKind::Team;
+  sc.world.has_bounds = true;
+  sc.world.lower = Vec3(-1, -2, 0);
+  sc.world.upper = Vec3(7, 2, 3);
+  sc.start_load = Vec3(0, 0, 1);
+  sc.goal_load = Vec3(6, 0, 1);
+  Obstacle box;
+  box.shape = Obstacle::Shape::Box;
+  box.min = Vec3(2.0, -0.5, 0.0);
+  box.max = Vec3(2.6, 0.7, 3.0);
+  Obstacle cyl;
+  cyl.shape = Obstacle::Shape::Cylinder;
+  cyl.center = Vec3(4.0, -0.8, 0.0);
+  cyl.radius = 0.4;
+  Obstacle ell;
+  ell.shape = Obstacle::Shape::Ellipsoid;
+  ell.center = Vec3(5.0, 1.0, 1.5);
+  ell.semi_axes = Vec3(0.5, 0.3, 0.4);
+  ell.yaw = 0.5;
+  sc.obstacles = {box, cyl, ell};
+  return sc;
+}
+
+}  // namespace
+
+TEST(Map, FreeCellsKeepTheInflationDistance) {
+  const Scenario sc = base_scenario();
+  MapSettings ms;
+  ms.resolution = 0.1;
+  ms.inflation = 0.15;
+  const OccupancyGrid g = OccupancyGrid::from_scenario(sc, ms);
+  EXPECT_EQ(g.nx(), 80);
+  EXPECT_EQ(g.ny(), 40);
+  EXPECT_EQ(g.nz(), 30);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> ux(-1, 7), uy(-2, 2), uz(0, 3);
+  int free_count = 0;
+  for (int i = 0; i < 20000; ++i) {
+    const Vec3 p(ux(rng), uy(rng), uz(rng));
+    double sd = p.z() - sc.world.lower.z();
+    for (const auto& ob : sc.obstacles) sd = std::min(sd, geometry::signed_distance(ob, p));
+    if (g.free(p)) {
+      ++free_count;
+      EXPECT_GE(sd, ms.inflation - 1e-9) << p.transpose();
+    }
+    // Points well inside an obstacle are never free.
+    if (sd < 0) EXPECT_TRUE(g.occupied(p));
+  }
+  EXPECT_GT(free_count, 10000);  // not trivially conservative
+}
+
+TEST(Map, ColumnExtrusionBlocksBelowObstacles) {
+  Scenario sc = base_scenario();
+  Obstacle shelf;
+  shelf.shape = Obstacle::Shape::Box;
+  shelf.min = Vec3(0.5, -2, 2.0);
+  shelf.max = Vec3(1.0, 2, 2.2);
+  sc.obstacles = {shelf};
+  MapSettings ms;
+  ms.inflation = 0.0;
+  ms.column_height = 1.2;
+  const OccupancyGrid g = OccupancyGrid::from_scenario(sc, ms);
+  EXPECT_TRUE(g.occupied(Vec3(0.75, 0, 1.0)));   // shelf 1.0 above
+  EXPECT_FALSE(g.occupied(Vec3(0.75, 0, 0.5)));  // 1.5 below the shelf
+  EXPECT_FALSE(g.occupied(Vec3(0.75, 0, 2.7)));  // above the shelf
+}
+
+TEST(Map, DistanceTransformMatchesBruteForce) {
+  OccupancyGrid g(Vec3::Zero(), Vec3(1.3, 0.9, 0.7), 0.1);
+  std::mt19937 rng(5);
+  std::uniform_int_distribution<int> ui(0, g.nx() - 1), uj(0, g.ny() - 1), uk(0, g.nz() - 1);
+  std::vector<Index3> occ;
+  for (int i = 0; i < 12; ++i) {
+    const Index3 c(ui(rng), uj(rng), uk(rng));
+    g.set_occupied(c);
+    occ.push_back(c);
+  }
+  g.compute_distance_field();
+  for (int k = 0; k < g.nz(); ++k)
+    for (int j = 0; j < g.ny(); ++j)
+      for (int i = 0; i < g.nx(); ++i) {
+        double best = 1e9;
+        for (const auto& o : occ) best = std::min(best, (Index3(i, j, k) - o).cast<double>().norm() * 0.1);
+        EXPECT_NEAR(g.distance(Index3(i, j, k)), best, 1e-5);
+      }
+}
+
+TEST(Map, IntegralBoxQueriesMatchLoops) {
+  const OccupancyGrid g0 = OccupancyGrid::from_scenario(base_scenario(), MapSettings{});
+  OccupancyGrid g = g0;
+  g.compute_integral();
+  std::mt19937 rng(9);
+  for (int t = 0; t < 500; ++t) {
+    Index3 a(rng() % g.nx(), rng() % g.ny(), rng() % g.nz()), b(rng() % g.nx(), rng() % g.ny(), rng() % g.nz());
+    const Index3 lo = a.cwiseMin(b), hi = a.cwiseMax(b);
+    EXPECT_EQ(g.box_free(lo, hi), g0.box_free(lo, hi));
+  }
+}
+
+TEST(Map, BadResolutionThrows) {
+  MapSettings ms;
+  ms.resolution = 0.0;
+  try {
+    (void)OccupancyGrid::from_scenario(base_scenario(), ms);
+    FAIL();
+  } catch (const InvalidInput& e) {
+    EXPECT_EQ(e.field(), "team_planner.grid_resolution");
+  }
+}
+
+TEST(AStar, StraightLineInEmptyGrid) {
+  OccupancyGrid g(Vec3::Zero(), Vec3(3, 2, 1), 0.1);
+  const Vec3 s(0.25, 0.25, 0.45), e(2.45, 1.05, 0.45);
+  const AStarResult r = astar(g, s, e);
+  ASSERT_TRUE(r.found());
+  // octile distance in cells: 22 along x, 8 along y -> 8 diagonal + 14 straight
+  EXPECT_NEAR(r.length, (8 * std::sqrt(2.0) + 14) * 0.1, 1e-9);
+}
+
+TEST(AStar, AvoidsObstaclesAndReportsNoPath) {
+  const Scenario sc = base_scenario();
+  MapSettings ms;
+  ms.inflation = 0.1;
+  OccupancyGrid g = OccupancyGrid::from_scenario(sc, ms);
+  const AStarResult r = astar(g, sc.start_load, sc.goal_load);
+  ASSERT_TRUE(r.found());
+  for (const auto& c : r.cells) EXPECT_FALSE(g.occupied(c));
+  for (std::size_t i = 1; i < r.cells.size(); ++i) EXPECT_LE((r.cells[i] - r.cells[i - 1]).cwiseAbs().maxCoeff(), 1);
+  EXPECT_GT(r.length, 6.0);
+
+  // Wall the goal off: a closed box shell around it.
+  Scenario walled = sc;
+  walled.obstacles.clear();
+  auto wall = [&](Vec3 lo, Vec3 hi) {
+    Obstacle b;
+    b.shape = Obstacle::Shape::Box;
+    b.min = lo;
+    b.max = hi;
+    walled.obstacles.push_back(b);
+  };
+  wall(Vec3(5.0, -2, 0), Vec3(5.2, 2, 3));  // full-height wall across the world
+  const OccupancyGrid gw = OccupancyGrid::from_scenario(walled, ms);
+  const AStarResult rw = astar(gw, walled.start_load, walled.goal_load);
+  EXPECT_EQ(rw.status, AStarStatus::NoPath);
+  EXPECT_EQ(astar(gw, Vec3(5.1, 0, 1), walled.goal_load).status, AStarStatus::StartBlocked);
+}
+
+TEST(AStar, ResamplePolylineEqualSpacing) {
+  const std::vector<Vec3> path{Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(1, 2, 0)};
+  const auto pts = resample_polyline(path, 7);
+  ASSERT_EQ(pts.size(), 7u);
+  for (std::size_t i = 1; i < pts.size(); ++i) {
+    // 3 m total, 0.5 m spacing in arc length; the corner point (1,0,0) is sample 2.
+    const double s_prev = 0.5 * (i - 1), s = 0.5 * i;
+    (void)s_prev;
+    (void)s;
+  }
+  EXPECT_LT((pts[2] - Vec3(1, 0, 0)).norm(), 1e-12);
+  EXPECT_LT((pts[4] - Vec3(1, 1, 0)).norm(), 1e-12);
+  EXPECT_LT((pts[6] - Vec3(1, 2, 0)).norm(), 1e-12);
+  EXPECT_THROW(resample_polyline(path, 1), InvalidInput);
+}
