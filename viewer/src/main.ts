@@ -1,6 +1,6 @@
 // Entry point: reads the embedded result, builds the page, runs the timeline (docs/viewer.md).
 import { parseResult, ResultError, type Model } from './data';
-import { Plots } from './plots';
+import { download, Plots } from './plots';
 import { LOAD_COLOR, Scene3D, vehicleColor, type LayerName } from './scene';
 import { buildSpecs } from './specs';
 
@@ -66,7 +66,7 @@ function flatten(obj: unknown, prefix = '', depth = 0, out: [string, string][] =
 
 function statusClass(s: string): string {
   const ok = ['solved', 'reached', 'success', 'ok', 'converged'];
-  const warn = ['max_iterations', 'maxiterations', 'time_limit', 'timelimit', 'partial'];
+  const warn = ['max_iterations', 'time_limit', 'not_reached', 'partial'];
   const k = s.toLowerCase();
   return ok.includes(k) ? 'ok' : warn.includes(k) ? 'warn' : 'bad';
 }
@@ -141,7 +141,8 @@ class Viewer {
     this.sidebar(side);
     this.plots = new Plots(grid, (t) => this.setTime(t));
     this.plots.setSpecs(buildSpecs(m, 0));
-    this.setTime(m.t0);
+    const fromHash = /[#&]t=([-0-9.eE+]+)/.exec(location.hash);
+    this.setTime(fromHash ? Number(fromHash[1]) : m.t0);
     this.keys();
     this.raf = requestAnimationFrame((ts) => this.frame(ts));
   }
@@ -155,7 +156,7 @@ class Viewer {
       <div class="title"><h1>${esc(String(name))}</h1>
         <div class="sub">${esc(m.system)} · ${esc(m.command || 'result')} · ${m.nVehicles} vehicle${m.nVehicles === 1 ? '' : 's'} ·
         ${(m.t1 - m.t0).toFixed(2)} s · ${m.traj.n.toLocaleString('en')} samples</div></div>
-      <div class="status ${statusClass(m.status)}">${esc(m.status)}</div>
+      <div class="status ${statusClass(m.status)}">${esc(m.status.replace(/_/g, ' '))}</div>
       <div class="message">${esc(m.message)}</div>`;
     return el;
   }
@@ -175,6 +176,7 @@ class Viewer {
       'aria-label': 'time',
     }) as HTMLInputElement;
     this.slider.addEventListener('input', () => this.setTime(Number(this.slider.value)));
+    this.slider.addEventListener('change', () => this.remember());
     this.readout = h('span', { class: 'readout', id: 'time-readout' });
     const speed = h('select', { id: 'speed', title: 'playback speed' });
     for (const s of [0.1, 0.25, 0.5, 1, 2, 4, 8]) speed.appendChild(h('option', s === 1 ? { value: String(s), selected: '' } : { value: String(s) }, `${s}×`));
@@ -199,6 +201,7 @@ class Viewer {
       ['sectors', 'Safe flight sectors', true],
       ['bounds', 'World bounds', true],
       ['grid', 'Floor grid and axes', true],
+      ['labels', 'Labels', true],
     ];
     const sec = h('section', {}, '<h2>Layers</h2>');
     for (const [name, label, on] of layers) {
@@ -215,9 +218,11 @@ class Viewer {
         ghost: 'no reference',
         planned: 'no trajectory',
         obstacles: 'no obstacles',
+        labels: 'nothing named',
       };
-      row.append(` ${label}`);
-      if (!present && missing[name]) row.appendChild(h('span', { class: 'why' }, ` (${missing[name]})`));
+      const text = h('span', {}, esc(label));
+      if (!present && missing[name]) text.appendChild(h('span', { class: 'why' }, `${missing[name]}`));
+      row.appendChild(text);
       box.addEventListener('change', () => sc?.setLayer(name, box.checked));
       sc?.setLayer(name, box.checked);
       sec.appendChild(row);
@@ -237,6 +242,14 @@ class Viewer {
       b.addEventListener('click', () => sc?.fit(v));
       btns.appendChild(b);
     }
+    const png = h('button', { id: 'save-png', title: 'save the 3D view as PNG' }, 'PNG');
+    png.addEventListener('click', () => {
+      if (!sc) return;
+      sc.requestRender();
+      sc.renderIfNeeded();
+      download(sc.renderer.domElement.toDataURL('image/png'), `${String(m.scenario.name ?? 'slung')}-t${this.time.toFixed(2)}.png`);
+    });
+    btns.appendChild(png);
     cam.appendChild(btns);
     const follow = h('label', { class: 'check' }, '<input type="checkbox" id="follow"> follow the load');
     follow.querySelector('input')!.addEventListener('change', (e) => {
@@ -308,6 +321,17 @@ class Viewer {
   pause() {
     this.playing = false;
     this.playBtn.textContent = '▶';
+    this.plots.setTime(this.time);
+    this.remember();
+  }
+
+  /** Keeps the time in the address (#t=1.23) so that a link or a reload shows the same moment. */
+  private remember() {
+    try {
+      history.replaceState(null, '', `#t=${this.time.toFixed(3)}`);
+    } catch {
+      /* some file:// contexts refuse; the page works without it */
+    }
   }
 
   setTime(t: number) {

@@ -114,7 +114,7 @@ export class Plots {
     card.className = 'plot-card';
     card.dataset.plot = spec.id;
     const head = document.createElement('header');
-    head.innerHTML = `<h3></h3><span class="note"></span>`;
+    head.innerHTML = `<h3></h3><span class="note"></span><button class="png" title="save this plot as PNG">PNG</button>`;
     head.querySelector('h3')!.textContent = spec.unit ? `${spec.title} [${spec.unit}]` : spec.title;
     head.querySelector('.note')!.textContent = spec.note ?? '';
     card.appendChild(head);
@@ -144,7 +144,8 @@ export class Plots {
           width: s.width ?? 1.6,
           dash: s.dash,
           spanGaps: !spec.series.every((q) => q.t === spec.series[0].t),
-          points: { show: false },
+          // sparse series (e.g. a few planner calls) are drawn as dots as well
+          points: { show: s.t.length < 200, size: 5, fill: s.color },
           value: (u: uPlot) => fmt(sampleAt(s.t, s.v, this.legendTime(view, u))),
         }),
       ),
@@ -217,6 +218,7 @@ export class Plots {
     };
     const u = new uPlot(opts, [dec.x, ...dec.ys] as uPlot.AlignedData, body);
     view.u = u;
+    head.querySelector('button.png')!.addEventListener('click', () => savePlotPng(u, spec));
     const marker = document.createElement('div');
     marker.className = 'time-marker';
     u.over.appendChild(marker);
@@ -294,6 +296,51 @@ export class Plots {
       missing: !v.u,
     }));
   }
+}
+
+/** The plot, its title and its legend (values at the cursor time) as one PNG download. */
+function savePlotPng(u: uPlot, spec: PlotSpec) {
+  const dpr = devicePixelRatio || 1;
+  const src = u.ctx.canvas;
+  const titleH = 22 * dpr;
+  const legend = u.series.slice(1).filter((s) => s.show !== false);
+  const legH = 18 * dpr * Math.ceil(legend.length / 3) + 6 * dpr;
+  const c = document.createElement('canvas');
+  c.width = src.width;
+  c.height = src.height + titleH + legH;
+  const ctx = c.getContext('2d')!;
+  ctx.fillStyle = '#ffffff';
+  ctx.fillRect(0, 0, c.width, c.height);
+  ctx.fillStyle = '#1f2933';
+  ctx.font = `600 ${13 * dpr}px system-ui, sans-serif`;
+  ctx.textBaseline = 'middle';
+  ctx.fillText(spec.unit ? `${spec.title} [${spec.unit}]` : spec.title, 8 * dpr, titleH / 2);
+  ctx.drawImage(src, 0, titleH);
+  ctx.font = `${11.5 * dpr}px system-ui, sans-serif`;
+  const colW = c.width / 3;
+  legend.forEach((s, k) => {
+    const x = 10 * dpr + (k % 3) * colW;
+    const y = titleH + src.height + 12 * dpr + Math.floor(k / 3) * 18 * dpr;
+    ctx.strokeStyle = String(s.stroke ?? '#000');
+    ctx.lineWidth = 2.5 * dpr;
+    ctx.setLineDash(s.dash ? s.dash.map((d) => d * dpr) : []);
+    ctx.beginPath();
+    ctx.moveTo(x, y);
+    ctx.lineTo(x + 18 * dpr, y);
+    ctx.stroke();
+    ctx.fillStyle = '#1f2933';
+    ctx.fillText(String(s.label ?? ''), x + 24 * dpr, y);
+  });
+  download(c.toDataURL('image/png'), `${spec.id}.png`);
+}
+
+export function download(url: string, name: string) {
+  const a = document.createElement('a');
+  a.href = url;
+  a.download = name;
+  document.body.appendChild(a);
+  a.click();
+  a.remove();
 }
 
 export function timingSeries(ts: TimeSeries, label: string, color: string): SeriesSpec {

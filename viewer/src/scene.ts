@@ -7,6 +7,7 @@ import { ConvexGeometry } from 'three/examples/jsm/geometries/ConvexGeometry.js'
 import { Line2 } from 'three/examples/jsm/lines/Line2.js';
 import { LineGeometry } from 'three/examples/jsm/lines/LineGeometry.js';
 import { LineMaterial } from 'three/examples/jsm/lines/LineMaterial.js';
+import { CSS2DObject, CSS2DRenderer } from 'three/examples/jsm/renderers/CSS2DRenderer.js';
 import { locate, sample, type Model, type Polytope, type Trajectory, type Vec3 } from './data';
 import { strideIndices } from './decimate';
 
@@ -24,7 +25,8 @@ export type LayerName =
   | 'axes'
   | 'ellipsoids'
   | 'corridors'
-  | 'sectors';
+  | 'sectors'
+  | 'labels';
 
 const TRAIL_MAX_POINTS = 4000; // per trail, for drawing only
 const UP = new THREE.Vector3(0, 1, 0);
@@ -83,6 +85,7 @@ function polytopeVertices(p: Polytope): THREE.Vector3[] {
 
 export class Scene3D {
   readonly renderer: THREE.WebGLRenderer;
+  private labelRenderer = new CSS2DRenderer();
   readonly scene = new THREE.Scene();
   readonly camera: THREE.PerspectiveCamera;
   readonly controls: OrbitControls;
@@ -115,6 +118,8 @@ export class Scene3D {
     this.renderer.setPixelRatio(Math.min(window.devicePixelRatio || 1, 2));
     this.renderer.setClearColor('#f5f7fa');
     container.appendChild(this.renderer.domElement);
+    this.labelRenderer.domElement.className = 'labels';
+    container.appendChild(this.labelRenderer.domElement);
     this.camera = new THREE.PerspectiveCamera(45, 1, 0.01, 1000);
     this.camera.up.set(0, 0, 1); // before OrbitControls is made: it caches the up vector
     this.controls = new OrbitControls(this.camera, this.renderer.domElement);
@@ -148,6 +153,18 @@ export class Scene3D {
     this.scene.add(obj);
     if (!this.layers.has(layer)) this.layers.set(layer, []);
     this.layers.get(layer)!.push(obj);
+  }
+
+  private label(text: string, cls: string, parent: THREE.Object3D, offset: THREE.Vector3) {
+    const el = document.createElement('div');
+    el.className = `label ${cls}`;
+    el.textContent = text;
+    const obj = new CSS2DObject(el);
+    obj.position.copy(offset);
+    parent.add(obj);
+    if (!this.layers.has('labels')) this.layers.set('labels', []);
+    this.layers.get('labels')!.push(obj);
+    return el;
   }
 
   hasLayer(layer: LayerName): boolean {
@@ -245,6 +262,13 @@ export class Scene3D {
       if (mesh) {
         mesh.name = String(o.name ?? o.shape);
         this.add('obstacles', mesh);
+        if (typeof o.name === 'string' && o.name) {
+          const top = new THREE.Box3().setFromObject(mesh);
+          const holder = new THREE.Object3D();
+          holder.position.set((top.min.x + top.max.x) / 2, (top.min.y + top.max.y) / 2, top.max.z);
+          this.add('obstacles', holder);
+          this.label(o.name, 'obstacle', holder, new THREE.Vector3());
+        }
       }
     }
   }
@@ -337,6 +361,10 @@ export class Scene3D {
       const body = this.vehicleGlyph(vehicleColor(i));
       body.name = `vehicle-${i}`;
       this.scene.add(body); // bodies are always visible
+      if (traj.vehicles.length > 1) {
+        const el = this.label(`V${i + 1}`, 'vehicle', body, new THREE.Vector3(0, 0, 0.9 * this.scale));
+        el.style.color = vehicleColor(i);
+      }
       let cable: THREE.Mesh | null = null;
       let cableMat: THREE.MeshStandardMaterial | null = null;
       if (traj.load.position && v.position) {
@@ -518,6 +546,7 @@ export class Scene3D {
     this.camera.aspect = w / h;
     this.camera.updateProjectionMatrix();
     for (const m of this.lineMaterials) m.resolution.set(w, h);
+    this.labelRenderer.setSize(w, h);
     this.requestRender();
   }
 
@@ -669,5 +698,6 @@ export class Scene3D {
     if (!this.needsRender) return;
     this.needsRender = false;
     this.renderer.render(this.scene, this.camera);
+    this.labelRenderer.render(this.scene, this.camera);
   }
 }

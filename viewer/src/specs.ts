@@ -1,4 +1,5 @@
 // Which plots a result gets, and from which fields (docs/viewer.md, "Plots").
+import { computeClearance } from './clearance';
 import { eulerZYX, type Model, type Trajectory } from './data';
 import type { HLine, PlotSpec, SeriesSpec } from './plots';
 import { LOAD_COLOR, vehicleColor } from './scene';
@@ -25,7 +26,7 @@ function norm3Diff(a: Float64Array, b: Float64Array): Float64Array {
 /** Labels for the flown and the planned series: a plan result only has the plan. */
 function names(m: Model) {
   const sim = m.ref !== null;
-  return { flown: sim ? '' : '', planned: ' ref', titleSuffix: sim ? ' — flown (solid) vs planned (dashed)' : ' — planned' };
+  return { planned: ' ref', titleSuffix: sim ? ' — flown (solid) vs planned (dashed)' : ' — planned' };
 }
 
 function xyzPlot(
@@ -153,7 +154,8 @@ export function buildSpecs(m: Model, vehicle: number): PlotSpec[] {
 
   // Clearance to obstacles.
   {
-    const c = m.clearance;
+    const computed = m.clearance ? null : computeClearance(m, [-Infinity, Infinity]);
+    const c = m.clearance ?? computed;
     const colors: Record<string, string> = { vehicle: '#1f77b4', cable: '#7c3aed', load: LOAD_COLOR };
     const series: SeriesSpec[] = (c?.series ?? []).map((s, k) => {
       const base = s.label.split(' ')[0];
@@ -168,9 +170,8 @@ export function buildSpecs(m: Model, vehicle: number): PlotSpec[] {
       unit: 'm',
       series,
       hlines: [{ value: 0, label: 'contact', color: '#b91c1c' }],
-      missing: series.length
-        ? undefined
-        : 'No clearance_series in this result (the planner or simulator did not record distances to obstacles).',
+      note: computed ? 'computed by the viewer from body centres and cable points (no clearance_series in the result)' : undefined,
+      missing: series.length ? undefined : 'No obstacles in the scenario and no clearance_series in the result.',
     });
   }
 

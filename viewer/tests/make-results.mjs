@@ -42,6 +42,21 @@ function deriv(pos, dt) {
   });
 }
 
+/** In-place triple moving average (about a Gaussian) so that high derivatives stay smooth. */
+function smooth(pos, w) {
+  for (let pass = 0; pass < 3; pass++) {
+    const src = pos.map((p) => p.slice());
+    for (let i = 0; i < pos.length; i++) {
+      const acc = [0, 0, 0];
+      for (let k = -w; k <= w; k++) {
+        const q = src[Math.min(pos.length - 1, Math.max(0, i + k))];
+        for (let j = 0; j < 3; j++) acc[j] += q[j];
+      }
+      for (let j = 0; j < 3; j++) pos[i][j] = acc[j] / (2 * w + 1);
+    }
+  }
+}
+
 const round = (v, d = 5) => Math.round(v * 10 ** d) / 10 ** d;
 const r3 = (p) => p.map((v) => round(v));
 
@@ -95,6 +110,7 @@ export function makeResult(o = {}) {
       const sw = swingAmp * Math.sin(2 * Math.PI * 0.5 * ti + phase) * Math.sin((Math.PI * ti) / T);
       return [p[0] + sw, p[1] + 0.6 * sw, p[2] + noise * Math.sin(7 * ti + phase)];
     });
+    smooth(loadP, Math.max(1, Math.round(0.25 / dt)));
     const loadV = deriv(loadP, dt);
     const loadA = deriv(loadV, dt);
     const vehicles = [];
