@@ -346,6 +346,25 @@ TEST(ScenarioIo, LoadScenarioFromFileNamesTheFileInErrors) {
   std::remove(path.c_str());
 }
 
+#ifdef SLUNG_SOURCE_DIR
+TEST(ScenarioIo, ShippedExamplesAreValid) {
+  const std::filesystem::path dir = std::filesystem::path(SLUNG_SOURCE_DIR) / "examples";
+  if (!std::filesystem::is_directory(dir)) GTEST_SKIP() << "no examples folder";
+  for (const auto& entry : std::filesystem::recursive_directory_iterator(dir)) {
+    if (entry.path().extension() != ".yaml") continue;
+    EXPECT_NO_THROW({
+      try {
+        const Scenario sc = load_scenario(entry.path().string());
+        EXPECT_EQ(parse_scenario(scenario_to_json(sc).dump()).obstacles.size(), sc.obstacles.size());
+      } catch (const InvalidInput& e) {
+        ADD_FAILURE() << e.what();
+        throw;
+      }
+    }) << entry.path();
+  }
+}
+#endif
+
 TEST(ScenarioIo, MissingFile) {
   const std::string path = ::testing::TempDir() + "/definitely/not/here.yaml";
   try {
