@@ -183,6 +183,26 @@ export function sample(a: Float64Array, width: number, loc: { i: number; w: numb
   return out;
 }
 
+/** Quaternion (wxyz rows) at loc: normalised linear blend along the shorter arc (q and -q are one rotation). */
+export function sampleQuat(a: Float64Array, loc: { i: number; w: number }, out: number[]): number[] {
+  const { i, w } = loc;
+  const n = a.length / 4;
+  const j = Math.min(i + 1, n - 1);
+  let dot = 0;
+  for (let k = 0; k < 4; k++) dot += a[4 * i + k] * a[4 * j + k];
+  const s = dot < 0 ? -1 : 1;
+  let norm = 0;
+  for (let k = 0; k < 4; k++) {
+    const a0 = a[4 * i + k];
+    const a1 = s * a[4 * j + k];
+    out[k] = w === 0 || !Number.isFinite(a1) ? a0 : a0 + (a1 - a0) * w;
+    norm += out[k] * out[k];
+  }
+  norm = Math.sqrt(norm);
+  if (norm > 0) for (let k = 0; k < 4; k++) out[k] /= norm;
+  return out;
+}
+
 /** Resamples a trajectory onto the time grid `t` (used to align the reference with the flown one). */
 function resample(src: Trajectory, t: Float64Array): Trajectory {
   const same =
@@ -202,6 +222,15 @@ function resample(src: Trajectory, t: Float64Array): Trajectory {
     }
     return out;
   };
+  const reQuat = (a: Float64Array | null): Float64Array | null => {
+    if (!a) return null;
+    const out = new Float64Array(n * 4);
+    for (let i = 0; i < n; i++) {
+      sampleQuat(a, locs[i], tmp);
+      out.set(tmp, 4 * i);
+    }
+    return out;
+  };
   return {
     t,
     n,
@@ -209,7 +238,7 @@ function resample(src: Trajectory, t: Float64Array): Trajectory {
     vehicles: src.vehicles.map((v) => ({
       position: re(v.position, 3),
       velocity: re(v.velocity, 3),
-      attitude: re(v.attitude, 4),
+      attitude: reQuat(v.attitude),
       thrust: re(v.thrust, 1),
     })),
     cables: src.cables.map((c) => ({ tension: re(c.tension, 3), magnitude: re(c.magnitude, 1) })),

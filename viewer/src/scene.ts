@@ -8,7 +8,7 @@ import { Line2 } from 'three/examples/jsm/lines/Line2.js';
 import { LineGeometry } from 'three/examples/jsm/lines/LineGeometry.js';
 import { LineMaterial } from 'three/examples/jsm/lines/LineMaterial.js';
 import { CSS2DObject, CSS2DRenderer } from 'three/examples/jsm/renderers/CSS2DRenderer.js';
-import { locate, sample, type Model, type Polytope, type Trajectory, type Vec3 } from './data';
+import { locate, sample, sampleQuat, type Model, type Polytope, type Trajectory, type Vec3 } from './data';
 import { strideIndices } from './decimate';
 
 export const VEHICLE_COLORS = ['#1f77b4', '#d62728', '#2ca02c', '#9467bd', '#ff7f0e', '#17becf', '#8c564b', '#e377c2'];
@@ -588,7 +588,7 @@ export class Scene3D {
         view.body.position.set(tmp[0], tmp[1], tmp[2]);
       }
       if (v.attitude) {
-        sample(v.attitude, 4, loc, tmp);
+        sampleQuat(v.attitude, loc, tmp);
         q.set(tmp[1], tmp[2], tmp[3], tmp[0]); // file: w x y z; three.js: x y z w
         if (q.lengthSq() > 1e-12 && Number.isFinite(q.w)) view.body.quaternion.copy(q.normalize());
       }
@@ -660,7 +660,18 @@ export class Scene3D {
   /** Bodies are drawn enlarged when they would be a few pixels wide in the whole-scene view. */
   autoBodyScale(): number {
     const diag = this.bounds.max.clone().sub(this.bounds.min).length();
-    return Math.min(4, Math.max(1, Math.round(diag / (25 * this.scale))));
+    let f = Math.min(4, Math.max(1, Math.round(diag / (25 * this.scale))));
+    // A team must not look as if its vehicles overlapped: cap by the smallest initial separation.
+    const pos = this.model.traj.vehicles.map((v) => v.position);
+    let sep = Infinity;
+    for (let a = 0; a < pos.length; a++)
+      for (let b = a + 1; b < pos.length; b++) {
+        const p = pos[a];
+        const q = pos[b];
+        if (p && q) sep = Math.min(sep, Math.hypot(p[0] - q[0], p[1] - q[1], p[2] - q[2]));
+      }
+    if (Number.isFinite(sep)) f = Math.max(1, Math.min(f, Math.floor(sep / (2.2 * this.scale))));
+    return f;
   }
 
   /** Draws vehicles and the load enlarged by f (the safety ellipsoids keep their true size). */
