@@ -1,0 +1,442 @@
+// Load trajectory of the team planner, seed Section 3.2 / Problem 2. Conventions and
+// derivations: docs/team_load.md; API: include/slung/team/load_trajectory.hpp.
+#include "slung/team/load_trajectory.hpp"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <thread>
+
+#include <fmt/format.h>
+
+#include "slung/core/error.hpp"
+
+namespace slung::team {
+namespace {
+
+using SpMat = Eigen::SparseMatrix<double>;
+using Trip = Eigen::Triplet<double>;
+using Clock = std::chrono::steady_clock;
+using RowMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+double ms_since(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+std::uint64_t splitmix64(std::uint64_t x) {
+  x += 0x9E3779B97F4A7C15ull;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+  return x ^ (x >> 31);
+}
+
+/// xoshiro256** -- small, fast, identical on every platform (std distributions are not).
+struct Rng {
+  std::uint64_t s[4];
+  explicit Rng(std::uint64_t seed) {
+    for (auto& v : s) v = seed = splitmix64(seed);
+  }
+  static std::uint64_t rotl(std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+  std::uint64_t next() {
+    const std::uint64_t r = rotl(s[1] * 5, 7) * 9, t = s[1] << 17;
+    s[2] ^= s[0];
+    s[3] ^= s[1];
+    s[1] ^= s[2];
+    s[0] ^= s[3];
+    s[2] ^= t;
+    s[3] = rotl(s[3], 45);
+    return r;
+  }
+  double uniform(double a, double b) { return a + (b - a) * ((next() >> 11) * 0x1.0p-53); }
+};
+
+void validate(const Scenario& sc, const LoadPlannerSettings& s) {
+  const auto& tp = sc.team_planner;
+  if (tp.segments < 1) throw InvalidInput("team_planner.segments", fmt::format("must be >= 1, got {}", tp.segments));
+  if (!(tp.segment_duration > 0.0))
+    throw InvalidInput("team_planner.segment_duration", fmt::format("must be > 0, got {}", tp.segment_duration));
+  if (tp.samples < 0) throw InvalidInput("team_planner.samples", fmt::format("must be >= 0, got {}", tp.samples));
+  if (s.degree < 1 || s.degree > 30) throw InvalidInput("team_planner.load.degree", "must be in [1, 30]");
+  if (s.cost_order < 1 || s.cost_order > s.degree)
+    throw InvalidInput("team_planner.load.cost_order", "must be in [1, degree]");
+  if (s.continuity_order < 0 || s.continuity_order >= s.degree)
+    throw InvalidInput("team_planner.load.continuity_order", "must be in [0, degree)");
+  if (s.boundary_order < 0 || 2 * (s.boundary_order + 1) > s.degree + 1)
+    throw InvalidInput("team_planner.load.boundary_order", "needs 2 (order + 1) <= degree + 1");
+  if (!(s.waypoint_weight > 0.0)) throw InvalidInput("team_planner.load.waypoint_weight", "must be > 0");
+  if (!(s.check_dt > 0.0)) throw InvalidInput("team_planner.load.check_dt", "must be > 0");
+  if (!(s.c_distance >= 0.0)) throw InvalidInput("team_planner.load.c_distance", "must be >= 0");
+  if (!sc.start_load.allFinite()) throw InvalidInput("start_load", "not finite");
+  if (!sc.goal_load.allFinite()) throw InvalidInput("goal_load", "not finite");
+}
+
+/// Row-normalized triplets for "M c_k <= hi, -M c_k <= -lo" on one axis/segment block.
+struct IneqBuilder {
+  std::vector<Trip> t;
+  std::vector<double> b;
+  int rows = 0;
+  void add(const Eigen::MatrixXd& M, int col0, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi) {
+    for (Eigen::Index r = 0; r < M.rows(); ++r) {
+      const double s = 1.0 / std::max(M.row(r).cwiseAbs().maxCoeff(), 1e-300);
+      for (int sign : {1, -1}) {
+        const double bound = sign > 0 ? hi(r) : -lo(r);
+        if (!std::isfinite(bound)) continue;
+        for (Eigen::Index j = 0; j < M.cols(); ++j)
+          if (M(r, j) != 0.0) t.emplace_back(rows, col0 + static_cast<int>(j), sign * s * M(r, j));
+        b.push_back(s * bound);
+        ++rows;
+      }
+    }
+  }
+};
+
+/// Soft-waypoint KKT system (3.15)-(3.17) solved once: c(x_W) = G x_W + F b_bnd for one axis.
+struct SamplingKkt {
+  Eigen::MatrixXd G;  // N x (n_B - 1)
+  Eigen::MatrixXd F;  // N x n_bnd
+};
+
+SamplingKkt build_sampling_kkt(const bernstein::PiecewiseLayout& L, const Eigen::MatrixXd& Hs, double w,
+                               int boundary_order, int continuity_order) {
+  const int N = L.coeffs_per_axis();
+  const int nw = L.segments - 1;
+  const int nb = 2 * (boundary_order + 1);
+  const Eigen::VectorXd zeros = Eigen::VectorXd::Zero(boundary_order + 1);
+  const auto bc = bernstein::boundary_constraints(L, zeros, zeros);
+  const auto cc = bernstein::continuity_constraints(L, continuity_order);
+  const auto all = bernstein::stack(bc, cc);
+  Eigen::MatrixXd A = Eigen::MatrixXd(all.A);
+  const int m = static_cast<int>(A.rows());
+  Eigen::VectorXd rs(m);
+  for (int r = 0; r < m; ++r) {
+    rs(r) = 1.0 / A.row(r).cwiseAbs().maxCoeff();
+    A.row(r) *= rs(r);
+  }
+  // M picks the joint control points c^k_{d} of segments k = 0 .. n_B-2 (seed (3.15)).
+  Eigen::MatrixXd M = Eigen::MatrixXd::Zero(nw, N);
+  for (int k = 0; k < nw; ++k) M(k, L.index(k, L.degree)) = 1.0;
+  Eigen::MatrixXd K = Eigen::MatrixXd::Zero(N + m, N + m);
+  K.topLeftCorner(N, N) = Hs + w * M.transpose() * M;
+  K.topRightCorner(N, m) = A.transpose();
+  K.bottomLeftCorner(m, N) = A;
+  Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(N + m, nw + nb);
+  rhs.topLeftCorner(N, nw) = w * M.transpose();
+  for (int i = 0; i < nb; ++i) rhs(N + i, nw + i) = rs(i);  // boundary rows come first in `all`
+  const Eigen::MatrixXd X = K.partialPivLu().solve(rhs);
+  SamplingKkt out;
+  out.G = X.topLeftCorner(N, nw);
+  out.F = X.topRightCorner(N, nb);
+  return out;
+}
+
+Eigen::VectorXd boundary_values(double start, double goal, int boundary_order) {
+  Eigen::VectorXd b = Eigen::VectorXd::Zero(2 * (boundary_order + 1));
+  b(0) = start;
+  b(boundary_order + 1) = goal;
+  return b;
+}
+
+struct SampleBest {
+  double cost = std::numeric_limits<double>::infinity();
+  long index = -1;
+  Eigen::MatrixXd xw;  // (n_B - 1) x 3
+  long feasible = 0;
+};
+
+/// Box growth inside the free cells of the grid (safe flight corridor).
+Corridor grow_corridor(const OccupancyGrid& g, Index3 lo, Index3 hi, int max_cells) {
+  const Index3 lo0 = lo, hi0 = hi;
+  bool changed = true;
+  while (changed) {
+    changed = false;
+    for (int dir = 0; dir < 6; ++dir) {
+      const int a = dir / 2;
+      const bool up = dir % 2 == 0;
+      Index3 slo = lo, shi = hi;
+      if (up) {
+        if (hi(a) - hi0(a) >= max_cells) continue;
+        slo(a) = shi(a) = hi(a) + 1;
+      } else {
+        if (lo0(a) - lo(a) >= max_cells) continue;
+        slo(a) = shi(a) = lo(a) - 1;
+      }
+      if (!g.in_bounds(slo) || !g.in_bounds(shi) || !g.box_free(slo, shi)) continue;
+      if (up) hi(a) += 1; else lo(a) -= 1;
+      changed = true;
+    }
+  }
+  return Corridor{g.cell_min(lo), g.cell_max(hi)};
+}
+
+}  // namespace
+
+OccupancyGrid load_map(const Scenario& sc, const LoadPlannerSettings& s) {
+  MapSettings ms;
+  ms.resolution = sc.team_planner.grid_resolution;
+  ms.inflation = sc.load.radius + s.inflation_margin;
+  ms.column_height = s.column_height < 0.0 ? sc.cable.length : s.column_height;
+  OccupancyGrid g = OccupancyGrid::from_scenario(sc, ms);
+  g.compute_distance_field();
+  g.compute_integral();
+  return g;
+}
+
+LoadTrajectoryResult plan_load_trajectory(const Scenario& sc, const LoadPlannerSettings& s) {
+  validate(sc, s);
+  const auto t0 = Clock::now();
+  const OccupancyGrid map = load_map(sc, s);
+  const double map_ms = ms_since(t0);
+  LoadTrajectoryResult r = plan_load_trajectory(sc, map, s);
+  r.timing.map_ms = map_ms;
+  r.timing.total_ms += map_ms;
+  return r;
+}
+
+LoadTrajectoryResult plan_load_trajectory(const Scenario& sc, const OccupancyGrid& map_in,
+                                          const LoadPlannerSettings& s) {
+  validate(sc, s);
+  const auto t_all = Clock::now();
+  LoadTrajectoryResult res;
+  res.bounds = team_bounds(sc, s.beta_min);
+  const OccupancyGrid* mapp = &map_in;
+  OccupancyGrid local;
+  if (!map_in.has_distance_field() || !map_in.has_integral()) {
+    local = map_in;
+    if (!local.has_distance_field()) local.compute_distance_field();
+    if (!local.has_integral()) local.compute_integral();
+    mapp = &local;
+  }
+  const OccupancyGrid& map = *mapp;
+  auto finish = [&](Status st, LoadStage stage, std::string msg) {
+    res.status = st;
+    res.failed_stage = stage;
+    res.message = std::move(msg);
+    res.timing.total_ms = ms_since(t_all);
+    return res;
+  };
+
+  // ---- A* (seed Fig. 3.1(b)) -------------------------------------------------------------
+  auto t = Clock::now();
+  const AStarResult path = astar(map, sc.start_load, sc.goal_load);
+  res.timing.astar_ms = ms_since(t);
+  if (!path.found())
+    return finish(Status::Infeasible, LoadStage::AStarNoPath,
+                  fmt::format("A* on the inflated grid: {}", to_string(path.status)));
+  res.astar_path = path.path;
+
+  const int nB = sc.team_planner.segments;
+  const int d = s.degree;
+  const double T = sc.team_planner.segment_duration;
+  const bernstein::PiecewiseLayout L{nB, d, T};
+  const int N = L.coeffs_per_axis();
+  const int nw = nB - 1;
+  res.joints = resample_polyline(path.path, nB + 1);
+
+  // ---- Algorithm 4: sampling with soft waypoints ------------------------------------------
+  t = Clock::now();
+  const Eigen::MatrixXd H = Eigen::MatrixXd(bernstein::cost_hessian(L, s.cost_order));
+  const double hscale = H.cwiseAbs().maxCoeff();
+  const Eigen::MatrixXd Hs = H / hscale;  // conditioning; w is relative to this scaling
+  const SamplingKkt kkt = build_sampling_kkt(L, Hs, s.waypoint_weight, s.boundary_order, s.continuity_order);
+  // Evaluation at the collision-check instants (segment-local taus, end of the last segment
+  // omitted: it is the goal).
+  const int nchk = std::max(1, static_cast<int>(std::ceil(T / s.check_dt - 1e-9)));
+  Eigen::MatrixXd Bc(nchk, d + 1);
+  for (int i = 0; i < nchk; ++i) Bc.row(i) = bernstein::basis(d, static_cast<double>(i) / nchk).transpose();
+  const int npts = nB * nchk;
+  RowMat EG(npts, nw);
+  Eigen::MatrixXd EF(npts, kkt.F.cols());
+  for (int k = 0; k < nB; ++k) {
+    EG.middleRows(k * nchk, nchk) = Bc * kkt.G.middleRows(L.index(k, 0), d + 1);
+    EF.middleRows(k * nchk, nchk) = Bc * kkt.F.middleRows(L.index(k, 0), d + 1);
+  }
+  // Cost per axis: J/hscale = x'Qx + l_a'x + k_a  (c = G x + F b_a)
+  const Eigen::MatrixXd HG = Hs * kkt.G;
+  const Eigen::MatrixXd Q = kkt.G.transpose() * HG;
+  Eigen::MatrixXd base(npts, 3);
+  Eigen::MatrixXd lin(nw, 3);
+  Eigen::Vector3d kconst;
+  Eigen::MatrixXd bnd(kkt.F.cols(), 3);
+  for (int a = 0; a < 3; ++a) {
+    bnd.col(a) = boundary_values(sc.start_load(a), sc.goal_load(a), s.boundary_order);
+    const Eigen::VectorXd c0 = kkt.F * bnd.col(a);
+    base.col(a) = EF * bnd.col(a);
+    lin.col(a) = 2.0 * HG.transpose() * c0;
+    kconst(a) = c0.dot(Hs * c0);
+  }
+  Eigen::MatrixXd xinit(nw, 3);
+  Eigen::VectorXd eps(nw);
+  res.sampling_radius.assign(static_cast<std::size_t>(nB + 1), 0.0);
+  for (int k = 0; k < nw; ++k) {
+    xinit.row(k) = res.joints[static_cast<std::size_t>(k + 1)].transpose();
+    eps(k) = std::min(s.c_distance * map.distance(res.joints[static_cast<std::size_t>(k + 1)]), s.max_sampling_radius);
+    res.sampling_radius[static_cast<std::size_t>(k + 1)] = eps(k);
+  }
+  const long n_samples = std::max(1, sc.team_planner.samples);
+  constexpr long kChunk = 256;
+  const long n_chunks = (n_samples + kChunk - 1) / kChunk;
+  int n_threads = sc.team_planner.threads > 0 ? sc.team_planner.threads
+                                              : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  n_threads = static_cast<int>(std::min<long>(n_threads, n_chunks));
+  std::vector<SampleBest> best(static_cast<std::size_t>(n_threads));
+  std::atomic<long> next_chunk{0};
+  const std::uint64_t seed = sc.team_planner.seed;
+  auto worker = [&](int tid) {
+    SampleBest& B = best[static_cast<std::size_t>(tid)];
+    Eigen::MatrixXd xw(nw, 3);
+    for (long c = next_chunk++; c < n_chunks; c = next_chunk++) {
+      Rng rng(seed * 0x100000001B3ull + static_cast<std::uint64_t>(c));
+      for (long si = c * kChunk; si < std::min(n_samples, (c + 1) * kChunk); ++si) {
+        xw = xinit;
+        if (si > 0)  // sample 0 is the interpolated A* path itself
+          for (int k = 0; k < nw; ++k) {
+            xw(k, 0) += rng.uniform(-eps(k), eps(k));
+            xw(k, 1) += rng.uniform(-eps(k), eps(k));
+            if (s.sample_z) xw(k, 2) += rng.uniform(-eps(k), eps(k));
+          }
+        bool collision = false;
+        for (int p = 0; p < npts && !collision; ++p) {
+          const auto row = EG.row(p);
+          const Vec3 pt(base(p, 0) + row.dot(xw.col(0)), base(p, 1) + row.dot(xw.col(1)),
+                        base(p, 2) + row.dot(xw.col(2)));
+          collision = map.occupied(pt);
+        }
+        if (collision) continue;
+        ++B.feasible;
+        double cost = 0.0;
+        for (int a = 0; a < 3; ++a) cost += xw.col(a).dot(Q * xw.col(a)) + lin.col(a).dot(xw.col(a)) + kconst(a);
+        if (cost < B.cost || (cost == B.cost && si < B.index)) {
+          B.cost = cost;
+          B.index = si;
+          B.xw = xw;
+        }
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int i = 1; i < n_threads; ++i) pool.emplace_back(worker, i);
+  worker(0);
+  for (auto& th : pool) th.join();
+  SampleBest win;
+  for (const auto& B : best) {
+    win.feasible += B.feasible;
+    if (B.index >= 0 && (B.cost < win.cost || (B.cost == win.cost && B.index < win.index))) {
+      win.cost = B.cost;
+      win.index = B.index;
+      win.xw = B.xw;
+    }
+  }
+  res.samples = static_cast<int>(n_samples);
+  res.feasible_samples = static_cast<int>(win.feasible);
+  res.timing.sampling_ms = ms_since(t);
+  if (win.index < 0)
+    return finish(Status::Infeasible, LoadStage::SamplingInfeasible,
+                  fmt::format("none of {} samples is collision-free", n_samples));
+  Eigen::MatrixXd c_init(N, 3);
+  for (int a = 0; a < 3; ++a) c_init.col(a) = kkt.G * win.xw.col(a) + kkt.F * bnd.col(a);
+  res.initial = bernstein::PiecewiseBernstein(L, c_init);
+  res.best_sample_cost = win.cost * hscale;
+
+  // ---- Safe flight corridors around the best sample --------------------------------------
+  t = Clock::now();
+  const int max_cells = std::max(1, static_cast<int>(std::ceil(s.corridor_max_extent / map.resolution())));
+  constexpr int kCorridorSamples = 20;
+  res.corridors.reserve(static_cast<std::size_t>(nB));
+  for (int k = 0; k < nB; ++k) {
+    std::vector<Index3> cells;
+    for (int i = 0; i <= kCorridorSamples; ++i)
+      cells.push_back(map.cell_of(res.initial.evaluate3((k + static_cast<double>(i) / kCorridorSamples) * T)));
+    Index3 lo = cells.front(), hi = cells.front();
+    for (const auto& c : cells) {
+      lo = lo.cwiseMin(c);
+      hi = hi.cwiseMax(c);
+    }
+    if (!map.box_free(lo, hi)) {
+      lo = cells.front().cwiseMin(cells.back());
+      hi = cells.front().cwiseMax(cells.back());
+      if (!map.box_free(lo, hi)) {
+        // Largest free prefix box along the curve starting at the segment start.
+        lo = hi = cells.front();
+        for (const auto& c : cells) {
+          const Index3 nlo = lo.cwiseMin(c), nhi = hi.cwiseMax(c);
+          if (!map.box_free(nlo, nhi)) break;
+          lo = nlo;
+          hi = nhi;
+        }
+        if (!map.box_free(lo, hi)) lo = hi = cells[kCorridorSamples / 2];
+      }
+    }
+    res.corridors.push_back(grow_corridor(map, lo, hi, max_cells));
+  }
+  res.timing.corridor_ms = ms_since(t);
+
+  // ---- Problem 2: the load QP ------------------------------------------------------------
+  t = Clock::now();
+  const TeamBounds& tb = res.bounds;
+  ConvexProblem qp(3 * N);
+  const SpMat Hsp = SpMat(Hs.sparseView());
+  for (int a = 0; a < 3; ++a) qp.add_hessian(Hsp, a * N, 2.0);  // 1/2 c'(2 Hs)c = c'Hs c
+  const auto cc = bernstein::continuity_constraints(L, s.continuity_order);
+  for (int a = 0; a < 3; ++a) {
+    Eigen::VectorXd st = Eigen::VectorXd::Zero(s.boundary_order + 1), en = st;
+    st(0) = sc.start_load(a);
+    en(0) = sc.goal_load(a);
+    auto eq = bernstein::stack(bernstein::boundary_constraints(L, st, en), cc);
+    // row scaling for conditioning
+    Eigen::VectorXd rs = Eigen::VectorXd::Zero(eq.A.rows());
+    for (int kk = 0; kk < eq.A.outerSize(); ++kk)
+      for (SpMat::InnerIterator it(eq.A, kk); it; ++it) rs(it.row()) = std::max(rs(it.row()), std::abs(it.value()));
+    rs = rs.cwiseInverse();
+    SpMat A = rs.asDiagonal() * eq.A;
+    qp.add_equalities(A, rs.cwiseProduct(eq.b), a * N);
+  }
+  IneqBuilder ib;
+  constexpr double kShrink = 1e-4;  // [m] keeps solver-tolerance excursions inside the cells
+  const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(d + 1, d + 1);
+  const Eigen::MatrixXd D2 = bernstein::derivative_matrix(d, 2, T);                 // (3.18)
+  const Eigen::MatrixXd Cl = I + (tb.delta_max / tb.accel_max) * bernstein::elevation_matrix(d - 2, 2) * D2;  // (3.19)
+  for (int k = 0; k < nB; ++k) {
+    const Corridor& cor = res.corridors[static_cast<std::size_t>(k)];
+    for (int a = 0; a < 3; ++a) {
+      const int col0 = a * N + L.index(k, 0);
+      const Eigen::VectorXd lo = Eigen::VectorXd::Constant(d + 1, cor.lower(a) + kShrink);
+      const Eigen::VectorXd hi = Eigen::VectorXd::Constant(d + 1, cor.upper(a) - kShrink);
+      ib.add(I, col0, lo, hi);
+      if (a < 2 && s.acceleration_constraints)
+        ib.add(D2, col0, Eigen::VectorXd::Constant(d - 1, -tb.accel_max), Eigen::VectorXd::Constant(d - 1, tb.accel_max));
+      if (a < 2 && s.clearance_constraints) ib.add(Cl, col0, lo, hi);
+    }
+  }
+  SpMat Ain(ib.rows, 3 * N);
+  Ain.setFromTriplets(ib.t.begin(), ib.t.end());
+  qp.add_inequalities(Ain, Eigen::Map<const Eigen::VectorXd>(ib.b.data(), static_cast<Eigen::Index>(ib.b.size())));
+  ConvexSettings qs = s.qp;
+  res.qp = qp.solve(qs);
+  res.timing.qp_ms = ms_since(t);
+  if (!res.qp.ok())
+    return finish(res.qp.status == Status::Solved ? Status::Infeasible : res.qp.status, LoadStage::LoadQpInfeasible,
+                  fmt::format("load QP (Problem 2): {}", res.qp.message));
+  const Eigen::VectorXd& x = res.qp.x;
+  res.trajectory = bernstein::PiecewiseBernstein::from_stacked(L, x, 3);
+  res.cost = 0.0;
+  for (int a = 0; a < 3; ++a) res.cost += x.segment(a * N, N).dot(H * x.segment(a * N, N));
+  // Independent post-check on the grid (never report an unchecked "solved").
+  for (int k = 0; k < nB; ++k) {
+    const Eigen::MatrixXd cp = res.trajectory.segment_control_points(k);
+    for (int j = 0; j <= d; ++j)
+      if (!res.corridors[static_cast<std::size_t>(k)].contains(cp.row(j).transpose(), 1e-6))
+        return finish(Status::Infeasible, LoadStage::LoadQpInfeasible,
+                      fmt::format("load QP solution leaves corridor {} (control point {})", k, j));
+  }
+  res.timing.total_ms = ms_since(t_all);
+  res.status = Status::Solved;
+  res.failed_stage = LoadStage::None;
+  res.message = fmt::format("load trajectory: {} of {} samples feasible, QP {} iterations", res.feasible_samples,
+                            res.samples, res.qp.iterations);
+  return res;
+}
+
+}  // namespace slung::team

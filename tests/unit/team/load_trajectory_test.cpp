@@ -1,0 +1,228 @@
+// Load trajectory (seed Section 3.2, Problem 2) checked independently of the planner's own
+// constraint construction: control points vs corridors, Bernstein derivative bounds, boundary
+// conditions, dense evaluation against the true obstacle geometry, failure stages.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "slung/core/error.hpp"
+#include "slung/geometry/shapes.hpp"
+#include "slung/team/load_trajectory.hpp"
+
+using namespace slung;
+using namespace slung::team;
+
+namespace {
+
+Scenario team_scenario(int vehicles = 3) {
+  Scenario sc;
+  sc.system = SystemKind::Team;
+  sc.team.count = vehicles;
+  sc.load.mass = 0.976;
+  sc.load.radius = 0.1;
+  sc.cable.length = 1.2;
+  sc.world.has_bounds = true;
+  sc.world.lower = Vec3(-1.5, -2.5, 0);
+  sc.world.upper = Vec3(7.5, 2.5, 3);
+  sc.start_load = Vec3(0, 0, 1);
+  sc.goal_load = Vec3(6, 0, 1);
+  auto cyl = [&](double x, double y, double r) {
+    Obstacle o;
+    o.shape = Obstacle::Shape::Cylinder;
+    o.center = Vec3(x, y, 0);
+    o.radius = r;
+    sc.obstacles.push_back(o);
+  };
+  cyl(2.0, 0.2, 0.5);
+  cyl(4.0, -0.9, 0.4);
+  cyl(4.2, 1.1, 0.4);
+  sc.team_planner.samples = 2000;
+  sc.team_planner.seed = 7;
+  return sc;
+}
+
+void check_solution(const Scenario& sc, const LoadTrajectoryResult& r, const LoadPlannerSettings& s) {
+  ASSERT_EQ(r.status, Status::Solved) << r.message;
+  const auto& p = r.trajectory;
+  const int d = p.degree();
+  const double T = sc.team_planner.segment_duration;
+  ASSERT_EQ(static_cast<int>(r.corridors.size()), p.segments());
+  const double ratio = r.bounds.delta_max / r.bounds.accel_max;
+  const auto acc = p.derivative(2);
+  const auto clearance_curve = [&](int k) {  // control points of x + (delta/a) x'' at degree d
+    return Eigen::MatrixXd(p.segment_control_points(k) + ratio * acc.elevate(2).segment_control_points(k));
+  };
+  for (int k = 0; k < p.segments(); ++k) {
+    const Corridor& c = r.corridors[static_cast<std::size_t>(k)];
+    const Eigen::MatrixXd cp = p.segment_control_points(k);
+    for (int j = 0; j <= d; ++j) EXPECT_TRUE(c.contains(cp.row(j).transpose(), 1e-6)) << "segment " << k;
+    const Eigen::MatrixXd ac = acc.segment_control_points(k);
+    EXPECT_LE(ac.leftCols(2).cwiseAbs().maxCoeff(), r.bounds.accel_max * (1 + 1e-6));
+    const Eigen::MatrixXd cl = clearance_curve(k);
+    for (int j = 0; j <= d; ++j)
+      for (int a = 0; a < 2; ++a) {
+        EXPECT_GE(cl(j, a), c.lower(a) - 1e-6);
+        EXPECT_LE(cl(j, a), c.upper(a) + 1e-6);
+      }
+  }
+  // Boundary conditions (3.13): at rest at start and goal.
+  EXPECT_LT((p.evaluate3(0.0) - sc.start_load).norm(), 1e-6);
+  EXPECT_LT((p.evaluate3(p.duration()) - sc.goal_load).norm(), 1e-6);
+  for (int eta = 1; eta <= s.boundary_order; ++eta) {
+    EXPECT_LT(p.evaluate3(0.0, eta).norm(), 1e-5 * std::pow(10.0, eta)) << eta;
+    EXPECT_LT(p.evaluate3(p.duration(), eta).norm(), 1e-5 * std::pow(10.0, eta)) << eta;
+  }
+  // Continuity (3.14) at the joints up to order 5 (left and right limits).
+  for (int k = 1; k < p.segments(); ++k)
+    for (int eta = 0; eta <= 5; ++eta) {
+      const Vec3 left = p.evaluate3(k * T - 1e-9, eta), right = p.evaluate3(k * T + 1e-9, eta);
+      EXPECT_LT((left - right).norm(), 1e-4 * (1.0 + left.norm())) << "joint " << k << " eta " << eta;
+    }
+  // Dense evaluation against the TRUE geometry: load sphere clear of every obstacle and floor.
+  for (double t = 0.0; t <= p.duration(); t += 0.01) {
+    const Vec3 x = p.evaluate3(t);
+    EXPECT_GE(x.z() - sc.world.lower.z(), sc.load.radius) << "t=" << t;
+    for (const auto& ob : sc.obstacles) EXPECT_GE(geometry::signed_distance(ob, x), sc.load.radius) << "t=" << t;
+    EXPECT_TRUE((x.array() >= sc.world.lower.array()).all() && (x.array() <= sc.world.upper.array()).all());
+  }
+}
+
+}  // namespace
+
+TEST(LoadBounds, ThreeVehicleClosedFormsOfTheSeed) {
+  const double m = 0.976, g = 9.81, l = 1.2, dI = 0.6, bmin = 0.7;
+  const TeamBounds b = team_bounds(3, m, g, l, dI, bmin);
+  const double bmax = std::acos(dI / (std::sqrt(3.0) * l));
+  EXPECT_NEAR(b.beta_max, bmax, 1e-12);
+  EXPECT_NEAR(b.tension_min, m * g / (3 * std::sin(bmax)), 1e-12);
+  EXPECT_NEAR(b.tension_max, m * g / (3 * std::sin(bmin)), 1e-12);
+  EXPECT_NEAR(b.delta_max, l * std::cos(bmin), 1e-12);
+  EXPECT_NEAR(b.accel_max,
+              (2 * b.tension_max * std::cos(bmin) * std::cos(b.theta_collision / 2) - b.tension_min * std::cos(bmax)) / m,
+              1e-12);
+}
+
+TEST(LoadBounds, ForceBalanceOfTheExtremeFormationForNVehicles) {
+  // Build the Fig. 3.3(b) formation explicitly and check: vertical force = m_L g, leading
+  // vehicles delta_I apart, horizontal force / m_L = a_max.
+  for (int n : {2, 3, 4, 5}) {
+    const double m = 0.976, g = 9.81, l = 1.2, dI = 0.6;
+    const TeamBounds b = team_bounds(n, m, g, l, dI);
+    Vec3 F = Vec3::Zero();
+    std::vector<Vec3> pos;
+    for (int i = 0; i < n - 1; ++i) {
+      const double phi = (i - 0.5 * (n - 2)) * b.theta_collision;
+      const Vec3 q(std::cos(b.beta_min) * std::cos(phi), std::cos(b.beta_min) * std::sin(phi), std::sin(b.beta_min));
+      F += b.tension_max * q;
+      pos.push_back(l * q);
+    }
+    const Vec3 qt(-std::cos(b.beta_max), 0, std::sin(b.beta_max));
+    F += b.tension_min * qt;
+    EXPECT_NEAR(F.z(), m * g, 1e-9) << n;
+    EXPECT_NEAR(F.y(), 0.0, 1e-9) << n;
+    EXPECT_NEAR(F.x() / m, b.accel_max, 1e-9) << n;
+    for (std::size_t i = 1; i < pos.size(); ++i) EXPECT_NEAR((pos[i] - pos[i - 1]).norm(), dI, 1e-9);
+    // Hover formation: regular n-gon of side delta_I at elevation beta_max.
+    EXPECT_NEAR(2 * b.hover_radius * std::sin(M_PI / n), dI, 1e-12);
+    EXPECT_NEAR(l * std::cos(b.beta_max), b.hover_radius, 1e-12);
+  }
+}
+
+TEST(LoadBounds, BadInputNamesField) {
+  try {
+    team_bounds(6, 1.0, 9.81, 0.5, 0.6);  // hexagon of side 0.6 needs radius 0.6 > l
+    FAIL();
+  } catch (const InvalidInput& e) {
+    EXPECT_EQ(e.field(), "team.min_separation");
+  }
+  EXPECT_THROW(team_bounds(1, 1.0, 9.81, 1.2, 0.6), InvalidInput);
+  EXPECT_THROW(team_bounds(3, 1.0, 9.81, 1.2, 0.6, 1.5), InvalidInput);
+}
+
+TEST(LoadTrajectory, SolvesClutteredScenario) {
+  const Scenario sc = team_scenario();
+  const LoadPlannerSettings s;
+  const LoadTrajectoryResult r = plan_load_trajectory(sc, s);
+  check_solution(sc, r, s);
+  EXPECT_GT(r.feasible_samples, 0);
+  EXPECT_LE(r.feasible_samples, r.samples);
+  EXPECT_EQ(r.samples, 2000);
+  EXPECT_EQ(r.joints.size(), 16u);
+  EXPECT_LE(r.cost, r.best_sample_cost * (1 + 1e-6));  // the QP improves on the sample
+  EXPECT_EQ(r.failed_stage, LoadStage::None);
+}
+
+TEST(LoadTrajectory, FourAndFiveVehicles) {
+  for (int n : {4, 5}) {
+    const Scenario sc = team_scenario(n);
+    const LoadPlannerSettings s;
+    const LoadTrajectoryResult r = plan_load_trajectory(sc, s);
+    EXPECT_EQ(r.bounds.vehicles, n);
+    check_solution(sc, r, s);
+  }
+}
+
+TEST(LoadTrajectory, ReproducibleAcrossThreadCounts) {
+  Scenario sc = team_scenario();
+  sc.team_planner.threads = 1;
+  const auto a = plan_load_trajectory(sc);
+  sc.team_planner.threads = 2;
+  const auto b = plan_load_trajectory(sc);
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_EQ(a.feasible_samples, b.feasible_samples);
+  EXPECT_EQ(a.best_sample_cost, b.best_sample_cost);
+  EXPECT_LT((a.trajectory.control_points() - b.trajectory.control_points()).norm(), 1e-9);
+}
+
+TEST(LoadTrajectory, GoalWalledOffGivesAStarNoPath) {
+  Scenario sc = team_scenario();
+  Obstacle wall;
+  wall.shape = Obstacle::Shape::Box;
+  wall.min = Vec3(5.0, -3, -1);
+  wall.max = Vec3(5.2, 3, 4);
+  sc.obstacles.push_back(wall);
+  const auto r = plan_load_trajectory(sc);
+  EXPECT_EQ(r.status, Status::Infeasible);
+  EXPECT_EQ(r.failed_stage, LoadStage::AStarNoPath);
+  EXPECT_STREQ(to_string(r.failed_stage), "astar_no_path");
+}
+
+TEST(LoadTrajectory, NoCollisionFreeSampleGivesSamplingInfeasible) {
+  // One segment: no waypoints to bend the curve, the straight rest-to-rest polynomial crosses
+  // the wall while A* goes around it.
+  Scenario sc = team_scenario();
+  sc.obstacles.clear();
+  Obstacle wall;
+  wall.shape = Obstacle::Shape::Box;
+  wall.min = Vec3(2.8, -1.5, -1);
+  wall.max = Vec3(3.2, 1.5, 4);
+  sc.obstacles.push_back(wall);
+  sc.team_planner.segments = 1;
+  sc.team_planner.segment_duration = 10.0;
+  sc.team_planner.samples = 50;
+  const auto r = plan_load_trajectory(sc);
+  EXPECT_EQ(r.failed_stage, LoadStage::SamplingInfeasible) << r.message;
+  EXPECT_EQ(r.feasible_samples, 0);
+  EXPECT_STREQ(to_string(r.failed_stage), "sampling_infeasible");
+}
+
+TEST(LoadTrajectory, TooFastForTheAccelerationBoundGivesLoadQpInfeasible) {
+  Scenario sc = team_scenario();
+  sc.obstacles.clear();
+  sc.team_planner.segment_duration = 0.08;  // 6 m in 1.2 s needs ~ 17 m/s^2 > a_max
+  sc.team_planner.samples = 20;
+  const auto r = plan_load_trajectory(sc);
+  EXPECT_EQ(r.failed_stage, LoadStage::LoadQpInfeasible) << r.message;
+  EXPECT_STREQ(to_string(r.failed_stage), "load_qp_infeasible");
+}
+
+TEST(LoadTrajectory, BadSettingsThrow) {
+  Scenario sc = team_scenario();
+  sc.team_planner.segments = 0;
+  try {
+    (void)plan_load_trajectory(sc);
+    FAIL();
+  } catch (const InvalidInput& e) {
+    EXPECT_EQ(e.field(), "team_planner.segments");
+  }
+}
