@@ -72,7 +72,9 @@ function statusClass(s: string): string {
 }
 
 function table(rows: [string, string][]): string {
-  return `<table class="kv">${rows.map(([k, v]) => `<tr><th>${esc(k)}</th><td>${esc(v)}</td></tr>`).join('')}</table>`;
+  // long snake_case keys may break after '_' and '.'
+  const key = (k: string) => esc(k).replace(/([_.])/g, '$1<wbr>');
+  return `<table class="kv">${rows.map(([k, v]) => `<tr><th>${key(k)}</th><td>${esc(v)}</td></tr>`).join('')}</table>`;
 }
 
 function showMessage(app: HTMLElement, title: string, detail: string) {
@@ -193,6 +195,7 @@ class Viewer {
     // Layers
     const layers: [LayerName, string, boolean][] = [
       ['obstacles', 'Obstacles', true],
+      ['goals', 'Start and goal', true],
       ['planned', m.ref ? 'Planned trails (dashed)' : 'Planned trails', true],
       ['flown', m.ref ? 'Flown trails' : 'Progress along the plan', true],
       ['ghost', 'Planned position markers', true],
@@ -219,6 +222,7 @@ class Viewer {
         planned: 'no trajectory',
         obstacles: 'no obstacles',
         labels: 'nothing named',
+        goals: 'not in the scenario',
       };
       const text = h('span', {}, esc(label));
       if (!present && missing[name]) text.appendChild(h('span', { class: 'why' }, `${missing[name]}`));

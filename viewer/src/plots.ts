@@ -145,7 +145,7 @@ export class Plots {
           dash: s.dash,
           spanGaps: !spec.series.every((q) => q.t === spec.series[0].t),
           // sparse series (e.g. a few planner calls) are drawn as dots as well
-          points: { show: s.t.length < 200, size: 5, fill: s.color },
+          points: { show: s.t.length < 60, size: 5, fill: s.color },
           value: (u: uPlot) => fmt(sampleAt(s.t, s.v, this.legendTime(view, u))),
         }),
       ),

@@ -26,7 +26,8 @@ export type LayerName =
   | 'ellipsoids'
   | 'corridors'
   | 'sectors'
-  | 'labels';
+  | 'labels'
+  | 'goals';
 
 const TRAIL_MAX_POINTS = 4000; // per trail, for drawing only
 const UP = new THREE.Vector3(0, 1, 0);
@@ -138,6 +139,7 @@ export class Scene3D {
 
     this.buildGrid();
     this.buildObstacles();
+    this.buildStartGoal();
     this.buildTrails();
     this.buildBodies();
     this.buildCorridors();
@@ -190,6 +192,8 @@ export class Scene3D {
       if ([min.x, min.y, min.z, max.x, max.y, max.z].every(Number.isFinite)) return { min, max, fromScenario: true };
     }
     const box = new THREE.Box3();
+    for (const p of [this.model.scenario.start?.load_position, this.model.scenario.goal?.load_position])
+      if (Array.isArray(p) && p.length >= 3) box.expandByPoint(new THREE.Vector3(p[0], p[1], p[2]));
     const add = (tr: Trajectory | null) => {
       if (!tr) return;
       finiteRows(tr.load.position, 3, box);
@@ -270,6 +274,36 @@ export class Scene3D {
           this.label(o.name, 'obstacle', holder, new THREE.Vector3());
         }
       }
+    }
+  }
+
+  /** Start and goal of the load: a ring on the floor below, a stem and a marker at the point. */
+  private buildStartGoal() {
+    const sc = this.model.scenario;
+    const marks: [string, unknown, string][] = [
+      ['start', sc.start?.load_position, '#16a34a'],
+      ['goal', sc.goal?.load_position, '#dc2626'],
+    ];
+    const r = Math.max(0.08, 0.6 * this.scale);
+    for (const [name, p, color] of marks) {
+      if (!Array.isArray(p) || p.length < 3 || !p.every((x) => typeof x === 'number')) continue;
+      const g = new THREE.Group();
+      g.position.set(p[0], p[1], p[2]);
+      const ringMat = new THREE.MeshBasicMaterial({ color, transparent: true, opacity: 0.7, side: THREE.DoubleSide, depthWrite: false });
+      const ring = new THREE.Mesh(new THREE.RingGeometry(0.75 * r, r, 40), ringMat);
+      g.add(ring);
+      const floor = ring.clone();
+      floor.position.z = this.bounds.min.z - p[2] + 1e-3;
+      g.add(floor);
+      const stem = new THREE.BufferGeometry().setFromPoints([new THREE.Vector3(0, 0, 0), new THREE.Vector3(0, 0, floor.position.z)]);
+      g.add(new THREE.Line(stem, new THREE.LineDashedMaterial({ color, dashSize: 0.05, gapSize: 0.05 })));
+      (g.children[2] as THREE.Line).computeLineDistances();
+      this.add('goals', g);
+      const holder = new THREE.Object3D();
+      holder.position.z = -r;
+      g.add(holder);
+      const el = this.label(name, 'goal', holder, new THREE.Vector3());
+      el.style.color = color;
     }
   }
 
