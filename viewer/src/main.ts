@@ -301,12 +301,15 @@ class Viewer {
   }
 
   private keys() {
+    window.addEventListener('keyup', (e) => {
+      if (e.key === ' ' && (e.target as HTMLElement).tagName === 'BUTTON') e.preventDefault();
+    });
     window.addEventListener('keydown', (e) => {
       const tag = (e.target as HTMLElement).tagName;
       if (tag === 'SELECT' || (tag === 'INPUT' && (e.target as HTMLInputElement).type !== 'range')) return;
       const dt = (this.m.t1 - this.m.t0) / 200;
       if (e.key === ' ') {
-        e.preventDefault();
+        e.preventDefault(); // no page scroll, and no click of a focused button on keyup
         this.playing ? this.pause() : this.play();
       } else if (e.key === 'ArrowRight' && tag !== 'INPUT') this.setTime(this.time + dt);
       else if (e.key === 'ArrowLeft' && tag !== 'INPUT') this.setTime(this.time - dt);
