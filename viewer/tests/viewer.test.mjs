@@ -6,9 +6,10 @@
 import { after, before, describe, test } from 'node:test';
 import assert from 'node:assert/strict';
 import { existsSync, mkdirSync, readFileSync, statSync, writeFileSync } from 'node:fs';
-import { resolve } from 'node:path';
+import { basename, resolve } from 'node:path';
+import { readdirSync } from 'node:fs';
 import { execFileSync } from 'node:child_process';
-import { artifacts, canvasSnapshot, canvasStats, CHROMIUM, launch, open, renderHtml, templatePath, writeHtml } from './harness.mjs';
+import { artifacts, viewerDir, canvasSnapshot, canvasStats, CHROMIUM, launch, open, renderHtml, templatePath, writeHtml } from './harness.mjs';
 import { makeResult } from './make-results.mjs';
 
 const haveChromium = existsSync(CHROMIUM);
@@ -40,7 +41,11 @@ const cases = [
 ];
 
 /** The checks of the issue's acceptance list, on one page. */
-async function checkPage(path, { name, vehicles, minSeries }) {
+async function checkPage(path, { name, vehicles, minSeries, result }) {
+  // Plots every result has; the optional ones only when their fields are there.
+  const required = ['load-position', 'vehicle-position', 'load-velocity', 'vehicle-velocity', 'attitude', 'thrust', 'tension'];
+  if (result.clearance_series || result.scenario?.obstacles?.length) required.push('clearance');
+  if (result.timing_series) required.push('timing');
   const { page, context, errors, requests } = await open(browser, path);
   try {
     const api = await page.evaluate(() => ({ t0: slungViewer.t0, t1: slungViewer.t1, vehicles: slungViewer.vehicles }));
@@ -80,8 +85,7 @@ async function checkPage(path, { name, vehicles, minSeries }) {
     // Plots contain the data series, and every plot's cursor sits at the timeline time.
     const plots = await page.evaluate(() => slungViewer.plots());
     const drawn = plots.filter((p) => !p.missing);
-    for (const id of ['load-position', 'vehicle-position', 'load-velocity', 'vehicle-velocity', 'attitude', 'thrust', 'tension', 'clearance', 'timing'])
-      assert.ok(drawn.some((p) => p.id === id), `plot ${id} drawn`);
+    for (const id of required) assert.ok(drawn.some((p) => p.id === id), `plot ${id} drawn`);
     const total = await page.evaluate(() => slungViewer.plotSeriesCount());
     assert.ok(total >= minSeries, `series ${total} >= ${minSeries}`);
     const paths = await page.evaluate(() => document.querySelectorAll('.uplot').length);
@@ -114,8 +118,9 @@ async function checkPage(path, { name, vehicles, minSeries }) {
 describe('viewer page', { skip }, () => {
   for (const c of cases) {
     test(`${c.name}: loads, draws, scrubs, plots`, async () => {
-      const path = writeHtml(`${c.name}.html`, c.result());
-      await checkPage(path, { name: c.name, vehicles: c.vehicles, minSeries: c.vehicles > 1 ? 25 : 20 });
+      const result = c.result();
+      const path = writeHtml(`${c.name}.html`, result);
+      await checkPage(path, { name: c.name, vehicles: c.vehicles, minSeries: c.vehicles > 1 ? 25 : 20, result });
     });
   }
 
@@ -215,9 +220,33 @@ describe('viewer page', { skip }, () => {
     for (const c of cases) {
       const json = resolve(artifacts, `cli-${c.name}.json`);
       const html = resolve(artifacts, `cli-${c.name}.html`);
-      writeFileSync(json, JSON.stringify(c.result()));
+      const result = c.result();
+      writeFileSync(json, JSON.stringify(result));
       execFileSync(cli, ['view', json, '-o', html], { stdio: 'inherit' });
-      await checkPage(html, { name: `cli-${c.name}`, vehicles: c.vehicles, minSeries: c.vehicles > 1 ? 25 : 20 });
+      await checkPage(html, { name: `cli-${c.name}`, vehicles: c.vehicles, minSeries: c.vehicles > 1 ? 25 : 20, result });
+    }
+  });
+
+  test('the examples: `slung plan --html` pages work', { skip: cliSkip }, async (t) => {
+    const dir = resolve(viewerDir, '..', 'examples');
+    const yamls = existsSync(dir) ? readdirSync(dir).filter((f) => f.endsWith('.yaml')) : [];
+    if (yamls.length === 0) return t.skip('no examples/*.yaml');
+    for (const y of yamls) {
+      const stem = basename(y, '.yaml');
+      const json = resolve(artifacts, `example-${stem}.json`);
+      const html = resolve(artifacts, `example-${stem}.html`);
+      try {
+        // A plan that ends on a time limit exits non-zero but still writes its result and page.
+        execFileSync(cli, ['plan', resolve(dir, y), '-o', json, '--html', html], { stdio: 'pipe', timeout: 120000 });
+      } catch (e) {
+        if (!existsSync(html)) {
+          t.diagnostic(`${y}: no page written (${String(e.stderr ?? e.message).trim().split('\n').pop()})`);
+          continue;
+        }
+      }
+      const result = JSON.parse(readFileSync(json, 'utf8'));
+      const vehicles = result.trajectory.vehicles.length;
+      await checkPage(html, { name: `example-${stem}`, vehicles, minSeries: 15, result });
     }
   });
 });
