@@ -15,65 +15,63 @@
 namespace slung::geometry {
 namespace {
 
-// Bisection iterations: enough to reach the spacing of doubles for any bracket in [-1, 1e9].
-constexpr int kMaxBisection = 2100;
-
-double robust_length(double a, double b) { return std::hypot(a, b); }
-double robust_length(double a, double b, double c) { return std::hypot(a, b, c); }
+// Plain sqrt of squares: std::hypot is several times slower and the guarded overflow (|v| > 1e150 m)
+// cannot occur for validated scenario geometry.
+double robust_length(double a, double b) { return std::sqrt(a * a + b * b); }
+double robust_length(double a, double b, double c) { return std::sqrt(a * a + b * b + c * c); }
 
 // --- Closest point on an ellipse / ellipsoid -------------------------------------------------
 // D. Eberly, "Distance from a Point to an Ellipse, an Ellipsoid, or a Hyperellipsoid" (2013).
 // Semi-axes sorted e0 >= e1 (>= e2) > 0, query point in the first quadrant/octant (y_i >= 0).
 // The closest point x satisfies x_i = r_i y_i / (s + r_i) for the unique root s of
-// F(s) = sum (r_i z_i / (s + r_i))^2 - 1 (z_i = y_i / e_i, r_i = (e_i / e_min)^2) on the bracket
-// below; F is strictly decreasing there, so bisection converges regardless of the geometry.
+// F(s) = sum (r_i z_i / (s + r_i))^2 - 1 (z_i = y_i / e_i, r_i = (e_i / e_min)^2, r_last = 1) on
+// the bracket [z_last - 1, s1] below. F is strictly decreasing and convex there.
 // Points on a degenerate coordinate plane (y_i = 0) are handled by the explicit cases, which is
 // where the medial axis (several closest points) lives for interior points.
+//
+// Root finding: Newton on G(s) = (F(s) + 1)^(-1/2) - 1, which has the same root, is increasing
+// and concave (a power mean with exponent -2 of the affine (s + r_i) / n_i), and nearly affine when
+// one term dominates. From the left end of the bracket (F >= 0) Newton iterates on a concave
+// increasing function increase monotonically towards the root without overshooting, so a few
+// steps reach full precision. A computed iterate past the root (F < 0) can only come from
+// rounding, at convergence. Eberly bisects on F instead: ~100 halvings, up to ~1000 near the surface.
+template <int N>
+double find_root(const std::array<double, N>& n, const std::array<double, N>& r, double s0, double s1) {
+  constexpr int kMaxIter = 100;
+  constexpr double kEps = std::numeric_limits<double>::epsilon();
+  double s = s0;
+  for (int it = 0; it < kMaxIter; ++it) {
+    double sum = 0.0, dsum = 0.0;  // sum = F + 1, dsum = -F' / 2
+    for (int i = 0; i < N; ++i) {
+      const double ratio = n[i] / (s + r[i]);
+      sum += ratio * ratio;
+      dsum += ratio * ratio / (s + r[i]);
+    }
+    if (sum <= 1.0) return s;  // at (or, by rounding, just past) the root
+    const double inv_sqrt = 1.0 / std::sqrt(sum);
+    const double step = (1.0 - inv_sqrt) / (inv_sqrt * inv_sqrt * inv_sqrt * dsum);  // -G / G' > 0
+    double next = s + step;
+    if (!(next < s1)) next = 0.5 * (s + s1);  // safeguard; not reached in exact arithmetic
+    // Converged at the resolution of the smallest denominator s + 1 (= s + r_last).
+    if (!(next - s > 2.0 * kEps * std::max(s + 1.0, kEps))) return next;
+    s = next;
+  }
+  return s;
+}
 
 double root_2d(double r0, double z0, double z1, double g) {
   const double n0 = r0 * z0;
-  double s0 = z1 - 1.0;
-  double s1 = (g < 0.0 ? 0.0 : robust_length(n0, z1) - 1.0);
-  double s = 0.0;
-  for (int i = 0; i < kMaxBisection; ++i) {
-    s = 0.5 * (s0 + s1);
-    if (s == s0 || s == s1) break;
-    const double ratio0 = n0 / (s + r0);
-    const double ratio1 = z1 / (s + 1.0);
-    const double gs = ratio0 * ratio0 + ratio1 * ratio1 - 1.0;
-    if (gs > 0.0) {
-      s0 = s;
-    } else if (gs < 0.0) {
-      s1 = s;
-    } else {
-      break;
-    }
-  }
-  return s;
+  const double s0 = z1 - 1.0;
+  const double s1 = (g < 0.0 ? 0.0 : robust_length(n0, z1) - 1.0);
+  return find_root<2>({n0, z1}, {r0, 1.0}, s0, s1);
 }
 
 double root_3d(double r0, double r1, double z0, double z1, double z2, double g) {
   const double n0 = r0 * z0;
   const double n1 = r1 * z1;
-  double s0 = z2 - 1.0;
-  double s1 = (g < 0.0 ? 0.0 : robust_length(n0, n1, z2) - 1.0);
-  double s = 0.0;
-  for (int i = 0; i < kMaxBisection; ++i) {
-    s = 0.5 * (s0 + s1);
-    if (s == s0 || s == s1) break;
-    const double ratio0 = n0 / (s + r0);
-    const double ratio1 = n1 / (s + r1);
-    const double ratio2 = z2 / (s + 1.0);
-    const double gs = ratio0 * ratio0 + ratio1 * ratio1 + ratio2 * ratio2 - 1.0;
-    if (gs > 0.0) {
-      s0 = s;
-    } else if (gs < 0.0) {
-      s1 = s;
-    } else {
-      break;
-    }
-  }
-  return s;
+  const double s0 = z2 - 1.0;
+  const double s1 = (g < 0.0 ? 0.0 : robust_length(n0, n1, z2) - 1.0);
+  return find_root<3>({n0, n1, z2}, {r0, r1, 1.0}, s0, s1);
 }
 
 // Unsigned distance from (y0, y1) to the ellipse with semi-axes e0 >= e1 > 0; y >= 0.
@@ -148,7 +146,9 @@ double ellipsoid_signed_distance(const Obstacle& ob, const Vec3& p) {
   const Vec3& e = ob.semi_axes;
   // Sort axes descending, carrying |y| along.
   std::array<int, 3> idx{0, 1, 2};
-  std::sort(idx.begin(), idx.end(), [&](int a, int b) { return e[a] > e[b]; });
+  if (e[idx[0]] < e[idx[1]]) std::swap(idx[0], idx[1]);
+  if (e[idx[1]] < e[idx[2]]) std::swap(idx[1], idx[2]);
+  if (e[idx[0]] < e[idx[1]]) std::swap(idx[0], idx[1]);
   const double dist = ellipsoid_distance_sorted(e[idx[0]], e[idx[1]], e[idx[2]], std::abs(y[idx[0]]),
                                                 std::abs(y[idx[1]]), std::abs(y[idx[2]]));
   const double level = (y.array() / e.array()).square().sum();
@@ -209,8 +209,15 @@ double segment_signed_distance(const Obstacle& ob, const Vec3& a, const Vec3& b,
   if (!(step > 0.0) || !std::isfinite(step)) {
     throw InvalidInput("step", fmt::format("must be a finite number > 0, got {}", step));
   }
+  if (!a.allFinite() || !b.allFinite()) {
+    throw InvalidInput("segment", "endpoints must be finite");
+  }
+  // The signed distance of a convex set is convex along the segment, so the minimiser lies
+  // between the neighbours of the best sample whatever the spacing: capping the sample count
+  // (absurdly long segments) keeps the result exact.
+  constexpr double kMaxSamples = 1e6;
   const double len = (b - a).norm();
-  const int n = std::max(1, static_cast<int>(std::ceil(len / step)));
+  const int n = static_cast<int>(std::clamp(std::ceil(len / step), 1.0, kMaxSamples));
   auto f = [&](double t) { return signed_distance(ob, a + t * (b - a)); };
   int best = 0;
   double best_d = f(0.0);
@@ -221,8 +228,7 @@ double segment_signed_distance(const Obstacle& ob, const Vec3& a, const Vec3& b,
       best = i;
     }
   }
-  // Golden-section search on the bracket around the best sample. The signed distance of a convex
-  // set is convex, so it is unimodal along the segment and the bracket holds the minimum.
+  // Golden-section search on the bracket around the best sample (unimodal there, see above).
   double lo = static_cast<double>(std::max(0, best - 1)) / n;
   double hi = static_cast<double>(std::min(n, best + 1)) / n;
   constexpr double kInvPhi = 0.6180339887498949;

@@ -164,6 +164,26 @@ TEST(SignedDistance, EllipsoidMatchesBruteForceInsideAndOutside) {
   EXPECT_LE(inside, 55);
 }
 
+TEST(SignedDistance, EllipsoidAlongTheNormalIsExact) {
+  // p = x + d n with x on the surface and n its outward normal: the closest point is x for every
+  // d > 0, and for -rho_min < d < 0 (rho_min = e_min^2 / e_max, the smallest radius of curvature).
+  // An exact reference at any scale, from 1e-9 m to 1e3 m.
+  const Obstacle ob = make_ellipsoid(Vec3(-1, 2, 0.5), Vec3(0.2, 2.5, 0.3), 0.9);
+  const double rho_min = 0.2 * 0.2 / 2.5;
+  const Mat3 R = Eigen::AngleAxisd(ob.yaw, Vec3::UnitZ()).toRotationMatrix();
+  std::mt19937 rng(23);
+  std::uniform_real_distribution<double> U(0, 1);
+  for (int k = 0; k < 2000; ++k) {
+    const double th = std::acos(2 * U(rng) - 1), ph = 2 * pi * U(rng);
+    const Vec3 local(0.2 * std::sin(th) * std::cos(ph), 2.5 * std::sin(th) * std::sin(ph), 0.3 * std::cos(th));
+    const Vec3 normal_local = local.cwiseQuotient(ob.semi_axes.cwiseProduct(ob.semi_axes)).normalized();
+    const Vec3 x = ob.center + R * local, n = R * normal_local;
+    for (double d : {1e-9, 1e-4, 0.3, 7.0, 1e3, -1e-9, -0.5 * rho_min, -0.99 * rho_min}) {
+      EXPECT_NEAR(signed_distance(ob, x + d * n), d, 1e-12 * (1 + std::abs(d))) << "d = " << d;
+    }
+  }
+}
+
 TEST(SignedDistance, EllipsoidDegenerateCoordinatePlanes) {
   // Points on the local coordinate planes and axes exercise the medial-axis branches.
   const Obstacle ob = make_ellipsoid(Vec3(0, 0, 0), Vec3(3, 2, 1), 0.0);
