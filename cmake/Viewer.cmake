@@ -1,7 +1,9 @@
 # HTML viewer (docs/viewer.md): the TypeScript page in viewer/ is bundled by npm + esbuild into one
 # HTML file at build time and embedded into the slung_view module as a byte array.
 #
-# Included from the top CMakeLists.txt when SLUNG_BUILD_VIEWER is ON. The same file also runs in
+# Included from the top CMakeLists.txt. With SLUNG_BUILD_VIEWER OFF, or without npm/node, it builds
+# slung_view without the page (viewer_available() is false), so that `slung` still links; including
+# it unconditionally is therefore safe. The same file also runs in
 # script mode (cmake -DSLUNG_VIEWER_STEP=... -P Viewer.cmake) for the two build steps below, so
 # that they work the same on every platform.
 
@@ -51,7 +53,10 @@ find_program(SLUNG_NPM npm)
 find_program(SLUNG_NODE node)
 
 set(SLUNG_VIEWER_AVAILABLE OFF)
-if(SLUNG_NPM AND SLUNG_NODE)
+if(NOT SLUNG_BUILD_VIEWER)
+  message(STATUS "slung: HTML viewer off (SLUNG_BUILD_VIEWER=OFF)")
+  slung_module(view DEPS slung_io)
+elseif(SLUNG_NPM AND SLUNG_NODE)
   set(SLUNG_VIEWER_AVAILABLE ON)
   file(GLOB_RECURSE _viewer_sources CONFIGURE_DEPENDS
     ${SLUNG_VIEWER_DIR}/src/*.ts ${SLUNG_VIEWER_DIR}/src/*.css ${SLUNG_VIEWER_DIR}/src/*.html)
@@ -99,7 +104,9 @@ if(SLUNG_BUILD_TESTS)
       ENVIRONMENT "SLUNG_VIEWER_HTML=${SLUNG_VIEWER_BIN}/viewer.html;SLUNG_VIEWER_ARTIFACTS=${SLUNG_VIEWER_BIN}/test-artifacts;CHROMIUM=${SLUNG_CHROMIUM};SLUNG_CLI=$<TARGET_FILE:slung_cli>")
   else()
     set(_why "npm/node not found")
-    if(SLUNG_VIEWER_AVAILABLE)
+    if(NOT SLUNG_BUILD_VIEWER)
+      set(_why "SLUNG_BUILD_VIEWER=OFF")
+    elseif(SLUNG_VIEWER_AVAILABLE)
       set(_why "no chromium (apt-get install chromium)")
     endif()
     add_test(NAME viewer_browser COMMAND ${CMAKE_COMMAND} -E echo "SKIP viewer_browser: ${_why}")
