@@ -102,7 +102,7 @@ class Viewer {
   private lastPlotUpdate = 0;
 
   constructor(
-    private app: HTMLElement,
+    app: HTMLElement,
     private m: Model,
   ) {
     this.time = m.t0;

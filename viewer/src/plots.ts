@@ -1,7 +1,7 @@
 // Time plots (uPlot). Series are decimated for drawing only; legends read the full data at the
 // cursor time, and every plot carries a cursor that follows the timeline.
 import uPlot from 'uplot';
-import { locate, type TimeSeries } from './data';
+import { locate } from './data';
 import { decimateMinMax } from './decimate';
 
 export interface SeriesSpec {
@@ -341,8 +341,4 @@ export function download(url: string, name: string) {
   document.body.appendChild(a);
   a.click();
   a.remove();
-}
-
-export function timingSeries(ts: TimeSeries, label: string, color: string): SeriesSpec {
-  return { label, color, t: ts.t, v: ts.v, width: 1.4 };
 }
