@@ -94,6 +94,13 @@ endif()
 # ---------------------------------------------------------------- browser tests (headless Chromium)
 if(SLUNG_BUILD_TESTS)
   enable_testing()
+  if(SLUNG_VIEWER_AVAILABLE)
+    # esbuild strips types without checking them; the type check is a test of its own.
+    add_test(NAME viewer_typecheck
+      COMMAND ${SLUNG_NODE} node_modules/typescript/bin/tsc --noEmit -p .
+      WORKING_DIRECTORY ${SLUNG_VIEWER_DIR})
+    set_tests_properties(viewer_typecheck PROPERTIES LABELS "view" TIMEOUT 120)
+  endif()
   find_program(SLUNG_CHROMIUM NAMES chromium chromium-browser)
   if(SLUNG_VIEWER_AVAILABLE AND SLUNG_CHROMIUM)
     add_test(NAME viewer_browser
