@@ -185,7 +185,21 @@ class Viewer {
     speed.addEventListener('change', () => (this.speed = Number(speed.value)));
     const loop = h('label', { class: 'check' }, '<input type="checkbox" id="loop" checked> loop');
     loop.querySelector('input')!.addEventListener('change', (e) => (this.loop = (e.target as HTMLInputElement).checked));
-    el.append(this.playBtn, this.slider, this.readout, speed, loop);
+    const track = h('div', { class: 'track' });
+    track.appendChild(this.slider);
+    // Ticks under the slider where the planner ran (replans in a simulation).
+    const calls = m.timing.planner?.t;
+    if (calls && calls.length > 1 && calls.length <= 2000 && m.t1 > m.t0) {
+      const ev = h('div', { class: 'events', title: `${calls.length} planner calls` });
+      for (const t of calls) {
+        if (t < m.t0 || t > m.t1) continue;
+        const tick = h('i');
+        tick.style.left = `${(100 * (t - m.t0)) / (m.t1 - m.t0)}%`;
+        ev.appendChild(tick);
+      }
+      track.appendChild(ev);
+    }
+    el.append(this.playBtn, track, this.readout, speed, loop);
     return el;
   }
 

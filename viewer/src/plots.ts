@@ -155,7 +155,10 @@ export class Plots {
       width,
       height: 190,
       series,
-      legend: { live: true },
+      legend: {
+        live: true,
+        markers: { width: 2, dash: (u, i) => (u.series[i].dash ? 'dashed' : 'solid'), fill: () => 'transparent' },
+      },
       cursor: {
         y: false,
         points: { show: false },
