@@ -201,6 +201,20 @@ describe('viewer page', { skip }, () => {
     }
   });
 
+  test('a link with #t= opens that moment', async () => {
+    const path = writeHtml('hash.html', makeResult({ system: 'single', command: 'plan', duration: 4 }));
+    const context = await browser.newContext();
+    const page = await context.newPage();
+    const errors = [];
+    page.on('pageerror', (e) => errors.push(e.message));
+    await page.goto(`file://${path}#t=2.5`);
+    await page.waitForFunction(() => window.slungViewer?.ready === true);
+    assert.equal(await page.evaluate(() => slungViewer.getTime()), 2.5);
+    assert.match(await page.locator('#time-readout').textContent(), /t = 2\.50 s/);
+    assert.deepEqual(errors, []);
+    await context.close();
+  });
+
   test('strings with </script> in the result cannot break out of the data block', async () => {
     const r = makeResult({ system: 'single', command: 'plan', duration: 2 });
     r.message = 'evil </script><script>window.pwned=1</script> <!-- x';
