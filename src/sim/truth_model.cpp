@@ -1,6 +1,7 @@
 // Truth model: taut-cable slung load + multirotor rigid body, derivation in docs/truth_model.md.
 #include "slung/sim/truth_model.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <fmt/format.h>
 
@@ -97,7 +98,7 @@ double SlungDynamics::tension(const TruthState& x, const Actuation& u, const Ext
 }
 
 void SlungDynamics::step(TruthVector& x, const Actuation& u, const ExternalForces& ext, double h,
-                         double* min_tension) const {
+                         double* min_tension, double* start_tension) const {
   TruthVector k1, k2, k3, k4;
   double t1, t2, t3, t4;
   derivative(x, u, ext, k1, &t1);
@@ -107,6 +108,7 @@ void SlungDynamics::step(TruthVector& x, const Actuation& u, const ExternalForce
   x += (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
   project(x);
   if (min_tension) *min_tension = std::min(std::min(t1, t2), std::min(t3, t4));
+  if (start_tension) *start_tension = t1;
 }
 
 void SlungDynamics::project(TruthVector& x) const {
@@ -177,9 +179,9 @@ TruthStepInfo SlungTruthModel::step(const ExternalForces& ext) {
   // them when truth_rate is a multiple of attitude_rate, as with the defaults 1000/500 Hz).
   u_ = fc_.actuation(t, x_.attitude, x_.body_rate, &info.controller_updated);
   info.actuation = u_;
-  info.tension = dyn_.tension(x_, u_, ext);
-  info.tension_force = info.tension / params().cable_length * x_.cable;
-  dyn_.step(xv_, u_, ext, h_, &info.min_tension);
+  const Vec3 cable = x_.cable;
+  dyn_.step(xv_, u_, ext, h_, &info.min_tension, &info.tension);
+  info.tension_force = info.tension / params().cable_length * cable;
   x_ = unpack(xv_);
   ++k_;
   return info;

@@ -70,10 +70,10 @@ class SlungDynamics {
                   double* tension = nullptr) const;
   /// Tension implied by the state and the forces [N], seed-free closed form (docs/truth_model.md).
   double tension(const TruthState& x, const Actuation& u, const ExternalForces& ext = {}) const;
-  /// One RK4 step of length h with zero-order hold on u and ext, followed by project();
-  /// `min_tension` (optional) receives the smallest tension over the four RK4 stages.
+  /// One RK4 step of length h with zero-order hold on u and ext, followed by project().
+  /// Optional outputs: the tension at the start of the step and the smallest over the four RK4 stages.
   void step(TruthVector& x, const Actuation& u, const ExternalForces& ext, double h,
-            double* min_tension = nullptr) const;
+            double* min_tension = nullptr, double* start_tension = nullptr) const;
   /// Restores the constraints after a step: unit quaternion, |q| = l and w . q = 0, keeping the
   /// centre of mass position and velocity (hence linear momentum) unchanged.
   void project(TruthVector& x) const;
