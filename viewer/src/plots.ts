@@ -124,6 +124,7 @@ export class Plots {
       const m = document.createElement('div');
       m.className = 'plot-missing';
       m.textContent = spec.missing ?? 'No data for this plot in the result.';
+      head.querySelector('button.png')!.remove();
       card.appendChild(m);
       card.classList.add('missing');
       return view;
