@@ -125,6 +125,7 @@ export class Scene3D {
     this.camera.up.set(0, 0, 1); // before OrbitControls is made: it caches the up vector
     this.controls = new OrbitControls(this.camera, this.renderer.domElement);
     this.controls.enableDamping = false;
+    this.controls.zoomToCursor = true; // wheel zooms towards what is under the mouse
     this.controls.addEventListener('change', () => this.requestRender());
 
     const sc = model.scenario;
