@@ -1,0 +1,180 @@
+#pragma once
+// Tension histories of the team planner, seed Section 3.3 (Problem 3):
+//   T_1 from the load equation (3.20)-(3.21) -> Algorithm 5 sampling initialization ->
+//   safe flight sectors (3.22)-(3.26) with vertex expansion and the convexity pass of
+//   Algorithm 6 -> relative safe flight sectors for the separation (3.27)-(3.31) ->
+//   tension SOCP (Problem 3) with Clarabel.
+// Derivation, conventions and the deviations from the seed: docs/team_tension.md.
+//
+// Conventions: T_i is the force cable i applies to the load (docs/team_flatness.md), vehicle i
+// sits at x_L + l T_i/|T_i|. Vehicle indices are 0-based in code: index 0 is the seed's
+// "first multirotor" whose tension is not a decision variable.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "slung/bernstein/bernstein.hpp"
+#include "slung/core/scenario.hpp"
+#include "slung/core/status.hpp"
+#include "slung/core/types.hpp"
+#include "slung/team/convex.hpp"
+#include "slung/team/load_trajectory.hpp"
+
+namespace slung::team {
+
+struct TensionSettings {
+  int degree = 7;                   // d_T, seed (3.7)
+  int cost_order = 4;               // eta_T: minimise int |T_i^(4)|^2 dt, seed (3.5)
+  int continuity_order = 3;         // T_i^(0..3) continuous at the joints
+  int boundary_order = 3;           // T_i^(0..3) fixed at start and goal (formation at rest)
+  // Algorithm 5
+  int samples = 20000;              // n_sample
+  double waypoint_weight = 20.0;    // w of the soft waypoints (3.15) applied to tensions
+  double c_distance = 0.5;          // sampling radius = c_distance * clearance of the centre
+  double min_sampling_radius = 0.05;  // [m]
+  double max_sampling_radius = 0.25;  // [m] small: [T_min, T_max] is narrow (docs/team_tension.md)
+  double z_sampling_radius = 0.05;    // [m] epsilon_z
+  double check_dt = 0.1;            // [s] collision-check step of the samples
+  bool require_feasible_initialization = false;  // true: no collision-free sample -> Infeasible
+  // Safe flight sectors
+  int sector_vertices = 8;          // n_nu
+  double sector_dbeta = 0.0349065850398866;  // [rad] Delta beta (2 deg) of expansion/shrinking
+  double sector_time_step = 0.05;   // [s] time step of the relative obstacle set X_O^k (3.22)
+  double point_spacing = 0.05;      // [m] obstacle surface sampling
+  double clearance_margin = 0.05;   // [m] added to vehicle and cable radii
+  // Constraint margins (the dense checker tests the exact limits)
+  double separation_margin = 0.05;  // [m] added to min_separation
+  double tension_margin = 0.02;     // relative: T in [T_min (1 + m), T_max (1 - m)]
+  double regularization = 1e-6;     // eps/max|H| of the proximal term eps |c - c_eq|^2 that makes
+                                    // Problem 3 well conditioned (c_eq: optimum of the equalities
+                                    // alone, so the solution is unchanged when no inequality is active)
+  int threads = 0;                  // 0 = hardware concurrency (sampling)
+  std::uint64_t seed = 1;
+  ConvexSettings socp = default_socp_settings();
+  static ConvexSettings default_socp_settings() {
+    ConvexSettings c;
+    c.tol_gap_abs = 1e-12;  // the objective is small in SI units: let the relative gap decide
+    return c;
+  }
+};
+
+/// Everything the tension stage needs (no scenario parsing here).
+struct TensionInput {
+  bernstein::PiecewiseBernstein load;  // x_L(t), dim 3 (degree d_L >= 2)
+  int vehicles = 3;
+  double load_mass = 0.976;         // [kg]
+  double gravity = kDefaultGravity; // [m/s^2]
+  double cable_length = 1.0;        // [m]
+  double vehicle_radius = 0.2;      // [m]
+  double cable_radius = 0.02;       // [m]
+  double load_radius = 0.1;         // [m]
+  double min_separation = 0.6;      // [m] between vehicle centres
+  TeamBounds bounds;                // T_min, T_max, beta_min, beta_max
+  std::vector<Vec3> start_tension;  // [N] T_i at t = 0 (at rest), one per vehicle
+  std::vector<Vec3> goal_tension;   // [N] T_i at t_f (at rest)
+  std::vector<Obstacle> obstacles;
+};
+
+/// Shared safe flight sector of one segment: the convex polyhedral cone spanned by the
+/// vertices (unit directions from the load; vehicle at l * direction), star-shaped around e3.
+struct SafeFlightSector {
+  int segment = 0;
+  double t0 = 0.0, t1 = 0.0;        // [s]
+  std::vector<double> alpha;        // [rad] azimuth of each vertex
+  std::vector<double> beta;         // [rad] elevation of each vertex
+  std::vector<Vec3> vertices;       // unit vectors nu_gamma, (3.23)
+  std::vector<Vec3> normals;        // h_gamma = nu_gamma x nu_gamma+1 / |.|, (3.24), inward
+  bool free_space = false;          // no obstacle within reach of the team in this segment: the
+                                    // SOCP skips the (redundant) sector constraints
+  bool contains(const Vec3& direction, double tol = 0.0) const;  // h . d >= -tol for all faces
+  bool convex() const;              // every vertex outside the plane of its neighbours
+};
+
+/// Relative safe flight sector of a pair (a, b) in segment k: q_a . n >= s and q_b . n <= -s,
+/// with s = sin(theta_sep / 2), so the angle between the cables is >= theta_sep and the
+/// vehicles are >= 2 l sin(theta_sep / 2) apart. Imposed as the second-order cones
+/// s |T| <= +-n . T on the control points.
+struct RelativeSector {
+  int segment = 0;
+  int a = 0, b = 1;                 // vehicle indices (0-based)
+  Vec3 normal = Vec3::UnitX();      // unit, from b toward a
+  double sine = 0.0;                // s
+};
+
+enum class TensionStage { None, Sampling, Sectors, Socp };
+/// "none" | "tension_sampling" | "tension_sectors" | "tension_socp"
+const char* to_string(TensionStage s);
+
+struct TensionTimings {
+  double sampling_ms = 0.0;         // Algorithm 5 incl. KKT factorization
+  double sectors_ms = 0.0;          // SFS (expansion + Algorithm 6) and RSFS
+  double socp_ms = 0.0;             // Problem 3 build + Clarabel
+  double total_ms = 0.0;
+};
+
+struct TensionResult {
+  Status status = Status::Infeasible;
+  TensionStage failed_stage = TensionStage::None;
+  std::string message;
+  /// T_i(t) for every vehicle, dim 3. tensions[0] (first vehicle, (3.20)) has degree
+  /// max(d_L - 2, d_T); the others degree d_T. Valid when Solved.
+  std::vector<bernstein::PiecewiseBernstein> tensions;
+  std::vector<bernstein::PiecewiseBernstein> initial;  // best sample of Algorithm 5 (same layout)
+  bool initial_feasible = false;
+  int samples = 0;
+  int improving_samples = 0;        // candidates that passed the cost filter and were checked
+  double initial_cost = 0.0;        // J_T = 1/2 sum_{i>=2} int |T_i^(4)|^2 dt of the initialization
+  double cost = 0.0;                // same for the result
+  std::vector<SafeFlightSector> sectors;    // one per segment (shared by all vehicles)
+  std::vector<RelativeSector> relative;     // per segment and pair
+  double separation_angle = 0.0;    // [rad] theta_sep used by the relative sectors
+  ConvexResult socp;
+  TensionTimings timing;
+  bool ok() const { return status == Status::Solved; }
+};
+
+/// Plans the tension histories for a solved load trajectory. Throws InvalidInput for
+/// inconsistent input (sizes, non-positive parameters, d_L < 2).
+TensionResult plan_tensions(const TensionInput& input, const TensionSettings& settings = {});
+
+// ---- building blocks (exposed for tests and the viewer) ---------------------------------------
+
+/// Default formation: vehicle i at azimuth heading + 2 pi i / n with cable elevation
+/// `elevation`, equal shares of the load weight: T_i = m_L g / (n sin(elevation)) q_i.
+std::vector<Vec3> formation_tensions(int vehicles, double load_mass, double gravity, double elevation,
+                                     double heading);
+/// Elevation of the default formation: the tension magnitude is the midpoint of
+/// [T_min, T_max], i.e. sin(beta_0) = m_L g / (n (T_min + T_max) / 2), clamped to
+/// [beta_min, beta_max].
+double formation_elevation(const TeamBounds& bounds, double load_mass, double gravity);
+
+/// Control points of T_1 on one segment, seed (3.21):
+///   c_1 = m_L D2 c_L + m_L g e3 - E sum_{i>=2} c_i
+/// with D2 the second-derivative matrix of the load (degree d_L -> d_L - 2) and E the degree
+/// elevation d_T -> max(d_L - 2, d_T). load_cp: (d_L+1) x 3, sum_cp: (d_T+1) x 3.
+Eigen::MatrixXd first_tension_control_points(const Eigen::MatrixXd& load_cp, const Eigen::MatrixXd& sum_cp,
+                                             double load_mass, double gravity, double segment_duration);
+
+/// Relative obstacle set of (3.22) with the clearance each point needs, for one segment.
+struct SectorObstacles {
+  std::vector<Vec3> direction;      // unit p / |p|, p = obstacle point - x_L(t)
+  std::vector<double> angle;        // [rad] angular radius around `direction` that a vehicle
+                                    // direction must avoid (vehicle sphere and cable)
+};
+/// Obstacle surface points sampled with `spacing` (boxes, cylinders clipped to z_lo..z_hi,
+/// ellipsoids).
+std::vector<Vec3> obstacle_surface_points(const std::vector<Obstacle>& obstacles, double spacing, double z_lo,
+                                          double z_hi);
+SectorObstacles relative_obstacles(const std::vector<Vec3>& points, const bernstein::PiecewiseBernstein& load,
+                                   double t0, double t1, const TensionInput& input, const TensionSettings& settings);
+/// Vertex expansion (3.23) + Algorithm 6 (corrected). Returns false when even the narrowest
+/// cone around e3 collides.
+bool build_safe_flight_sector(const SectorObstacles& obstacles, int vertices, double beta_min, double dbeta,
+                              SafeFlightSector& sector);
+/// Algorithm 6 on an existing sector: raises the lower neighbour of every reflex vertex by
+/// dbeta until the cone is convex; recomputes vertices and normals.
+void make_sector_convex(SafeFlightSector& sector, double dbeta);
+/// True when no obstacle direction is within its angular radius of the (star-shaped) sector.
+bool sector_free(const SafeFlightSector& sector, const SectorObstacles& obstacles);
+
+}  // namespace slung::team

@@ -1,0 +1,953 @@
+// Tension histories, seed Section 3.3. See include/slung/team/tension.hpp and docs/team_tension.md.
+#include "slung/team/tension.hpp"
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <thread>
+#include <unordered_set>
+
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
+#include <Eigen/SVD>
+#include <fmt/format.h>
+
+#include "slung/core/error.hpp"
+#include "slung/geometry/shapes.hpp"
+
+namespace slung::team {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using bernstein::PiecewiseBernstein;
+using bernstein::PiecewiseLayout;
+using SpMat = Eigen::SparseMatrix<double>;
+
+double ms_since(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// splitmix64 / xoshiro256+ : small, fast, reproducible.
+struct Rng {
+  std::uint64_t s[4];
+  explicit Rng(std::uint64_t seed) {
+    for (auto& v : s) {
+      seed += 0x9E3779B97F4A7C15ull;
+      std::uint64_t z = seed;
+      z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+      z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+      v = z ^ (z >> 31);
+    }
+  }
+  static std::uint64_t rotl(std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+  std::uint64_t next() {
+    const std::uint64_t r = s[0] + s[3], t = s[1] << 17;
+    s[2] ^= s[0];
+    s[3] ^= s[1];
+    s[1] ^= s[2];
+    s[0] ^= s[3];
+    s[2] ^= t;
+    s[3] = rotl(s[3], 45);
+    return r;
+  }
+  double uniform(double a, double b) { return a + (b - a) * ((next() >> 11) * 0x1.0p-53); }
+};
+
+Vec3 unit_dir(double azimuth, double elevation) {
+  return Vec3(std::cos(elevation) * std::cos(azimuth), std::cos(elevation) * std::sin(azimuth), std::sin(elevation));
+}
+
+int first_degree(int load_degree, int tension_degree) { return std::max(load_degree - 2, tension_degree); }
+
+void validate(const TensionInput& in, const TensionSettings& st) {
+  const int n = in.vehicles;
+  if (n < 2) throw InvalidInput("vehicles.count", fmt::format("the team needs at least 2 vehicles, got {}", n));
+  if (in.load.dim() != 3) throw InvalidInput("tension.load", "load trajectory must be 3-dimensional");
+  if (in.load.degree() < 2) throw InvalidInput("tension.load", "load trajectory degree must be >= 2");
+  if (!(in.load_mass > 0)) throw InvalidInput("load.mass", "must be positive");
+  if (!(in.cable_length > 0)) throw InvalidInput("cable.length", "must be positive");
+  if (!(in.bounds.tension_max > in.bounds.tension_min) || !(in.bounds.tension_min > 0))
+    throw InvalidInput("tension.bounds", fmt::format("need 0 < T_min < T_max, got [{}, {}]", in.bounds.tension_min,
+                                                     in.bounds.tension_max));
+  if (static_cast<int>(in.start_tension.size()) != n || static_cast<int>(in.goal_tension.size()) != n)
+    throw InvalidInput("tension.boundary", "start_tension and goal_tension need one entry per vehicle");
+  if (st.degree < st.cost_order || st.degree < 2 * st.boundary_order + 1)
+    throw InvalidInput("team_planner.tension_degree", fmt::format("degree {} too low", st.degree));
+  if (st.sector_vertices < 3)
+    throw InvalidInput("team_planner.sector_vertices", fmt::format("must be >= 3, got {}", st.sector_vertices));
+  if (st.samples < 0) throw InvalidInput("team_planner.samples", "must be >= 0");
+}
+
+// ---- the soft-waypoint KKT map of Algorithm 5 ---------------------------------------------------
+// For one axis: c = G w + F b, where w are the n_B - 1 interior joint waypoints and b the
+// boundary values [T(0), T'(0).., T(tf), T'(tf)..] followed by zeros (continuity).
+struct WaypointFit {
+  Eigen::MatrixXd G;   // N x (n_B - 1)
+  Eigen::MatrixXd F;   // N x n_boundary (start then end values, derivatives zero)
+  Eigen::MatrixXd H;   // dense cost Hessian c' H c = int |T^(4)|^2
+};
+
+WaypointFit make_waypoint_fit(const PiecewiseLayout& lay, const TensionSettings& st) {
+  const int N = lay.coeffs_per_axis();
+  const int nw = lay.segments - 1;
+  const int nb = st.boundary_order + 1;
+  Eigen::VectorXd s0 = Eigen::VectorXd::Zero(nb), s1 = Eigen::VectorXd::Zero(nb);
+  const auto bc = bernstein::boundary_constraints(lay, s0, s1);
+  const auto cc = bernstein::continuity_constraints(lay, st.continuity_order);
+  const auto all = bernstein::stack(bc, cc);
+  const Eigen::MatrixXd A = Eigen::MatrixXd(all.A);
+  const int m = static_cast<int>(A.rows());
+  Eigen::MatrixXd H = Eigen::MatrixXd(bernstein::cost_hessian(lay, st.cost_order));
+  Eigen::MatrixXd Mw = Eigen::MatrixXd::Zero(nw, N);  // joint values: last control point of segment k
+  for (int k = 0; k < nw; ++k) Mw(k, lay.index(k, lay.degree)) = 1.0;
+  const double w = st.waypoint_weight;
+  Eigen::MatrixXd K = Eigen::MatrixXd::Zero(N + m, N + m);
+  K.topLeftCorner(N, N) = 2.0 * (H + w * Mw.transpose() * Mw);
+  K.topRightCorner(N, m) = A.transpose();
+  K.bottomLeftCorner(m, N) = A;
+  const Eigen::FullPivLU<Eigen::MatrixXd> lu(K);
+  // rhs = [2 w Mw' wpt; b]; b: first bc rows (start values, end values), rest zero.
+  Eigen::MatrixXd R = Eigen::MatrixXd::Zero(N + m, nw + 2 * nb);
+  R.topLeftCorner(N, nw) = 2.0 * w * Mw.transpose();
+  // boundary_constraints rows: documented order p^(eta)(0) for eta..., then p^(eta)(tf). Identify by
+  // solving with unit boundary vectors instead of assuming the row order.
+  WaypointFit fit;
+  fit.H = H;
+  const Eigen::MatrixXd sol_w = lu.solve(R.leftCols(nw));
+  fit.G = sol_w.topRows(N);
+  fit.F.resize(N, 2 * nb);
+  for (int e = 0; e < 2 * nb; ++e) {
+    Eigen::VectorXd a0 = Eigen::VectorXd::Zero(nb), a1 = Eigen::VectorXd::Zero(nb);
+    (e < nb ? a0 : a1)(e % nb) = 1.0;
+    const auto bce = bernstein::boundary_constraints(lay, a0, a1);
+    Eigen::VectorXd rhs = Eigen::VectorXd::Zero(N + m);
+    rhs.segment(N, bce.b.size()) = bce.b;
+    fit.F.col(e) = lu.solve(rhs).head(N);
+  }
+  return fit;
+}
+
+// Control points of T_1 for all segments given the other vehicles' control point matrices.
+Eigen::MatrixXd first_tension_all(const PiecewiseBernstein& load, const std::vector<Eigen::MatrixXd>& others,
+                                  const PiecewiseLayout& lay_t, double mL, double g) {
+  const int nB = load.segments();
+  const int d1 = first_degree(load.degree(), lay_t.degree);
+  Eigen::MatrixXd out(nB * (d1 + 1), 3);
+  for (int k = 0; k < nB; ++k) {
+    Eigen::MatrixXd sum = Eigen::MatrixXd::Zero(lay_t.degree + 1, 3);
+    for (const auto& o : others) sum += o.middleRows(lay_t.index(k, 0), lay_t.degree + 1);
+    out.middleRows(k * (d1 + 1), d1 + 1) = first_tension_control_points(
+        load.segment_control_points(k), sum, mL, g, load.layout().segment_duration);
+  }
+  return out;
+}
+
+// ---- collision checks of candidate histories (Algorithm 5, line 23) -----------------------------
+struct CheckContext {
+  const TensionInput* in = nullptr;
+  std::vector<double> times;
+  std::vector<Vec3> load_pos;
+  std::vector<std::vector<int>> near;  // obstacles within reach of the team at each time
+};
+
+CheckContext make_check_context(const TensionInput& in, double dt) {
+  CheckContext c;
+  c.in = &in;
+  const double tf = in.load.duration();
+  const int steps = std::max(1, static_cast<int>(std::ceil(tf / dt)));
+  const double reach = in.cable_length + in.vehicle_radius + 0.1;
+  for (int s = 0; s <= steps; ++s) {
+    const double t = std::min(tf, s * dt);
+    c.times.push_back(t);
+    const Vec3 p = in.load.evaluate3(t);
+    c.load_pos.push_back(p);
+    std::vector<int> nb;
+    for (int o = 0; o < static_cast<int>(in.obstacles.size()); ++o)
+      if (geometry::signed_distance(in.obstacles[o], p) < reach) nb.push_back(o);
+    c.near.push_back(std::move(nb));
+  }
+  return c;
+}
+
+// True when every vehicle/cable is clear, vehicles are separated and tensions are in bounds.
+bool candidate_feasible(const CheckContext& c, const std::vector<PiecewiseBernstein>& T) {
+  const auto& in = *c.in;
+  const int n = static_cast<int>(T.size());
+  const double l = in.cable_length;
+  std::vector<Vec3> x(static_cast<std::size_t>(n));
+  for (std::size_t s = 0; s < c.times.size(); ++s) {
+    const Vec3& xL = c.load_pos[s];
+    for (int i = 0; i < n; ++i) {
+      const Vec3 Ti = T[i].evaluate3(c.times[s]);
+      const double Tn = Ti.norm();
+      if (!(Tn >= in.bounds.tension_min && Tn <= in.bounds.tension_max) || Ti.z() <= 0) return false;
+      if (Ti.z() < Tn * std::sin(in.bounds.beta_min) - 1e-9) return false;
+      x[i] = xL + l * Ti / Tn;
+      for (int o : c.near[s]) {
+        const auto& ob = in.obstacles[o];
+        if (geometry::signed_distance(ob, x[i]) < in.vehicle_radius) return false;
+        if (geometry::segment_signed_distance(ob, xL, x[i], 0.05) < in.cable_radius) return false;
+      }
+      for (int j = 0; j < i; ++j)
+        if ((x[i] - x[j]).norm() < in.min_separation) return false;
+    }
+  }
+  return true;
+}
+
+double history_cost(const std::vector<PiecewiseBernstein>& T, int order) {
+  double J = 0.0;
+  for (std::size_t i = 1; i < T.size(); ++i) {
+    const SpMat H = bernstein::cost_hessian(T[i].layout(), order);
+    for (int a = 0; a < 3; ++a) {
+      const Eigen::VectorXd c = T[i].control_points().col(a);
+      J += 0.5 * c.dot(H * c);  // J_T of seed (3.5)
+    }
+  }
+  return J;
+}
+
+// ---- Algorithm 5 ------------------------------------------------------------------------------
+struct SamplingOutcome {
+  std::vector<PiecewiseBernstein> best;  // all vehicles
+  bool feasible = false;
+  int improving = 0;
+  double cost = kInf;
+};
+
+SamplingOutcome sample_tensions(const TensionInput& in, const TensionSettings& st, const PiecewiseLayout& lay) {
+  const int n = in.vehicles;
+  const int nB = lay.segments;
+  const int nw = nB - 1;
+  const int nb = st.boundary_order + 1;
+  const WaypointFit fit = make_waypoint_fit(lay, st);
+  const double l = in.cable_length;
+  const double Tz = in.load_mass * in.gravity / n;  // xyz_to_T: vertical share m_L g / n
+
+  // Sampling centres: the load trajectory shifted by each vehicle's start offset (Fig. 3.5(a)).
+  std::vector<std::vector<Vec3>> centre(n, std::vector<Vec3>(nw));
+  std::vector<std::vector<double>> eps(n, std::vector<double>(nw));
+  std::vector<Vec3> joint_load(nw);
+  for (int k = 0; k < nw; ++k) joint_load[k] = in.load.evaluate3((k + 1) * lay.segment_duration);
+  for (int i = 1; i < n; ++i) {
+    const Vec3 off = l * in.start_tension[i].normalized();
+    for (int k = 0; k < nw; ++k) {
+      centre[i][k] = joint_load[k] + off;
+      double clear = kInf;
+      for (const auto& ob : in.obstacles) clear = std::min(clear, geometry::signed_distance(ob, centre[i][k]));
+      eps[i][k] = std::clamp(st.c_distance * (clear - in.vehicle_radius), st.min_sampling_radius,
+                             st.max_sampling_radius);
+    }
+  }
+  // Per vehicle/axis: boundary contribution c0 = F b, and the quadratic cost in the waypoints.
+  struct AxisData {
+    Eigen::VectorXd c0;
+    Eigen::MatrixXd Q;  // G' H G
+    Eigen::VectorXd r;  // 2 G' H c0
+    double k0 = 0;
+  };
+  const Eigen::MatrixXd GtH = fit.G.transpose() * fit.H;
+  const Eigen::MatrixXd Q = GtH * fit.G;
+  std::vector<std::array<AxisData, 3>> ax(n);
+  for (int i = 1; i < n; ++i)
+    for (int a = 0; a < 3; ++a) {
+      Eigen::VectorXd b = Eigen::VectorXd::Zero(2 * nb);
+      b(0) = in.start_tension[i](a);
+      b(nb) = in.goal_tension[i](a);
+      auto& d = ax[i][a];
+      d.c0 = fit.F * b;
+      d.Q = Q;
+      d.r = 2.0 * GtH * d.c0;
+      d.k0 = d.c0.dot(fit.H * d.c0);
+    }
+  const CheckContext ctx = make_check_context(in, st.check_dt);
+
+  auto build = [&](const std::vector<Eigen::MatrixXd>& W) {  // W[i]: nw x 3 waypoints
+    std::vector<PiecewiseBernstein> T(n);
+    std::vector<Eigen::MatrixXd> cps;
+    for (int i = 1; i < n; ++i) {
+      Eigen::MatrixXd cp(lay.coeffs_per_axis(), 3);
+      for (int a = 0; a < 3; ++a) cp.col(a) = fit.G * W[i].col(a) + ax[i][a].c0;
+      cps.push_back(cp);
+      T[i] = PiecewiseBernstein(lay, cp);
+    }
+    const int d1 = first_degree(in.load.degree(), lay.degree);
+    PiecewiseLayout l1 = lay;
+    l1.degree = d1;
+    T[0] = PiecewiseBernstein(l1, first_tension_all(in.load, cps, lay, in.load_mass, in.gravity));
+    return T;
+  };
+
+  // Chunks with their own random streams: the result does not depend on the thread count.
+  const int chunks = 8;
+  // Until a chunk has found a feasible sample every sample is checked; cap that blind search so
+  // a hard scenario cannot take 20000 full checks (the fallback below is then used).
+  constexpr int kMaxBlindChecks = 60;
+  const int per_chunk = (st.samples + chunks - 1) / chunks;
+  std::vector<SamplingOutcome> outcome(chunks);
+  std::atomic<int> next_chunk{0};
+  auto worker = [&]() {
+    std::vector<Eigen::MatrixXd> W(n, Eigen::MatrixXd::Zero(nw, 3));
+    for (int ch = next_chunk++; ch < chunks; ch = next_chunk++) {
+      Rng rng(st.seed * 1000003ull + static_cast<std::uint64_t>(ch));
+      auto& out = outcome[ch];
+      const int count = std::min(per_chunk, st.samples - ch * per_chunk);
+      for (int s = 0; s < count; ++s) {
+        double J = 0.0;
+        for (int i = 1; i < n; ++i) {
+          for (int k = 0; k < nw; ++k) {
+            const double e = eps[i][k];
+            Vec3 p = centre[i][k] + Vec3(rng.uniform(-e, e), rng.uniform(-e, e),
+                                         rng.uniform(-st.z_sampling_radius, st.z_sampling_radius));
+            Vec3 d = p - joint_load[k];
+            if (d.z() < 0.2 * l) d.z() = 0.2 * l;
+            W[i].row(k) = (Tz / d.z()) * d.transpose();  // xyz_to_T
+          }
+          for (int a = 0; a < 3; ++a) {
+            const auto& A = ax[i][a];
+            const auto w = W[i].col(a);
+            J += w.dot(A.Q * w) + A.r.dot(w) + A.k0;
+          }
+        }
+        if (J >= out.cost) continue;  // cost first: only improving samples are checked
+        if (!out.feasible && out.improving >= kMaxBlindChecks) continue;
+        ++out.improving;
+        auto T = build(W);
+        if (!candidate_feasible(ctx, T)) continue;
+        out.cost = J;
+        out.best = std::move(T);
+        out.feasible = true;
+      }
+    }
+  };
+  const int threads = std::max(1, st.threads > 0 ? st.threads : static_cast<int>(std::thread::hardware_concurrency()));
+  std::vector<std::thread> pool;
+  for (int t = 1; t < std::min(threads, chunks); ++t) pool.emplace_back(worker);
+  worker();
+  for (auto& th : pool) th.join();
+
+  SamplingOutcome best;
+  for (auto& o : outcome) {
+    best.improving += o.improving;
+    if (o.feasible && o.cost < best.cost) {
+      best.cost = o.cost;
+      best.best = o.best;
+      best.feasible = true;
+    }
+  }
+  if (!best.feasible) {  // fall back to the sampling centres themselves
+    std::vector<Eigen::MatrixXd> W(n, Eigen::MatrixXd::Zero(nw, 3));
+    for (int i = 1; i < n; ++i)
+      for (int k = 0; k < nw; ++k) {
+        Vec3 d = centre[i][k] - joint_load[k];
+        W[i].row(k) = (Tz / std::max(d.z(), 0.2 * l)) * d.transpose();
+      }
+    best.best = build(W);
+    best.cost = history_cost(best.best, st.cost_order);
+  }
+  return best;
+}
+
+// Mean direction of T over [t0, t1] (seed (3.30) style).
+Vec3 mean_direction(const PiecewiseBernstein& T, double t0, double t1) {
+  Vec3 m = Vec3::Zero();
+  const int s = 10;
+  for (int i = 0; i <= s; ++i) m += T.evaluate3(t0 + (t1 - t0) * i / s).normalized();
+  return m.normalized();
+}
+
+
+// Equality rows scaled to unit infinity norm (the derivative rows of the continuity and boundary
+// conditions carry factors up to d!/(d-3)! = 210, which hurts the conditioning of Problem 3).
+Eigen::VectorXd row_scale(const SpMat& A) {
+  Eigen::VectorXd m = Eigen::VectorXd::Zero(A.rows());
+  for (int c = 0; c < A.outerSize(); ++c)
+    for (SpMat::InnerIterator it(A, c); it; ++it) m(it.row()) = std::max(m(it.row()), std::abs(it.value()));
+  for (int r = 0; r < m.size(); ++r) m(r) = m(r) > 0 ? 1.0 / m(r) : 1.0;
+  return m;
+}
+SpMat normalized_rows(const SpMat& A, const Eigen::VectorXd&) { return row_scale(A).asDiagonal() * A; }
+Eigen::VectorXd normalized_rhs(const SpMat& A, const Eigen::VectorXd& b) { return row_scale(A).cwiseProduct(b); }
+
+}  // namespace
+
+const char* to_string(TensionStage s) {
+  switch (s) {
+    case TensionStage::None: return "none";
+    case TensionStage::Sampling: return "tension_sampling";
+    case TensionStage::Sectors: return "tension_sectors";
+    case TensionStage::Socp: return "tension_socp";
+  }
+  return "unknown";
+}
+
+bool SafeFlightSector::contains(const Vec3& d, double tol) const {
+  for (const auto& h : normals)
+    if (h.dot(d) < -tol) return false;
+  return true;
+}
+
+bool SafeFlightSector::convex() const {
+  const int n = static_cast<int>(vertices.size());
+  for (int g = 0; g < n; ++g) {
+    const Vec3& p = vertices[(g + n - 1) % n];
+    const Vec3& c = vertices[g];
+    const Vec3& x = vertices[(g + 1) % n];
+    if (c.dot(p.cross(x)) > 1e-12) return false;  // c inside the plane of its neighbours: reflex
+  }
+  return true;
+}
+
+std::vector<Vec3> formation_tensions(int n, double mL, double g, double elevation, double heading) {
+  std::vector<Vec3> T;
+  const double mag = mL * g / (n * std::sin(elevation));
+  for (int i = 0; i < n; ++i) T.push_back(mag * unit_dir(heading + 2.0 * M_PI * i / n, elevation));
+  return T;
+}
+
+double formation_elevation(const TeamBounds& b, double mL, double g) {
+  const double mid = 0.5 * (b.tension_min + b.tension_max);
+  const double s = std::clamp(mL * g / (b.vehicles * mid), 0.0, 1.0);
+  return std::clamp(std::asin(s), b.beta_min, b.beta_max);
+}
+
+Eigen::MatrixXd first_tension_control_points(const Eigen::MatrixXd& load_cp, const Eigen::MatrixXd& sum_cp,
+                                             double mL, double g, double T) {
+  const int dL = static_cast<int>(load_cp.rows()) - 1;
+  const int dT = static_cast<int>(sum_cp.rows()) - 1;
+  const int d1 = first_degree(dL, dT);
+  Eigen::MatrixXd acc = bernstein::derivative_matrix(dL, 2, T) * load_cp;  // (3.18)
+  if (d1 > dL - 2) acc = bernstein::elevation_matrix(dL - 2, d1 - (dL - 2)) * acc;
+  Eigen::MatrixXd c1 = mL * acc - bernstein::elevation_matrix(dT, d1 - dT) * sum_cp;  // (3.21)
+  c1.col(2).array() += mL * g;  // partition of unity: a constant adds to every control point
+  return c1;
+}
+
+std::vector<Vec3> obstacle_surface_points(const std::vector<Obstacle>& obstacles, double h, double z_lo, double z_hi) {
+  std::vector<Vec3> pts;
+  for (const auto& ob : obstacles) {
+    switch (ob.shape) {
+      case Obstacle::Shape::Box: {
+        const Vec3 lo = ob.min.cwiseMax(Vec3(-1e9, -1e9, z_lo)), hi = ob.max.cwiseMin(Vec3(1e9, 1e9, z_hi));
+        if ((hi.array() < lo.array()).any()) break;
+        for (int ax = 0; ax < 3; ++ax) {
+          const int u = (ax + 1) % 3, v = (ax + 2) % 3;
+          const int nu = std::max(1, static_cast<int>(std::ceil((hi[u] - lo[u]) / h)));
+          const int nv = std::max(1, static_cast<int>(std::ceil((hi[v] - lo[v]) / h)));
+          for (int side = 0; side < 2; ++side)
+            for (int a = 0; a <= nu; ++a)
+              for (int b = 0; b <= nv; ++b) {
+                Vec3 p;
+                p[ax] = side ? hi[ax] : lo[ax];
+                p[u] = lo[u] + (hi[u] - lo[u]) * a / nu;
+                p[v] = lo[v] + (hi[v] - lo[v]) * b / nv;
+                pts.push_back(p);
+              }
+        }
+        break;
+      }
+      case Obstacle::Shape::Cylinder: {
+        const double zl = std::max(ob.z_min, z_lo), zh = std::min(ob.z_max, z_hi);
+        if (zh < zl) break;
+        const int na = std::max(8, static_cast<int>(std::ceil(2 * M_PI * ob.radius / h)));
+        const int nz = std::max(1, static_cast<int>(std::ceil((zh - zl) / h)));
+        for (int a = 0; a < na; ++a)
+          for (int b = 0; b <= nz; ++b) {
+            const double th = 2 * M_PI * a / na;
+            pts.emplace_back(ob.center.x() + ob.radius * std::cos(th), ob.center.y() + ob.radius * std::sin(th),
+                             zl + (zh - zl) * b / nz);
+          }
+        // caps (when inside the range)
+        for (double zc : {ob.z_min, ob.z_max}) {
+          if (zc < z_lo || zc > z_hi) continue;
+          const int nr = std::max(1, static_cast<int>(std::ceil(ob.radius / h)));
+          for (int r = 0; r <= nr; ++r) {
+            const double rad = ob.radius * r / nr;
+            const int nn = std::max(1, static_cast<int>(std::ceil(2 * M_PI * rad / h)));
+            for (int a = 0; a < nn; ++a)
+              pts.emplace_back(ob.center.x() + rad * std::cos(2 * M_PI * a / nn),
+                               ob.center.y() + rad * std::sin(2 * M_PI * a / nn), zc);
+          }
+        }
+        break;
+      }
+      case Obstacle::Shape::Ellipsoid: {
+        const double amax = ob.semi_axes.maxCoeff();
+        const int nlat = std::max(6, static_cast<int>(std::ceil(M_PI * amax / h)));
+        const Mat3 Rz = Eigen::AngleAxisd(ob.yaw, Vec3::UnitZ()).toRotationMatrix();
+        for (int i = 0; i <= nlat; ++i) {
+          const double ph = -M_PI / 2 + M_PI * i / nlat;
+          const int nlon = std::max(1, static_cast<int>(std::ceil(2 * M_PI * amax * std::cos(ph) / h)));
+          for (int j = 0; j < nlon; ++j) {
+            const double th = 2 * M_PI * j / nlon;
+            const Vec3 u(std::cos(ph) * std::cos(th), std::cos(ph) * std::sin(th), std::sin(ph));
+            const Vec3 p = ob.center + Rz * ob.semi_axes.cwiseProduct(u);
+            if (p.z() >= z_lo && p.z() <= z_hi) pts.push_back(p);
+          }
+        }
+        break;
+      }
+    }
+  }
+  return pts;
+}
+
+SectorObstacles relative_obstacles(const std::vector<Vec3>& points, const PiecewiseBernstein& load, double t0,
+                                   double t1, const TensionInput& in, const TensionSettings& st) {
+  SectorObstacles out;
+  const double l = in.cable_length;
+  const int steps = std::max(1, static_cast<int>(std::ceil((t1 - t0) / st.sector_time_step)));
+  std::vector<Vec3> xs;
+  double max_step = 0.0;
+  for (int s = 0; s <= steps; ++s) {
+    xs.push_back(load.evaluate3(t0 + (t1 - t0) * s / steps));
+    if (s > 0) max_step = std::max(max_step, (xs[s] - xs[s - 1]).norm());
+  }
+  // Discretisation slack: half the surface spacing and half the load displacement between samples.
+  const double slack = 0.5 * st.point_spacing * std::sqrt(2.0) + 0.5 * max_step;
+  const double rv = in.vehicle_radius + st.clearance_margin + slack;
+  const double rc = in.cable_radius + st.clearance_margin + slack;
+  const double reach = l + rv;
+  Vec3 lo = xs[0], hi = xs[0];
+  for (const auto& x : xs) {
+    lo = lo.cwiseMin(x);
+    hi = hi.cwiseMax(x);
+  }
+  lo.array() -= reach;
+  hi.array() += reach;
+  std::unordered_set<std::int64_t> seen;
+  const double q = st.point_spacing;
+  for (const auto& p : points) {
+    if ((p.array() < lo.array()).any() || (p.array() > hi.array()).any()) continue;
+    for (const auto& x : xs) {
+      const Vec3 r = p - x;
+      const double rho = r.norm();
+      if (rho > reach || rho < in.load_radius) continue;
+      const std::int64_t key = (static_cast<std::int64_t>(std::floor(r.x() / q)) * 1000003 +
+                                static_cast<std::int64_t>(std::floor(r.y() / q))) * 1000003 +
+                               static_cast<std::int64_t>(std::floor(r.z() / q));
+      if (!seen.insert(key).second) continue;
+      // Angular radius phi*: vehicle sphere |p - l u| < rv, or cable segment within rc.
+      double phi = 0.0;
+      if (std::abs(rho - l) < rv) {
+        const double c = (rho * rho + l * l - rv * rv) / (2 * rho * l);
+        phi = std::acos(std::clamp(c, -1.0, 1.0));
+      }
+      if (rho <= l + rc) phi = std::max(phi, std::asin(std::min(1.0, rc / rho)));
+      out.direction.push_back(r / rho);
+      out.angle.push_back(std::min(phi, M_PI / 2));
+    }
+  }
+  return out;
+}
+
+namespace {
+
+struct SectorWork {
+  int nv = 8;
+  std::vector<Vec3> a_normal, b_normal;           // inward normals of the vertical planes at alpha_g, alpha_g+1
+  std::vector<std::vector<int>> wedge_points;     // candidate points per wedge
+};
+
+void update_vertices(SafeFlightSector& s) {
+  const int n = static_cast<int>(s.alpha.size());
+  s.vertices.resize(n);
+  s.normals.resize(n);
+  for (int g = 0; g < n; ++g) s.vertices[g] = unit_dir(s.alpha[g], s.beta[g]);
+  for (int g = 0; g < n; ++g) s.normals[g] = s.vertices[g].cross(s.vertices[(g + 1) % n]).normalized();
+}
+
+// Angle between unit p and the 2D cone {lambda u + mu w : lambda, mu >= 0} (u, w unit).
+double angle_to_face(const Vec3& p, const Vec3& u, const Vec3& w) {
+  const Vec3 nrm = u.cross(w);
+  const double nn = nrm.norm();
+  if (nn > 1e-12) {
+    const Vec3 n = nrm / nn;
+    const Vec3 q = p - p.dot(n) * n;  // projection on the plane of u, w
+    // q = lambda u + mu w  <=>  lambda = (q x w).n / nn, mu = (u x q).n / nn
+    const double lambda = q.cross(w).dot(n), mu = u.cross(q).dot(n);
+    if (lambda >= 0 && mu >= 0 && q.squaredNorm() > 1e-24) return std::asin(std::min(1.0, std::abs(p.dot(n))));
+  }
+  return std::min(std::acos(std::clamp(p.dot(u), -1.0, 1.0)), std::acos(std::clamp(p.dot(w), -1.0, 1.0)));
+}
+
+// Exact angular distance from p to the wedge cone(e3, nu_g, nu_g+1) (0 inside).
+double angle_to_wedge(const Vec3& p, const Vec3& v0, const Vec3& v1, const Vec3& a, const Vec3& b, const Vec3& h) {
+  if (p.dot(a) >= 0 && p.dot(b) >= 0 && p.dot(h) >= 0) return 0.0;
+  const Vec3 e3 = Vec3::UnitZ();
+  return std::min({angle_to_face(p, e3, v0), angle_to_face(p, e3, v1), angle_to_face(p, v0, v1)});
+}
+
+bool wedge_free(const SafeFlightSector& s, const SectorObstacles& ob, const SectorWork& w, int g) {
+  const int n = static_cast<int>(s.alpha.size());
+  const Vec3& v0 = s.vertices[g];
+  const Vec3& v1 = s.vertices[(g + 1) % n];
+  const Vec3 h = v0.cross(v1).normalized();
+  for (int p : w.wedge_points[g]) {
+    const Vec3& d = ob.direction[p];
+    const double s_phi = std::sin(ob.angle[p]);
+    if (d.dot(h) < -s_phi) continue;  // separated by the face plane
+    if (angle_to_wedge(d, v0, v1, w.a_normal[g], w.b_normal[g], h) <= ob.angle[p]) return false;
+  }
+  return true;
+}
+
+SectorWork make_work(const SafeFlightSector& s, const SectorObstacles& ob) {
+  SectorWork w;
+  const int n = static_cast<int>(s.alpha.size());
+  w.nv = n;
+  w.wedge_points.assign(n, {});
+  for (int g = 0; g < n; ++g) {
+    const double a0 = s.alpha[g], a1 = s.alpha[(g + 1) % n];
+    w.a_normal.emplace_back(-std::sin(a0), std::cos(a0), 0.0);  // inside: counter-clockwise of a0
+    w.b_normal.emplace_back(std::sin(a1), -std::cos(a1), 0.0);  // inside: clockwise of a1
+  }
+  for (int p = 0; p < static_cast<int>(ob.direction.size()); ++p) {
+    const double sp = std::sin(ob.angle[p]);
+    for (int g = 0; g < n; ++g)  // superset of the wedges the point can reach
+      if (ob.direction[p].dot(w.a_normal[g]) >= -sp && ob.direction[p].dot(w.b_normal[g]) >= -sp)
+        w.wedge_points[g].push_back(p);
+  }
+  return w;
+}
+
+}  // namespace
+
+bool sector_free(const SafeFlightSector& s, const SectorObstacles& ob) {
+  const SectorWork w = make_work(s, ob);
+  for (int g = 0; g < w.nv; ++g)
+    if (!wedge_free(s, ob, w, g)) return false;
+  return true;
+}
+
+void make_sector_convex(SafeFlightSector& s, double dbeta) {
+  // Algorithm 6 with the OCR errors corrected (docs/team_tension.md): for a reflex vertex gamma,
+  // raise the neighbour with the lower beta (beta_{gamma-1} or beta_{gamma+1}) by dbeta and
+  // recompute that neighbour from its OWN azimuth. Repeat until no vertex is reflex.
+  const int n = static_cast<int>(s.alpha.size());
+  update_vertices(s);
+  for (int guard = 0; guard < 100000; ++guard) {
+    bool changed = false;
+    for (int g = 0; g < n; ++g) {
+      const int gp = (g + n - 1) % n, gn = (g + 1) % n;
+      const Vec3 normal = s.vertices[gp].cross(s.vertices[gn]);
+      if (s.vertices[g].dot(normal) <= 1e-12) continue;  // convex at gamma
+      const int lower = s.beta[gp] < s.beta[gn] ? gp : gn;
+      s.beta[lower] = std::min(s.beta[lower] + dbeta, M_PI / 2 - 1e-3);
+      s.vertices[lower] = unit_dir(s.alpha[lower], s.beta[lower]);
+      changed = true;
+    }
+    if (!changed) break;
+  }
+  update_vertices(s);
+}
+
+bool build_safe_flight_sector(const SectorObstacles& ob, int nv, double beta_min, double dbeta, SafeFlightSector& s) {
+  s.alpha.resize(nv);
+  s.beta.assign(nv, M_PI / 2 - 0.02);
+  for (int g = 0; g < nv; ++g) s.alpha[g] = 2.0 * M_PI * g / nv;  // (3.23), full circle
+  update_vertices(s);
+  const SectorWork w = make_work(s, ob);
+  auto all_free = [&]() {
+    for (int g = 0; g < nv; ++g)
+      if (!wedge_free(s, ob, w, g)) return false;
+    return true;
+  };
+  if (!all_free()) return false;
+  // (a) the widest circular cone (uniform beta) without collision
+  for (double b = std::max(s.beta[0] - dbeta, beta_min);; b = std::max(b - dbeta, beta_min)) {
+    const auto saved = s.beta;
+    std::fill(s.beta.begin(), s.beta.end(), b);
+    update_vertices(s);
+    if (!all_free()) {
+      s.beta = saved;
+      update_vertices(s);
+      break;
+    }
+    if (b <= beta_min) break;
+  }
+  // (b) expand the vertices one by one while the two adjacent wedges stay free
+  for (bool grew = true; grew;) {
+    grew = false;
+    for (int g = 0; g < nv; ++g) {
+      if (s.beta[g] <= beta_min + 1e-12) continue;
+      const double nb = std::max(s.beta[g] - dbeta, beta_min);
+      const double old = s.beta[g];
+      s.beta[g] = nb;
+      s.vertices[g] = unit_dir(s.alpha[g], nb);
+      if (wedge_free(s, ob, w, (g + nv - 1) % nv) && wedge_free(s, ob, w, g)) {
+        grew = true;
+      } else {
+        s.beta[g] = old;
+        s.vertices[g] = unit_dir(s.alpha[g], old);
+      }
+    }
+  }
+  // (c) Algorithm 6: shrink until convex (a subset of a free star-shaped cone is free)
+  make_sector_convex(s, dbeta);
+  return true;
+}
+
+TensionResult plan_tensions(const TensionInput& in, const TensionSettings& st) {
+  validate(in, st);
+  const auto t_start = Clock::now();
+  TensionResult res;
+  const int n = in.vehicles;
+  const int nB = in.load.segments();
+  const double Tseg = in.load.layout().segment_duration;
+  PiecewiseLayout lay;
+  lay.segments = nB;
+  lay.degree = st.degree;
+  lay.segment_duration = Tseg;
+  const int d1 = first_degree(in.load.degree(), st.degree);
+  PiecewiseLayout lay1 = lay;
+  lay1.degree = d1;
+  const double l = in.cable_length;
+
+  // ---- Algorithm 5 ----
+  auto t0 = Clock::now();
+  SamplingOutcome init = sample_tensions(in, st, lay);
+  res.timing.sampling_ms = ms_since(t0);
+  res.samples = st.samples;
+  res.improving_samples = init.improving;
+  res.initial = init.best;
+  res.initial_feasible = init.feasible;
+  res.initial_cost = init.feasible ? history_cost(init.best, st.cost_order) : init.cost;
+  if (!init.feasible && st.require_feasible_initialization) {
+    res.status = Status::Infeasible;
+    res.failed_stage = TensionStage::Sampling;
+    res.message = fmt::format("tension sampling: none of {} samples is collision-free", st.samples);
+    res.timing.total_ms = ms_since(t_start);
+    return res;
+  }
+
+  // ---- SFS (3.22)-(3.26) and RSFS ----
+  t0 = Clock::now();
+  double zmax = -kInf, zmin = kInf;
+  for (int s = 0; s <= 100; ++s) {
+    const double z = in.load.evaluate3(in.load.duration() * s / 100).z();
+    zmax = std::max(zmax, z);
+    zmin = std::min(zmin, z);
+  }
+  const auto surface = obstacle_surface_points(in.obstacles, st.point_spacing, zmin - 0.5, zmax + l + 0.5);
+  res.sectors.resize(nB);
+  std::vector<char> sector_ok(nB, 1);
+  auto sector_job = [&](int k) {
+    auto& s = res.sectors[k];
+    s.segment = k;
+    s.t0 = k * Tseg;
+    s.t1 = (k + 1) * Tseg;
+    const auto ob = relative_obstacles(surface, in.load, s.t0, s.t1, in, st);
+    s.free_space = ob.direction.empty();
+    sector_ok[k] = build_safe_flight_sector(ob, st.sector_vertices, in.bounds.beta_min, st.sector_dbeta, s) ? 1 : 0;
+  };
+  {
+    std::atomic<int> next{0};
+    auto worker = [&]() {
+      for (int k = next++; k < nB; k = next++) sector_job(k);
+    };
+    const int threads = std::max(1, st.threads > 0 ? st.threads : static_cast<int>(std::thread::hardware_concurrency()));
+    std::vector<std::thread> pool;
+    for (int t = 1; t < std::min(threads, nB); ++t) pool.emplace_back(worker);
+    worker();
+    for (auto& th : pool) th.join();
+  }
+  for (int k = 0; k < nB; ++k)
+    if (!sector_ok[k]) {
+      res.status = Status::Infeasible;
+      res.failed_stage = TensionStage::Sectors;
+      res.message = fmt::format("safe flight sector of segment {}: obstacle directly above the load", k);
+      res.timing.sectors_ms = ms_since(t0);
+      res.timing.total_ms = ms_since(t_start);
+      return res;
+    }
+  const double sep = std::min(0.999 * 2 * l, in.min_separation + st.separation_margin);
+  res.separation_angle = 2.0 * std::asin(sep / (2.0 * l));
+  const double sine = std::sin(0.5 * res.separation_angle);
+  std::vector<std::vector<Vec3>> mean_dir(n, std::vector<Vec3>(nB));
+  for (int i = 0; i < n; ++i)
+    for (int k = 0; k < nB; ++k) mean_dir[i][k] = mean_direction(init.best[i], k * Tseg, (k + 1) * Tseg);
+  for (int k = 0; k < nB; ++k)
+    for (int a = 0; a < n; ++a)
+      for (int b = a + 1; b < n; ++b) {
+        RelativeSector r;
+        r.segment = k;
+        r.a = a;
+        r.b = b;
+        Vec3 d = mean_dir[a][k] - mean_dir[b][k];
+        if (d.norm() < 1e-9) d = Vec3::UnitX();
+        r.normal = d.normalized();  // project-and-linearize, (3.30)
+        r.sine = sine;
+        res.relative.push_back(r);
+      }
+  res.timing.sectors_ms = ms_since(t0);
+
+  // ---- Problem 3 ----
+  // Conditioning (docs/team_tension.md): the Hessian of int |T^(4)|^2 in Bernstein control points
+  // spans ~12 orders of magnitude on the admissible set, which stalls Clarabel (dual residual
+  // stuck, "almost solved" far from the optimum). We add the proximal term eps |c - c_eq|^2 with
+  // eps = regularization * max|H| and c_eq the minimiser of the cost under the equalities alone
+  // (boundary + continuity, a closed-form null-space solve). When no inequality is active the
+  // minimiser is still exactly c_eq; otherwise the bias is O(regularization).
+  t0 = Clock::now();
+  const int NT = lay.coeffs_per_axis();
+  const int N1 = lay1.coeffs_per_axis();
+  const int nb = st.boundary_order + 1;
+  const Eigen::MatrixXd Hd = Eigen::MatrixXd(bernstein::cost_hessian(lay, st.cost_order));
+  Eigen::MatrixXd Aeq;
+  {
+    const Eigen::VectorXd z = Eigen::VectorXd::Zero(nb);
+    const auto all = bernstein::stack(bernstein::boundary_constraints(lay, z, z),
+                                      bernstein::continuity_constraints(lay, st.continuity_order));
+    Aeq = Eigen::MatrixXd(all.A);
+  }
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(Aeq, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  int rank = 0;
+  for (int q = 0; q < svd.singularValues().size(); ++q)
+    if (svd.singularValues()(q) > 1e-10 * svd.singularValues()(0)) ++rank;
+  const Eigen::MatrixXd N0 = svd.matrixV().rightCols(NT - rank);  // orthonormal null space
+  const Eigen::MatrixXd M = N0.transpose() * Hd * N0;  // reduced Hessian (SPD)
+  const Eigen::LDLT<Eigen::MatrixXd> Mf(0.5 * (M + M.transpose()));
+  auto equality_optimum = [&](const Eigen::VectorXd& bvals) {
+    // minimum-norm particular solution, then the optimal step within the null space
+    const Eigen::VectorXd cp = svd.solve(bvals);
+    return Eigen::VectorXd(cp - N0 * Mf.solve(N0.transpose() * (Hd * cp)));
+  };
+  const int base1 = (n - 1) * 3 * NT;
+  const int nvar = base1 + 3 * N1;
+  auto var = [&](int i, int a, int k, int j) {
+    return i == 0 ? base1 + a * N1 + lay1.index(k, j) : ((i - 1) * 3 + a) * NT + lay.index(k, j);
+  };
+  auto ncp = [&](int i) { return i == 0 ? d1 + 1 : st.degree + 1; };
+  ConvexProblem prob(nvar);
+  std::vector<Eigen::VectorXd> ceqs;
+  for (int i = 1; i < n; ++i)
+    for (int a = 0; a < 3; ++a) {
+      Eigen::VectorXd s0 = Eigen::VectorXd::Zero(nb), s1 = Eigen::VectorXd::Zero(nb);
+      s0(0) = in.start_tension[i](a);
+      s1(0) = in.goal_tension[i](a);
+      const auto bc = bernstein::boundary_constraints(lay, s0, s1);
+      Eigen::VectorXd bvals = Eigen::VectorXd::Zero(Aeq.rows());
+      bvals.head(bc.b.size()) = bc.b;
+      ceqs.push_back(equality_optimum(bvals));
+    }
+  const double hmax = Hd.cwiseAbs().maxCoeff();
+  const double sigma = 1.0;
+  const double eps = st.regularization * hmax;
+  {
+    const SpMat Hs = bernstein::cost_hessian(lay, st.cost_order);
+    const auto cont = bernstein::continuity_constraints(lay, st.continuity_order);
+    int idx = 0;
+    for (int i = 1; i < n; ++i)
+      for (int a = 0; a < 3; ++a, ++idx) {
+        prob.add_hessian(Hs, var(i, a, 0, 0), sigma);
+        for (int q = 0; q < NT; ++q) {
+          prob.add_hessian_entry(var(i, a, 0, 0) + q, var(i, a, 0, 0) + q, sigma * eps);
+          prob.add_linear(var(i, a, 0, 0) + q, -sigma * eps * ceqs[idx](q));
+        }
+        Eigen::VectorXd s0 = Eigen::VectorXd::Zero(nb), s1 = Eigen::VectorXd::Zero(nb);
+        s0(0) = in.start_tension[i](a);
+        s1(0) = in.goal_tension[i](a);
+        const auto bc = bernstein::stack(bernstein::boundary_constraints(lay, s0, s1), cont);
+        prob.add_equalities(normalized_rows(bc.A, bc.b), normalized_rhs(bc.A, bc.b), var(i, a, 0, 0));
+      }
+  }
+  {  // (3.21): c_1 + E sum_{i>=2} c_i = m_L D2 c_L + m_L g e3
+    const Eigen::MatrixXd E = bernstein::elevation_matrix(st.degree, d1 - st.degree);
+    std::vector<Eigen::Triplet<double>> t;
+    Eigen::VectorXd b(3 * N1);
+    int r = 0;
+    for (int k = 0; k < nB; ++k) {
+      const Eigen::MatrixXd c1const = first_tension_control_points(
+          in.load.segment_control_points(k), Eigen::MatrixXd::Zero(st.degree + 1, 3), in.load_mass, in.gravity, Tseg);
+      for (int j = 0; j <= d1; ++j)
+        for (int a = 0; a < 3; ++a, ++r) {
+          t.emplace_back(r, var(0, a, k, j), 1.0);
+          for (int i = 1; i < n; ++i)
+            for (int m = 0; m <= st.degree; ++m)
+              if (E(j, m) != 0.0) t.emplace_back(r, var(i, a, k, m), E(j, m));
+          b(r) = c1const(j, a);
+        }
+    }
+    SpMat A(3 * N1, nvar);
+    A.setFromTriplets(t.begin(), t.end());
+    prob.add_equalities(A, b);
+  }
+  // Linear inequalities g . c >= lo collected into one block: -g' c <= -lo.
+  std::vector<Eigen::Triplet<double>> trip;
+  std::vector<double> rhs;
+  auto add_ge = [&](int i, int k, int j, const Vec3& g, double lo) {
+    const int r = static_cast<int>(rhs.size());
+    for (int a = 0; a < 3; ++a)
+      if (g[a] != 0.0) trip.emplace_back(r, var(i, a, k, j), -g[a]);
+    rhs.push_back(-lo);
+  };
+  // Second-order cone  scale |c| <= g . c + g0  (g = 0, g0 = T_max for the norm bound).
+  auto add_soc = [&](int i, int k, int j, const Vec3& g, double g0, double scale) {
+    std::vector<Eigen::Triplet<double>> t;
+    Eigen::VectorXd b = Eigen::VectorXd::Zero(4);
+    for (int a = 0; a < 3; ++a) {
+      if (g[a] != 0.0) t.emplace_back(0, var(i, a, k, j), -g[a]);
+      t.emplace_back(1 + a, var(i, a, k, j), -scale);
+    }
+    b(0) = g0;
+    SpMat A(4, nvar);
+    A.setFromTriplets(t.begin(), t.end());
+    prob.add_second_order_cone(A, b);
+  };
+  const double Tmin = in.bounds.tension_min * (1.0 + st.tension_margin);
+  const double Tmax = in.bounds.tension_max * (1.0 - st.tension_margin);
+  for (int k = 0; k < nB; ++k)
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < ncp(i); ++j) {
+        if (!res.sectors[k].free_space) for (const auto& h : res.sectors[k].normals) add_ge(i, k, j, h, 0.0);  // SFS (3.25)-(3.26)
+        add_ge(i, k, j, mean_dir[i][k], Tmin);  // |T| >= u . T >= T_min (linearized lower bound)
+      }
+  {
+    SpMat A(static_cast<int>(rhs.size()), nvar);
+    A.setFromTriplets(trip.begin(), trip.end());
+    prob.add_inequalities(A, Eigen::Map<const Eigen::VectorXd>(rhs.data(), static_cast<int>(rhs.size())));
+  }
+  for (int k = 0; k < nB; ++k)
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < ncp(i); ++j) add_soc(i, k, j, Vec3::Zero(), Tmax, 1.0);  // |T| <= T_max
+  for (const auto& r : res.relative)  // relative sectors: s |T_a| <= n . T_a, s |T_b| <= -n . T_b
+    for (int side = 0; side < 2; ++side) {
+      const int i = side == 0 ? r.a : r.b;
+      const Vec3 g = side == 0 ? r.normal : Vec3(-r.normal);
+      for (int j = 0; j < ncp(i); ++j) add_soc(i, r.segment, j, g, 0.0, r.sine);
+    }
+  res.socp = prob.solve(st.socp);
+  res.timing.socp_ms = ms_since(t0);
+  if (!res.socp.ok()) {
+    res.status = res.socp.status == Status::Solved ? Status::Infeasible : res.socp.status;
+    if (res.status == Status::Solved) res.status = Status::Infeasible;
+    res.failed_stage = TensionStage::Socp;
+    res.message = fmt::format("tension SOCP (Problem 3): {}", res.socp.message);
+    res.timing.total_ms = ms_since(t_start);
+    return res;
+  }
+  std::vector<Eigen::MatrixXd> cps;
+  res.tensions.resize(n);
+  for (int i = 1; i < n; ++i) {
+    Eigen::MatrixXd c(NT, 3);
+    for (int a = 0; a < 3; ++a) c.col(a) = res.socp.x.segment(var(i, a, 0, 0), NT);
+
+    cps.push_back(c);
+    res.tensions[i] = PiecewiseBernstein(lay, c);
+  }
+  // T_1 from (3.21) with the solved T_2..T_n (equal to the auxiliary variables up to the
+  // solver tolerance, but exactly consistent with the load equation).
+  res.tensions[0] = PiecewiseBernstein(lay1, first_tension_all(in.load, cps, lay, in.load_mass, in.gravity));
+  res.cost = history_cost(res.tensions, st.cost_order);
+  res.status = Status::Solved;
+  res.timing.total_ms = ms_since(t_start);
+  return res;
+}
+
+}  // namespace slung::team
