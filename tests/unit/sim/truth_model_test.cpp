@@ -128,6 +128,40 @@ TEST(TruthDynamics, EnergyBalanceUnderThrustEqualsThrustWork) {
   EXPECT_NEAR(dyn.energy(unpack(x)) - e0, work, 1e-6 * std::abs(work));
 }
 
+TEST(MultirotorBody, TorqueFreeRotationConservesAngularMomentum) {
+  // Euler's equations + quaternion kinematics: R J Omega is constant in the world frame.
+  TruthParams p;
+  p.inertia = Vec3(0.03, 0.045, 0.07);
+  SlungDynamics dyn(p);
+  TruthState s = swinging_state(p.cable_length);
+  s.body_rate = Vec3(2.0, -1.0, 3.0);
+  TruthVector x = pack(s);
+  const Vec3 L0 = s.attitude.toRotationMatrix() * p.inertia.cwiseProduct(s.body_rate);
+  for (int k = 0; k < 4000; ++k) dyn.step(x, Actuation{}, {}, 1e-3);
+  const TruthState e = unpack(x);
+  const Vec3 L = e.attitude.toRotationMatrix() * p.inertia.cwiseProduct(e.body_rate);
+  EXPECT_LT((L - L0).norm(), 1e-9 * L0.norm());
+  EXPECT_NEAR(e.attitude.norm(), 1.0, 1e-15);
+}
+
+TEST(MultirotorBody, FreeBodyDerivative) {
+  const MultirotorBody body(2.0, Vec3(0.03, 0.03, 0.05), 9.81);
+  RigidBodyState x;
+  x.velocity = Vec3(1, 2, 3);
+  x.attitude = quat_from_zyx(0.0, 0.3, 0.0);
+  x.body_rate = Vec3(0, 0, 1.0);
+  Actuation u;
+  u.thrust = 30.0;
+  u.moment = Vec3(0.01, 0.0, 0.0);
+  const RigidBodyDerivative d = body.derivative(x, u, Vec3(0.4, 0, 0));
+  EXPECT_EQ(d.velocity, x.velocity);
+  EXPECT_LT((d.acceleration - Vec3((30.0 * std::sin(0.3) + 0.4) / 2.0, 0, 30.0 * std::cos(0.3) / 2.0 - 9.81)).norm(),
+            1e-12);
+  EXPECT_LT((d.angular_acceleration - Vec3(0.01 / 0.03, 0, 0)).norm(), 1e-12);
+  EXPECT_NEAR(d.attitude_rate.dot(Vec4(x.attitude.w(), x.attitude.x(), x.attitude.y(), x.attitude.z())), 0.0, 1e-15);
+  EXPECT_THROW(MultirotorBody(0.0, Vec3::Ones(), 9.81), InvalidInput);
+}
+
 // ---------------------------------------------------------------- (b) momentum
 
 TEST(TruthDynamics, MomentumGrowsAsThrustImpulse) {
