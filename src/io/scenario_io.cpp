@@ -239,8 +239,8 @@ MinkowskiMethod parse_minkowski(const Section& s, const YAML::Node& n) {
 void parse_planner(const Ctx& ctx, const YAML::Node& node, PlannerSettings& p) {
   const Section s(ctx, node, "planner");
   s.allow({"horizon", "dt", "max_outer_iter", "max_inner_iter", "max_total_iter", "time_budget_s", "constraint_tol",
-           "inner_tol", "penalty_init", "penalty_scale", "penalty_max", "margin", "minkowski", "q_diag", "l_diag",
-           "r_diag"});
+           "inner_tol", "penalty_init", "penalty_scale", "penalty_max", "margin", "constraint_substep", "minkowski",
+           "q_diag", "l_diag", "r_diag"});
   s.read("horizon", p.horizon);
   s.read("dt", p.dt);
   s.read("max_outer_iter", p.max_outer_iter);
@@ -253,6 +253,7 @@ void parse_planner(const Ctx& ctx, const YAML::Node& node, PlannerSettings& p) {
   s.read("penalty_scale", p.penalty_scale);
   s.read("penalty_max", p.penalty_max);
   s.read("margin", p.margin);
+  s.read("constraint_substep", p.constraint_substep);
   if (s.has("minkowski")) p.minkowski = parse_minkowski(s, s.get("minkowski"));
   s.read("q_diag", p.q_diag);
   s.read("l_diag", p.l_diag);
@@ -272,6 +273,11 @@ void parse_planner(const Ctx& ctx, const YAML::Node& node, PlannerSettings& p) {
     ctx.fail(s.key_path("penalty_max"), fmt::format("must be >= penalty_init ({}), got {}", p.penalty_init, p.penalty_max));
   }
   s.non_negative("margin", p.margin);
+  s.positive("constraint_substep", p.constraint_substep);
+  if (p.constraint_substep > p.dt) {
+    ctx.fail(s.key_path("constraint_substep"),
+             fmt::format("must be <= planner.dt ({} s), got {} s", p.dt, p.constraint_substep));
+  }
   s.non_negative("q_diag", p.q_diag);
   s.non_negative("l_diag", p.l_diag);
   s.positive("r_diag", p.r_diag);
@@ -724,6 +730,7 @@ nlohmann::json scenario_to_json(const Scenario& sc) {
                   {"penalty_scale", p.penalty_scale},
                   {"penalty_max", p.penalty_max},
                   {"margin", p.margin},
+                  {"constraint_substep", p.constraint_substep},
                   {"minkowski", p.minkowski == MinkowskiMethod::TraceMin ? "trace_min" : "directional"},
                   {"q_diag", arr_json(p.q_diag)},
                   {"l_diag", arr_json(p.l_diag)},

@@ -6,7 +6,9 @@
 #include <gtest/gtest.h>
 #include <yaml-cpp/yaml.h>
 
+#include <array>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -67,6 +69,7 @@ planner:
   penalty_scale: 4
   penalty_max: 1.0e6
   margin: 0.05
+  constraint_substep: 0.02
   minkowski: trace_min
   q_diag: [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14]
   l_diag: [14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1]
@@ -126,6 +129,53 @@ std::string edited(const char* base, const std::function<void(YAML::Node&)>& edi
   YAML::Emitter out;
   out << root;
   return out.c_str();
+}
+
+// Guard against settings drifting from the reader: mirrors of the settings structs with exactly
+// the fields scenario_io.cpp reads and writes. A field added to a settings struct changes its size;
+// then add the key to src/io/scenario_io.cpp (parse + scenario_to_json), docs/formats.md and here.
+struct PlannerMirror {
+  int horizon;
+  double dt;
+  int max_outer_iter, max_inner_iter, max_total_iter;
+  double time_budget_s, constraint_tol, inner_tol, penalty_init, penalty_scale, penalty_max, margin,
+      constraint_substep;
+  MinkowskiMethod minkowski;
+  std::array<double, 14> q_diag, l_diag;
+  std::array<double, 3> r_diag;
+};
+struct ControllerMirror {
+  double dt;
+  int horizon_min, horizon_max;
+  double k_adaptive;
+  int max_iter, max_line_search;
+  double k_line, stop_tol;
+  std::array<double, 14> q_diag, l_diag;
+  std::array<double, 3> r_diag;
+};
+struct SimulationMirror {
+  double duration, truth_rate, attitude_rate, setpoint_delay, replan_rate, control_rate;
+  bool model_planner_delay;
+  double planner_latency, noise_position, noise_velocity, noise_attitude, noise_cable_angle, noise_cable_rate;
+  std::array<double, 3> wind_mean;
+  double wind_gust_std, wind_gust_tau, mass_mismatch;
+  std::uint64_t seed;
+  double goal_tolerance, goal_speed_tolerance;
+};
+struct TeamPlannerMirror {
+  int segments;
+  double segment_duration;
+  int samples, sector_vertices;
+  double grid_resolution;
+  int threads;
+  std::uint64_t seed;
+};
+
+TEST(ScenarioIo, ReaderCoversEverySettingsField) {
+  EXPECT_EQ(sizeof(PlannerSettings), sizeof(PlannerMirror)) << "PlannerSettings changed: update scenario_io.cpp";
+  EXPECT_EQ(sizeof(ControllerSettings), sizeof(ControllerMirror)) << "ControllerSettings changed: update scenario_io.cpp";
+  EXPECT_EQ(sizeof(SimulationSettings), sizeof(SimulationMirror)) << "SimulationSettings changed: update scenario_io.cpp";
+  EXPECT_EQ(sizeof(TeamPlannerSettings), sizeof(TeamPlannerMirror)) << "TeamPlannerSettings changed: update scenario_io.cpp";
 }
 
 TEST(ScenarioIo, MinimalSingleGetsDefaults) {
@@ -211,6 +261,7 @@ TEST(ScenarioIo, FullSingleParsesEveryKey) {
   EXPECT_DOUBLE_EQ(p.penalty_scale, 4);
   EXPECT_DOUBLE_EQ(p.penalty_max, 1e6);
   EXPECT_DOUBLE_EQ(p.margin, 0.05);
+  EXPECT_DOUBLE_EQ(p.constraint_substep, 0.02);
   EXPECT_EQ(p.minkowski, MinkowskiMethod::TraceMin);
   EXPECT_DOUBLE_EQ(p.q_diag[13], 14);
   EXPECT_DOUBLE_EQ(p.l_diag[0], 14);
@@ -305,7 +356,7 @@ TEST(ScenarioIo, JsonIsNormalizedAndParsesBackToTheSameScenario) {
                             "planner", "controller", "simulation", "team_planner"})
       EXPECT_TRUE(j.contains(key)) << key;
     EXPECT_TRUE(j["vehicle"].contains("thrust_range"));
-    EXPECT_EQ(j["planner"].size(), 16u);     // every PlannerSettings field
+    EXPECT_EQ(j["planner"].size(), 17u);     // every PlannerSettings field
     EXPECT_EQ(j["controller"].size(), 11u);  // every ControllerSettings field
     EXPECT_EQ(j["simulation"].size(), 20u);  // every SimulationSettings field
     EXPECT_EQ(j["team_planner"].size(), 7u);
@@ -529,6 +580,8 @@ std::vector<BadCase> bad_cases() {
       // Settings out of range.
       {"HorizonTooShort", S, [](YAML::Node& r) { r["planner"]["horizon"] = 1; }, "planner.horizon"},
       {"PlannerDtZero", S, [](YAML::Node& r) { r["planner"]["dt"] = 0; }, "planner.dt"},
+      {"SubstepAboveDt", S, [](YAML::Node& r) { r["planner"]["constraint_substep"] = 0.1; },
+       "planner.constraint_substep"},
       {"PenaltyScaleOne", S, [](YAML::Node& r) { r["planner"]["penalty_scale"] = 1; }, "planner.penalty_scale"},
       {"NegativeQ", F, [](YAML::Node& r) { r["planner"]["q_diag"][3] = -1; }, "planner.q_diag"},
       {"ZeroR", S, [](YAML::Node& r) { r["controller"]["r_diag"] = yaml("[1, 0, 1]"); }, "controller.r_diag"},
