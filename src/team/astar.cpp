@@ -48,12 +48,18 @@ AStarResult astar(const OccupancyGrid& grid, const Vec3& start, const Vec3& goal
         if (dx || dy || dz)
           moves.push_back({Index3(dx, dy, dz), static_cast<float>(std::sqrt(dx * dx + dy * dy + dz * dz))});
 
+  const bool use_clearance = settings.clearance_weight > 0.0;
+  if (use_clearance && !grid.has_distance_field())
+    throw InvalidInput("astar.clearance_weight", "needs the grid's distance field (compute_distance_field)");
+  if (use_clearance && !(settings.clearance_distance > 0.0))
+    throw InvalidInput("astar.clearance_distance", "must be > 0");
   const std::size_t N = grid.size();
   constexpr float kInf = std::numeric_limits<float>::infinity();
   std::vector<float> gcost(N, kInf);
   std::vector<std::int32_t> parent(N, -1);
   std::vector<std::uint8_t> closed(N, 0);
-  auto heuristic = [&](const Index3& c) { return static_cast<float>((c - g).cast<double>().norm()); };
+  const float hw = static_cast<float>(std::max(1.0, settings.heuristic_weight));
+  auto heuristic = [&](const Index3& c) { return hw * static_cast<float>((c - g).cast<double>().norm()); };
   using Node = std::pair<float, std::uint32_t>;  // f, linear index
   std::priority_queue<Node, std::vector<Node>, std::greater<>> open;
   const std::size_t si = grid.linear(s), gi = grid.linear(g);
@@ -97,7 +103,12 @@ AStarResult astar(const OccupancyGrid& grid, const Vec3& start, const Vec3& goal
       }
       const std::size_t vi = grid.linear(v);
       if (closed[vi]) continue;
-      const float ng = gcost[ui] + m.cost;
+      float step = m.cost;
+      if (use_clearance) {
+        const double dist = grid.distance(v);
+        step *= static_cast<float>(1.0 + settings.clearance_weight * std::max(0.0, 1.0 - dist / settings.clearance_distance));
+      }
+      const float ng = gcost[ui] + step;
       if (ng < gcost[vi]) {
         gcost[vi] = ng;
         parent[vi] = static_cast<std::int32_t>(ui);

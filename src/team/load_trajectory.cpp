@@ -146,6 +146,7 @@ struct SampleBest {
   long feasible = 0;
 };
 
+
 /// Box growth inside the free cells of the grid (safe flight corridor).
 Corridor grow_corridor(const OccupancyGrid& g, Index3 lo, Index3 hi, int max_cells) {
   const Index3 lo0 = lo, hi0 = hi;
@@ -220,7 +221,11 @@ LoadTrajectoryResult plan_load_trajectory(const Scenario& sc, const OccupancyGri
 
   // ---- A* (seed Fig. 3.1(b)) -------------------------------------------------------------
   auto t = Clock::now();
-  const AStarResult path = astar(map, sc.start_load, sc.goal_load);
+  AStarSettings as;
+  as.clearance_weight = s.astar_clearance_weight;
+  as.clearance_distance = s.astar_clearance_distance;
+  as.heuristic_weight = s.astar_heuristic_weight;
+  const AStarResult path = astar(map, sc.start_load, sc.goal_load, as);
   res.timing.astar_ms = ms_since(t);
   if (!path.found())
     return finish(Status::Infeasible, LoadStage::AStarNoPath,
@@ -234,6 +239,28 @@ LoadTrajectoryResult plan_load_trajectory(const Scenario& sc, const OccupancyGri
   const int N = L.coeffs_per_axis();
   const int nw = nB - 1;
   res.joints = resample_polyline(path.path, nB + 1);
+  // Shortest grid paths graze the inflated obstacles; move each interior joint up the distance
+  // field (one cell per step, only while the clearance grows) towards `joint_clearance`.
+  if (s.joint_clearance > 0.0)
+    for (int k = 1; k < nB; ++k) {
+      Vec3& p = res.joints[static_cast<std::size_t>(k)];
+      const double h = map.resolution();
+      for (int it = 0; it < 4 * static_cast<int>(std::ceil(s.joint_clearance / h)); ++it) {
+        const double d0 = map.distance(p);
+        if (d0 >= s.joint_clearance) break;
+        Vec3 grad;
+        for (int a = 0; a < 3; ++a) {
+          Vec3 e = Vec3::Zero();
+          e(a) = h;
+          grad(a) = map.distance(Vec3(p + e)) - map.distance(Vec3(p - e));
+        }
+        if (!s.sample_z) grad.z() = 0.0;
+        if (grad.norm() < 1e-12) break;
+        const Vec3 q = p + h * grad.normalized();
+        if (map.distance(q) <= d0) break;
+        p = q;
+      }
+    }
 
   // ---- Algorithm 4: sampling with soft waypoints ------------------------------------------
   t = Clock::now();
@@ -275,21 +302,37 @@ LoadTrajectoryResult plan_load_trajectory(const Scenario& sc, const OccupancyGri
     eps(k) = std::min(s.c_distance * map.distance(res.joints[static_cast<std::size_t>(k + 1)]), s.max_sampling_radius);
     res.sampling_radius[static_cast<std::size_t>(k + 1)] = eps(k);
   }
+  // Coarse-to-fine check order: most samples collide, and a collision is found sooner when the
+  // first checks are spread over the whole trajectory.
+  std::vector<int> order;
+  order.reserve(static_cast<std::size_t>(npts));
+  {
+    std::vector<std::uint8_t> used(static_cast<std::size_t>(npts), 0);
+    for (int stride = 32; stride >= 1; stride /= 2)
+      for (int p = 0; p < npts; p += stride)
+        if (!used[static_cast<std::size_t>(p)]) {
+          used[static_cast<std::size_t>(p)] = 1;
+          order.push_back(p);
+        }
+  }
   const long n_samples = std::max(1, sc.team_planner.samples);
   constexpr long kChunk = 256;
   const long n_chunks = (n_samples + kChunk - 1) / kChunk;
   int n_threads = sc.team_planner.threads > 0 ? sc.team_planner.threads
                                               : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   n_threads = static_cast<int>(std::min<long>(n_threads, n_chunks));
-  std::vector<SampleBest> best(static_cast<std::size_t>(n_threads));
+  // Phase 1 (parallel, chunked RNG streams -> identical for any thread count): draw the
+  // waypoints of every sample and its cost (3.12) from the precomputed KKT solution map.
+  const long stride_s = static_cast<long>(nw) * 3;
+  std::vector<double> X(static_cast<std::size_t>(n_samples * stride_s));
+  std::vector<double> cost(static_cast<std::size_t>(n_samples));
   std::atomic<long> next_chunk{0};
   const std::uint64_t seed = sc.team_planner.seed;
-  auto worker = [&](int tid) {
-    SampleBest& B = best[static_cast<std::size_t>(tid)];
-    Eigen::MatrixXd xw(nw, 3);
+  auto draw = [&]() {
     for (long c = next_chunk++; c < n_chunks; c = next_chunk++) {
       Rng rng(seed * 0x100000001B3ull + static_cast<std::uint64_t>(c));
       for (long si = c * kChunk; si < std::min(n_samples, (c + 1) * kChunk); ++si) {
+        Eigen::Map<Eigen::MatrixXd> xw(X.data() + si * stride_s, nw, 3);
         xw = xinit;
         if (si > 0)  // sample 0 is the interpolated A* path itself
           for (int k = 0; k < nw; ++k) {
@@ -297,44 +340,88 @@ LoadTrajectoryResult plan_load_trajectory(const Scenario& sc, const OccupancyGri
             xw(k, 1) += rng.uniform(-eps(k), eps(k));
             if (s.sample_z) xw(k, 2) += rng.uniform(-eps(k), eps(k));
           }
-        bool collision = false;
-        for (int p = 0; p < npts && !collision; ++p) {
-          const auto row = EG.row(p);
-          const Vec3 pt(base(p, 0) + row.dot(xw.col(0)), base(p, 1) + row.dot(xw.col(1)),
-                        base(p, 2) + row.dot(xw.col(2)));
-          collision = map.occupied(pt);
-        }
-        if (collision) continue;
-        ++B.feasible;
-        double cost = 0.0;
-        for (int a = 0; a < 3; ++a) cost += xw.col(a).dot(Q * xw.col(a)) + lin.col(a).dot(xw.col(a)) + kconst(a);
-        if (cost < B.cost || (cost == B.cost && si < B.index)) {
-          B.cost = cost;
-          B.index = si;
-          B.xw = xw;
-        }
+        double J = 0.0;
+        for (int a = 0; a < 3; ++a) J += xw.col(a).dot(Q * xw.col(a)) + lin.col(a).dot(xw.col(a)) + kconst(a);
+        cost[static_cast<std::size_t>(si)] = J;
       }
     }
   };
-  std::vector<std::thread> pool;
-  for (int i = 1; i < n_threads; ++i) pool.emplace_back(worker, i);
-  worker(0);
-  for (auto& th : pool) th.join();
-  SampleBest win;
-  for (const auto& B : best) {
-    win.feasible += B.feasible;
-    if (B.index >= 0 && (B.cost < win.cost || (B.cost == win.cost && B.index < win.index))) {
-      win.cost = B.cost;
-      win.index = B.index;
-      win.xw = B.xw;
-    }
+  {
+    std::vector<std::thread> pool;
+    for (int i = 1; i < n_threads; ++i) pool.emplace_back(draw);
+    draw();
+    for (auto& th : pool) th.join();
   }
+  // Phase 2: collision checks in increasing cost order (ties by index). The lowest-cost
+  // collision-free sample is Algorithm 4's answer, so checking stops after the round of
+  // kRound ranks that contains the first feasible one (all ranks when exact_feasible_count).
+  std::vector<long> rank(static_cast<std::size_t>(n_samples));
+  for (long i = 0; i < n_samples; ++i) rank[static_cast<std::size_t>(i)] = i;
+  std::sort(rank.begin(), rank.end(), [&](long a, long b) {
+    return cost[static_cast<std::size_t>(a)] < cost[static_cast<std::size_t>(b)] ||
+           (cost[static_cast<std::size_t>(a)] == cost[static_cast<std::size_t>(b)] && a < b);
+  });
+  auto collision_free = [&](long si) {
+    const Eigen::Map<const Eigen::MatrixXd> xw(X.data() + si * stride_s, nw, 3);
+    for (int oi = 0; oi < npts; ++oi) {
+      const int p = order[static_cast<std::size_t>(oi)];
+      const auto row = EG.row(p);
+      const Vec3 pt(base(p, 0) + row.dot(xw.col(0)), base(p, 1) + row.dot(xw.col(1)), base(p, 2) + row.dot(xw.col(2)));
+      if (map.occupied(pt)) return false;
+    }
+    // Corridor compatibility: the cells of the two joints of every segment must span a free
+    // box, so each segment gets a corridor seed containing both joints and consecutive corridors
+    // overlap (docs/team_load.md, "Safe flight corridors").
+    auto point = [&](int p) {
+      if (p >= npts) return Vec3(sc.goal_load);
+      const auto row = EG.row(p);
+      return Vec3(base(p, 0) + row.dot(xw.col(0)), base(p, 1) + row.dot(xw.col(1)), base(p, 2) + row.dot(xw.col(2)));
+    };
+    Index3 prev = map.cell_of(point(0));
+    for (int k = 0; k < nB; ++k) {
+      const Index3 next = map.cell_of(point((k + 1) * nchk));
+      if (!map.box_free(prev.cwiseMin(next), prev.cwiseMax(next))) return false;
+      prev = next;
+    }
+    return true;
+  };
+  const long kRound = s.exact_feasible_count ? n_samples : 256;
+  std::vector<std::uint8_t> feasible(static_cast<std::size_t>(n_samples), 0);
+  long checked = 0, best_rank = -1, n_feasible = 0;
+  for (long r0 = 0; r0 < n_samples && best_rank < 0; r0 += kRound) {
+    const long r1 = std::min(n_samples, r0 + kRound);
+    std::atomic<long> next{r0};
+    auto check = [&]() {
+      for (long r = next.fetch_add(16); r < r1; r = next.fetch_add(16))
+        for (long q = r; q < std::min(r1, r + 16); ++q)
+          feasible[static_cast<std::size_t>(q)] = collision_free(rank[static_cast<std::size_t>(q)]) ? 1 : 0;
+    };
+    std::vector<std::thread> pool;
+    const int nt = static_cast<int>(std::min<long>(n_threads, (r1 - r0 + 15) / 16));
+    for (int i = 1; i < nt; ++i) pool.emplace_back(check);
+    check();
+    for (auto& th : pool) th.join();
+    checked = r1;
+    for (long q = r0; q < r1; ++q)
+      if (feasible[static_cast<std::size_t>(q)]) {
+        ++n_feasible;
+        if (best_rank < 0) best_rank = q;
+      }
+  }
+  SampleBest win;
+  win.feasible = n_feasible;
+  if (best_rank >= 0) {
+    win.index = rank[static_cast<std::size_t>(best_rank)];
+    win.cost = cost[static_cast<std::size_t>(win.index)];
+    win.xw = Eigen::Map<const Eigen::MatrixXd>(X.data() + win.index * stride_s, nw, 3);
+  }
+  res.checked_samples = static_cast<int>(checked);
   res.samples = static_cast<int>(n_samples);
   res.feasible_samples = static_cast<int>(win.feasible);
   res.timing.sampling_ms = ms_since(t);
   if (win.index < 0)
     return finish(Status::Infeasible, LoadStage::SamplingInfeasible,
-                  fmt::format("none of {} samples is collision-free", n_samples));
+                  fmt::format("none of the {} samples is collision-free", n_samples));
   Eigen::MatrixXd c_init(N, 3);
   for (int a = 0; a < 3; ++a) c_init.col(a) = kkt.G * win.xw.col(a) + kkt.F * bnd.col(a);
   res.initial = bernstein::PiecewiseBernstein(L, c_init);
@@ -349,6 +436,8 @@ LoadTrajectoryResult plan_load_trajectory(const Scenario& sc, const OccupancyGri
     std::vector<Index3> cells;
     for (int i = 0; i <= kCorridorSamples; ++i)
       cells.push_back(map.cell_of(res.initial.evaluate3((k + static_cast<double>(i) / kCorridorSamples) * T)));
+    for (int i = 0; i <= nchk; ++i)  // the instants the sampling stage checked
+      cells.push_back(map.cell_of(res.initial.evaluate3((k + static_cast<double>(i) / nchk) * T)));
     Index3 lo = cells.front(), hi = cells.front();
     for (const auto& c : cells) {
       lo = lo.cwiseMin(c);
@@ -434,8 +523,8 @@ LoadTrajectoryResult plan_load_trajectory(const Scenario& sc, const OccupancyGri
   res.timing.total_ms = ms_since(t_all);
   res.status = Status::Solved;
   res.failed_stage = LoadStage::None;
-  res.message = fmt::format("load trajectory: {} of {} samples feasible, QP {} iterations", res.feasible_samples,
-                            res.samples, res.qp.iterations);
+  res.message = fmt::format("load trajectory: best sample #{} ({} of {} checked samples feasible, {} drawn), QP {} iterations",
+                            win.index, res.feasible_samples, res.checked_samples, res.samples, res.qp.iterations);
   return res;
 }
 

@@ -85,7 +85,7 @@ OccupancyGrid OccupancyGrid::from_scenario(const Scenario& sc, const MapSettings
   const double h = g.h_;
   const double thr = s.inflation + 0.5 * std::sqrt(3.0) * h;  // whole cell at >= inflation
   for (const Obstacle& ob : sc.obstacles) {
-    Vec3 olo, ohi;
+    Vec3 olo = Vec3::Zero(), ohi = Vec3::Zero();
     obstacle_aabb(ob, olo, ohi);
     olo.array() -= thr;
     ohi.array() += thr;

@@ -21,6 +21,15 @@ const char* to_string(AStarStatus s);
 struct AStarSettings {
   std::size_t max_expansions = 0;   // 0 = unlimited
   bool allow_corner_cutting = false; // diagonal moves need the axis-neighbours free too
+  /// Optional clearance preference (needs grid.compute_distance_field()): the step cost into a
+  /// cell at distance dist from the nearest occupied cell is multiplied by
+  /// 1 + clearance_weight * max(0, 1 - dist / clearance_distance). Costs only grow, so the
+  /// Euclidean heuristic stays admissible; the path is then optimal for the weighted cost.
+  double clearance_weight = 0.0;
+  double clearance_distance = 0.5;  // [m]
+  /// f = g + heuristic_weight * h. 1 = optimal; > 1 = weighted A* (path cost within this factor
+  /// of the optimum, far fewer expansions).
+  double heuristic_weight = 1.0;
 };
 
 struct AStarResult {

@@ -47,11 +47,18 @@ struct LoadPlannerSettings {
   int cost_order = 6;               // r of (3.12): eta_L
   int continuity_order = 5;         // eta = 0..5 of (3.14)
   int boundary_order = 5;           // eta = 0..eta_L-1 of (3.13): at rest at start and goal
-  double waypoint_weight = 100.0;   // w of (3.15)
-  double c_distance = 0.7;          // c_distance of Algorithm 4 (sampling radius scale)
+  double waypoint_weight = 1e-4;    // w of (3.15), relative to H_L / max|H_L| (docs/team_load.md)
+  double c_distance = 0.5;          // c_distance of Algorithm 4 (sampling radius scale)
+  double joint_clearance = 0.3;     // [m] interior joints are moved up the distance field towards
+                                    // this clearance before sampling (0 = seed: A* joints as is)
+  double astar_clearance_weight = 0.0;    // A* step-cost penalty near obstacles (AStarSettings)
+  double astar_clearance_distance = 0.5;  // [m]
+  double astar_heuristic_weight = 1.0;    // weighted A* (AStarSettings::heuristic_weight)
   double max_sampling_radius = 1.0; // [m] cap on epsilon^k
   double check_dt = 0.05;           // [s] collision-check step of the samples (Algorithm 4 "dt")
   bool sample_z = false;            // perturb z too (seed: only x, y are sampled)
+  bool exact_feasible_count = false;  // collision-check every sample (slow) instead of checking in
+                                      // increasing cost order until the cheapest feasible one
   double beta_min = kDefaultBetaMin;  // [rad] see TeamBounds
   double inflation_margin = 0.05;   // [m] added to load.radius for the grid inflation
   double column_height = -1.0;      // [m] free height above the load; < 0 -> cable.length
@@ -94,8 +101,9 @@ struct LoadTrajectoryResult {
   std::vector<Vec3> astar_path;               // [m]
   std::vector<Vec3> joints;                   // [m] n_B + 1 interpolated joints
   std::vector<double> sampling_radius;        // [m] epsilon^k per joint
-  int samples = 0;
-  int feasible_samples = 0;
+  int samples = 0;                            // drawn (team_planner.samples)
+  int checked_samples = 0;                    // collision-checked (all if exact_feasible_count)
+  int feasible_samples = 0;                   // collision-free among the checked ones
   double best_sample_cost = 0.0;              // int |x_L^(6)|^2 dt of the best sample
   double cost = 0.0;                          // int |x_L^(6)|^2 dt of the result
   TeamBounds bounds;

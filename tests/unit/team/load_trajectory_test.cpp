@@ -42,7 +42,7 @@ Scenario team_scenario(int vehicles = 3) {
 }
 
 void check_solution(const Scenario& sc, const LoadTrajectoryResult& r, const LoadPlannerSettings& s) {
-  ASSERT_EQ(r.status, Status::Solved) << r.message;
+  ASSERT_EQ(r.status, Status::Solved) << to_string(r.failed_stage) << ": " << r.message;
   const auto& p = r.trajectory;
   const int d = p.degree();
   const double T = sc.team_planner.segment_duration;
