@@ -1,0 +1,125 @@
+// plan_team regression: the team examples plan `solved` and pass the independent dense checker;
+// each failing stage is reported with its status and name.
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "slung/core/error.hpp"
+#include "slung/io/scenario_io.hpp"
+#include "slung/team/team_planner.hpp"
+
+using namespace slung;
+using namespace slung::team;
+
+namespace {
+
+Scenario example(const std::string& name) {
+  return io::load_scenario(std::string(SLUNG_SOURCE_DIR) + "/examples/" + name + ".yaml");
+}
+
+void expect_solved(const std::string& name) {
+  const Scenario sc = example(name);
+  const auto r = plan_team(sc);
+  ASSERT_EQ(r.result.status, Status::Solved) << name << ": " << r.result.message;
+  EXPECT_EQ(r.failed_stage, "");
+  EXPECT_TRUE(r.check.ok());
+  const auto& m = r.result.metrics.at("check");
+  EXPECT_TRUE(m.at("passed").get<bool>());
+  EXPECT_GE(m.at("min_separation_m").get<double>(), sc.team.min_separation);
+  EXPECT_GE(m.at("min_clearance_vehicle_m").get<double>(), 0.0);
+  EXPECT_GE(m.at("min_tension_n").get<double>(), r.bounds.tension_min);
+  EXPECT_LE(m.at("max_tension_n").get<double>(), r.bounds.tension_max);
+  // sampled result
+  const auto& tr = r.result.trajectory;
+  const int n = sc.team.count;
+  EXPECT_EQ(r.result.system, "team");
+  ASSERT_EQ(static_cast<int>(tr.vehicles.size()), n);
+  ASSERT_EQ(static_cast<int>(tr.cables.size()), n);
+  const double tf = sc.team_planner.segments * sc.team_planner.segment_duration;
+  EXPECT_NEAR(tr.t.back(), tf, 1e-9);
+  EXPECT_EQ(tr.size(), static_cast<std::size_t>(std::lround(tf / 0.01)) + 1);
+  for (int i = 0; i < n; ++i) {
+    EXPECT_EQ(tr.vehicles[i].position.size(), tr.size());
+    EXPECT_EQ(tr.vehicles[i].attitude.size(), tr.size());
+    EXPECT_EQ(tr.cables[i].tension.size(), tr.size());
+  }
+  // start and goal: load at rest, formation
+  EXPECT_NEAR((tr.load_position.front() - sc.start_load).norm(), 0.0, 1e-6);
+  EXPECT_NEAR((tr.load_position.back() - sc.goal_load).norm(), 0.0, 1e-6);
+  EXPECT_NEAR(tr.load_velocity.back().norm(), 0.0, 1e-6);
+  for (int i = 0; i < n; ++i) {
+    EXPECT_NEAR(tr.vehicles[i].velocity.front().norm(), 0.0, 1e-6);
+    EXPECT_NEAR(tr.vehicles[i].velocity.back().norm(), 0.0, 1e-6);
+  }
+  // timings and extras for the CLI / viewer
+  const auto& st = r.result.timing.at("stages_ms");
+  for (const char* k : {"map", "astar", "load_sampling", "load_qp", "tension_sampling", "tension_sectors",
+                        "tension_socp", "flatness", "checker"})
+    EXPECT_TRUE(st.contains(k)) << k;
+  EXPECT_TRUE(r.result.timing.contains("total_ms"));
+  EXPECT_EQ(r.result.extras.at("corridors").size(), static_cast<std::size_t>(sc.team_planner.segments));
+  EXPECT_EQ(r.result.extras.at("sectors").size(), static_cast<std::size_t>(n * sc.team_planner.segments));
+  EXPECT_EQ(r.result.extras.at("sectors")[0].at("vertices").size(),
+            static_cast<std::size_t>(sc.team_planner.sector_vertices));
+  EXPECT_NEAR(r.result.extras.at("tension_bounds").at("max").get<double>(), r.bounds.tension_max, 1e-12);
+}
+
+}  // namespace
+
+TEST(TeamPlanner, ClutteredSolvedAndChecked) { expect_solved("team_cluttered"); }
+TEST(TeamPlanner, NarrowSolvedAndChecked) { expect_solved("team_narrow"); }
+TEST(TeamPlanner, FourVehiclesSolvedAndChecked) { expect_solved("team_four"); }
+
+TEST(TeamPlanner, ClutteredTeamShrinksBetweenTheCloseObstacles) {
+  // Scenario 1 of the seed: between the two close obstacles the vehicles come closer to the load
+  // (horizontally) than in the start formation.
+  const Scenario sc = example("team_cluttered");
+  const auto r = plan_team(sc);
+  ASSERT_TRUE(r.ok()) << r.result.message;
+  const auto& tr = r.result.trajectory;
+  auto horiz = [&](std::size_t s) {
+    double m = 0;
+    for (const auto& v : tr.vehicles) m = std::max(m, std::abs(v.position[s].y() - tr.load_position[s].y()));
+    return m;
+  };
+  double at_gap = 1e9;
+  for (std::size_t s = 0; s < tr.size(); ++s)
+    if (std::abs(tr.load_position[s].x() - 7.5) < 0.05) at_gap = std::min(at_gap, horiz(s));
+  ASSERT_LT(at_gap, 1e8) << "the load never passes x = 7.5";
+  EXPECT_LT(at_gap, horiz(0) - 0.02);
+}
+
+TEST(TeamPlanner, FailingStagesAreNamed) {
+  {  // no path for the load: a wall across the world
+    Scenario sc = example("team_cluttered");
+    Obstacle wall;
+    wall.shape = Obstacle::Shape::Box;
+    wall.min = Vec3(5, -10, -1);
+    wall.max = Vec3(5.5, 10, 10);
+    sc.obstacles = {wall};
+    const auto r = plan_team(sc);
+    EXPECT_NE(r.result.status, Status::Solved);
+    EXPECT_EQ(r.failed_stage, "astar") << r.result.message;
+  }
+  {  // a gap the load fits through but the team does not: the tension SOCP is infeasible
+    Scenario sc = example("team_narrow");
+    sc.obstacles[0].min.y() = 0.4;
+    sc.obstacles[1].max.y() = -0.4;
+    const auto r = plan_team(sc);
+    EXPECT_EQ(r.result.status, Status::Infeasible);
+    EXPECT_EQ(r.failed_stage.rfind("tension_", 0), 0u) << r.failed_stage << ": " << r.result.message;
+  }
+  {  // a tilt limit the plan cannot meet: found by the dense checker, not by the planner
+    Scenario sc = example("team_narrow");
+    sc.vehicle.max_tilt = 2.0 * M_PI / 180.0;
+    const auto r = plan_team(sc);
+    EXPECT_EQ(r.result.status, Status::Infeasible);
+    EXPECT_EQ(r.failed_stage, "checker");
+    EXPECT_NE(r.result.message.find("tilt"), std::string::npos) << r.result.message;
+  }
+  {  // bad input throws
+    Scenario sc = example("team_narrow");
+    sc.team.count = 1;
+    EXPECT_THROW(plan_team(sc), InvalidInput);
+  }
+}
