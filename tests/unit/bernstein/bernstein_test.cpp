@@ -130,6 +130,13 @@ TEST(Bernstein, DegreeElevationPreservesCurve) {
   const PiecewiseBernstein q = p.elevate(2);
   EXPECT_EQ(q.degree(), 11);
   for (double t : {0.0, 0.33, 1.0, 1.7, 2.0}) EXPECT_LT((q.evaluate(t) - p.evaluate(t)).norm(), 1e-12);
+  // Seed (3.19) elevates through the monomial basis: S_{B_d}^-1 [0_e; S_{B_{d-e}} c]. Same matrix.
+  for (int dd : {5, 9}) {
+    Eigen::MatrixXd pad = Eigen::MatrixXd::Zero(dd + 3, dd + 1);
+    pad.bottomRows(dd + 1) = monomial_matrix(dd);
+    const Eigen::MatrixXd via_monomial = monomial_matrix(dd + 2).lu().solve(pad);
+    EXPECT_LT((via_monomial - elevation_matrix(dd, 2)).norm(), 1e-8);
+  }
   // (3.19): acceleration control points elevated back to d_L represent x'' exactly.
   const PiecewiseBernstein acc = random_curve(PiecewiseLayout{2, 11, 1.0}, 4).derivative(2).elevate(2);
   EXPECT_EQ(acc.degree(), 11);
