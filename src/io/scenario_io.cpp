@@ -285,13 +285,14 @@ void parse_planner(const Ctx& ctx, const YAML::Node& node, PlannerSettings& p) {
 
 void parse_controller(const Ctx& ctx, const YAML::Node& node, ControllerSettings& c) {
   const Section s(ctx, node, "controller");
-  s.allow({"dt", "horizon_min", "horizon_max", "k_adaptive", "max_iter", "max_line_search", "k_line", "stop_tol",
-           "q_diag", "l_diag", "r_diag"});
+  s.allow({"dt", "horizon_min", "horizon_max", "k_adaptive", "max_iter", "input_delay", "max_line_search", "k_line",
+           "stop_tol", "q_diag", "l_diag", "r_diag"});
   s.read("dt", c.dt);
   s.read("horizon_min", c.horizon_min);
   s.read("horizon_max", c.horizon_max);
   s.read("k_adaptive", c.k_adaptive);
   s.read("max_iter", c.max_iter);
+  s.read("input_delay", c.input_delay);
   s.read("max_line_search", c.max_line_search);
   s.read("k_line", c.k_line);
   s.read("stop_tol", c.stop_tol);
@@ -306,6 +307,7 @@ void parse_controller(const Ctx& ctx, const YAML::Node& node, ControllerSettings
   }
   s.non_negative("k_adaptive", c.k_adaptive);
   s.at_least("max_iter", c.max_iter, 1);
+  s.non_negative("input_delay", c.input_delay);
   s.at_least("max_line_search", c.max_line_search, 1);
   s.non_negative("k_line", c.k_line);
   s.positive("stop_tol", c.stop_tol);
@@ -741,6 +743,7 @@ nlohmann::json scenario_to_json(const Scenario& sc) {
                      {"horizon_max", c.horizon_max},
                      {"k_adaptive", c.k_adaptive},
                      {"max_iter", c.max_iter},
+                     {"input_delay", c.input_delay},
                      {"max_line_search", c.max_line_search},
                      {"k_line", c.k_line},
                      {"stop_tol", c.stop_tol},

@@ -80,6 +80,7 @@ controller:
   horizon_max: 40
   k_adaptive: 10
   max_iter: 2
+  input_delay: 0.03
   max_line_search: 4
   k_line: 2.5
   stop_tol: 1.0e-5
@@ -148,7 +149,9 @@ struct ControllerMirror {
   double dt;
   int horizon_min, horizon_max;
   double k_adaptive;
-  int max_iter, max_line_search;
+  int max_iter;
+  double input_delay;
+  int max_line_search;
   double k_line, stop_tol;
   std::array<double, 14> q_diag, l_diag;
   std::array<double, 3> r_diag;
@@ -273,6 +276,7 @@ TEST(ScenarioIo, FullSingleParsesEveryKey) {
   EXPECT_EQ(k.horizon_max, 40);
   EXPECT_DOUBLE_EQ(k.k_adaptive, 10);
   EXPECT_EQ(k.max_iter, 2);
+  EXPECT_DOUBLE_EQ(k.input_delay, 0.03);
   EXPECT_EQ(k.max_line_search, 4);
   EXPECT_DOUBLE_EQ(k.k_line, 2.5);
   EXPECT_DOUBLE_EQ(k.stop_tol, 1e-5);
@@ -357,7 +361,7 @@ TEST(ScenarioIo, JsonIsNormalizedAndParsesBackToTheSameScenario) {
       EXPECT_TRUE(j.contains(key)) << key;
     EXPECT_TRUE(j["vehicle"].contains("thrust_range"));
     EXPECT_EQ(j["planner"].size(), 17u);     // every PlannerSettings field
-    EXPECT_EQ(j["controller"].size(), 11u);  // every ControllerSettings field
+    EXPECT_EQ(j["controller"].size(), 12u);  // every ControllerSettings field
     EXPECT_EQ(j["simulation"].size(), 20u);  // every SimulationSettings field
     EXPECT_EQ(j["team_planner"].size(), 7u);
     // JSON is YAML: the strict reader accepts the normalized form and gets the same values.
@@ -586,7 +590,13 @@ std::vector<BadCase> bad_cases() {
       {"NegativeQ", F, [](YAML::Node& r) { r["planner"]["q_diag"][3] = -1; }, "planner.q_diag"},
       {"ZeroR", S, [](YAML::Node& r) { r["controller"]["r_diag"] = yaml("[1, 0, 1]"); }, "controller.r_diag"},
       {"ControllerDtNegative", S, [](YAML::Node& r) { r["controller"]["dt"] = -0.01; }, "controller.dt"},
-      {"HorizonMaxBelowMin", S, [](YAML::Node& r) { r["controller"]["horizon_max"] = 10; }, "controller.horizon_max"},
+      {"HorizonMaxBelowMin", S,
+       [](YAML::Node& r) {
+         r["controller"]["horizon_min"] = 20;
+         r["controller"]["horizon_max"] = 19;
+       },
+       "controller.horizon_max"},
+      {"NegativeInputDelay", S, [](YAML::Node& r) { r["controller"]["input_delay"] = -0.01; }, "controller.input_delay"},
       {"ReplanRateZero", S, [](YAML::Node& r) { r["simulation"]["replan_rate"] = 0; }, "simulation.replan_rate"},
       {"AttitudeRateTooLow", S, [](YAML::Node& r) { r["simulation"]["attitude_rate"] = 200; },
        "simulation.attitude_rate"},
