@@ -71,7 +71,9 @@ slung_module(io DEPS slung_core slung_geometry EXTRA_LIBS yaml-cpp)
 
 # HTML viewer (TypeScript bundled by npm at build time, embedded in the library): cmake/Viewer.cmake.
 if(SLUNG_BUILD_VIEWER)
-  include(cmake/Viewer.cmake OPTIONAL)
+  include(cmake/Viewer.cmake)
+else()
+  slung_module(view DEPS slung_io)  # render_view_html reports that the viewer is not built
 endif()
 
 add_library(slung INTERFACE)

@@ -1,1 +1,187 @@
-int main() { return 0; }
+// slung command-line program: parse arguments -> public API -> write/print. Nothing else.
+// Exit codes: 0 success; 1 the planner or the flight failed (the result file is still written);
+// 2 invalid input (nothing written); 3 an I/O or internal error.
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include <fmt/format.h>
+
+#include "demo_scenario.hpp"
+#include "slung/core/error.hpp"
+#include "slung/io/result_io.hpp"
+#include "slung/io/scenario_io.hpp"
+#include "slung/io/view.hpp"
+#include "slung/sim/single.hpp"
+#include "slung/team/api.hpp"
+
+namespace {
+
+constexpr int kExitOk = 0, kExitFailed = 1, kExitInvalid = 2, kExitError = 3;
+
+struct IoError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+void write_outputs(const slung::Result& r, const std::string& out, const std::string& html) {
+  const nlohmann::json j = slung::io::result_to_json(r);
+  try {
+    slung::io::write_file_atomic(out, j.dump());
+    if (!html.empty()) slung::io::write_file_atomic(html, slung::io::render_view_html(j));
+  } catch (const std::exception& e) {
+    throw IoError(e.what());
+  }
+}
+
+slung::Result with_scenario(slung::Result r, const slung::Scenario& sc) {
+  r.scenario = slung::io::scenario_to_json(sc);
+  return r;
+}
+
+slung::Result run_plan(const slung::Scenario& sc) {
+  if (sc.system == slung::SystemKind::Team) return with_scenario(slung::team::plan(sc), sc);
+  return with_scenario(slung::sim::plan_single(sc), sc);
+}
+
+slung::Result run_simulate(const slung::Scenario& sc, std::uint64_t seed, const std::string& baseline) {
+  if (sc.system == slung::SystemKind::Team) return with_scenario(slung::team::simulate(sc, seed, baseline), sc);
+  if (!baseline.empty()) throw slung::InvalidInput("--baseline", "only team scenarios have a formation baseline");
+  return with_scenario(slung::sim::simulate_single(sc, seed), sc);
+}
+
+int finish(const slung::Result& r, const std::string& out, const std::string& html, bool ok) {
+  write_outputs(r, out, html);
+  std::cout << fmt::format("{}: {} — {}\nwrote {}\n", r.command, slung::to_string(r.status), r.message, out);
+  if (!html.empty()) std::cout << "wrote " << html << "\n";
+  return ok ? kExitOk : kExitFailed;
+}
+
+void require_output_dir(const std::string& path, const char* what) {
+  const auto dir = std::filesystem::absolute(path).parent_path();
+  if (!std::filesystem::is_directory(dir))
+    throw slung::InvalidInput(what, fmt::format("folder '{}' does not exist", dir.string()));
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"slung: plan and fly multirotors carrying a cable-suspended load"};
+  app.require_subcommand(1);
+  std::string scenario, out = "result.json", html, baseline, view_in, view_out = "view.html", demo_dir = "slung-demo";
+  std::uint64_t seed = 0;
+  bool seed_given = false;
+  int repeats = 20;
+
+  auto* plan = app.add_subcommand("plan", "plan a trajectory for a scenario and write the result JSON");
+  plan->add_option("scenario", scenario, "scenario YAML (slung-scenario/1)")->required();
+  plan->add_option("-o,--output", out, "result JSON (slung-result/1)");
+  plan->add_option("--html", html, "also write a self-contained HTML viewer page");
+
+  auto* simulate = app.add_subcommand("simulate", "fly the closed loop against the truth model");
+  simulate->add_option("scenario", scenario, "scenario YAML")->required();
+  simulate->add_option("-o,--output", out, "result JSON");
+  simulate->add_option("--seed", seed, "random seed for noise, wind and mass mismatch (default: scenario's)")
+      ->each([&](const std::string&) { seed_given = true; });
+  simulate->add_option("--html", html, "also write a self-contained HTML viewer page");
+  simulate->add_option("--baseline", baseline, "team only: 'formation' flies the formation baseline");
+
+  auto* demo = app.add_subcommand("demo", "plan and fly the built-in gap scenario; write results and a page");
+  demo->add_option("-d,--dir", demo_dir, "output folder (created)");
+
+  auto* bench = app.add_subcommand("bench", "time the planner and the MPC on a scenario; print JSON");
+  bench->add_option("scenario", scenario, "scenario YAML")->required();
+  bench->add_option("-n,--repeats", repeats, "cold solves to time")->check(CLI::Range(1, 10000));
+
+  auto* view = app.add_subcommand("view", "write a self-contained HTML page for a result JSON");
+  view->add_option("result", view_in, "result JSON (slung-result/1)")->required();
+  view->add_option("-o,--output", view_out, "HTML file to write");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? kExitOk : kExitInvalid;
+  }
+
+  try {
+    if (*plan) {
+      const slung::Scenario sc = slung::io::load_scenario(scenario);
+      require_output_dir(out, "--output");
+      if (!html.empty()) require_output_dir(html, "--html");
+      const slung::Result r = run_plan(sc);
+      return finish(r, out, html, r.status == slung::Status::Solved);
+    }
+    if (*simulate) {
+      slung::Scenario sc = slung::io::load_scenario(scenario);
+      require_output_dir(out, "--output");
+      if (!html.empty()) require_output_dir(html, "--html");
+      if (!baseline.empty() && baseline != "formation")
+        throw slung::InvalidInput("--baseline", fmt::format("unknown baseline '{}' (expected 'formation')", baseline));
+      const slung::Result r = run_simulate(sc, seed_given ? seed : sc.simulation.seed, baseline);
+      return finish(r, out, html, r.status == slung::Status::Reached);
+    }
+    if (*demo) {
+      const slung::Scenario sc = slung::io::parse_scenario(kDemoScenarioYaml, "<built-in gap scenario>");
+      std::filesystem::create_directories(demo_dir);
+      const std::string plan_json = (std::filesystem::path(demo_dir) / "gap_plan.json").string();
+      const std::string sim_json = (std::filesystem::path(demo_dir) / "gap_simulate.json").string();
+      const std::string page = (std::filesystem::path(demo_dir) / "gap_simulate.html").string();
+      std::cout << "slung demo: the seed's gap scenario (examples/gap.yaml)\n";
+      const slung::Result p = with_scenario(slung::sim::plan_single(sc), sc);
+      write_outputs(p, plan_json, "");
+      std::cout << fmt::format("plan: {} — {} ({:.1f} ms)\nwrote {}\n", slung::to_string(p.status), p.message,
+                               p.timing.value("planner_ms", 0.0), plan_json);
+      const slung::Result s = with_scenario(slung::sim::simulate_single(sc, sc.simulation.seed), sc);
+      const bool have_view = slung::io::viewer_available();
+      write_outputs(s, sim_json, have_view ? page : "");
+      const auto& m = s.metrics;
+      std::cout << fmt::format("simulate: {} — {}\n  load RMSE {:.3f} m, vehicle RMSE {:.3f} m, min tension {:.2f} N\n",
+                               slung::to_string(s.status), s.message, m["load_rmse"].get<double>(),
+                               m["vehicle_rmse"].get<double>(), m["min_cable_tension"].get<double>());
+      std::cout << "wrote " << sim_json << "\n";
+      if (have_view) std::cout << "view: " << std::filesystem::absolute(page).string() << "\n";
+      else std::cout << "(this build has no HTML viewer; rebuild with npm available)\n";
+      return (p.status == slung::Status::Solved && s.status == slung::Status::Reached) ? kExitOk : kExitFailed;
+    }
+    if (*bench) {
+      const slung::Scenario sc = slung::io::load_scenario(scenario);
+      const nlohmann::json j = sc.system == slung::SystemKind::Team ? slung::team::bench(sc, repeats)
+                                                                     : slung::sim::bench_single(sc, repeats);
+      std::cout << j.dump(2) << "\n";
+      return kExitOk;
+    }
+    if (*view) {
+      std::ifstream in(view_in);
+      if (!in) throw slung::InvalidInput("result", fmt::format("{}: cannot open file", view_in));
+      nlohmann::json j;
+      try {
+        j = nlohmann::json::parse(in);
+      } catch (const nlohmann::json::parse_error& e) {
+        throw slung::InvalidInput("result", fmt::format("{}: not valid JSON: {}", view_in, e.what()));
+      }
+      if (!j.is_object() || j.value("format", "") != "slung-result/1")
+        throw slung::InvalidInput("format", fmt::format("{}: format: expected 'slung-result/1'", view_in));
+      require_output_dir(view_out, "--output");
+      try {
+        slung::io::write_file_atomic(view_out, slung::io::render_view_html(j));
+      } catch (const std::exception& e) {
+        throw IoError(e.what());
+      }
+      std::cout << "wrote " << view_out << "\n";
+      return kExitOk;
+    }
+  } catch (const slung::InvalidInput& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return kExitInvalid;
+  } catch (const IoError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return kExitError;
+  } catch (const std::exception& e) {
+    std::cerr << "internal error: " << e.what() << "\n";
+    return kExitError;
+  }
+  return kExitOk;
+}

@@ -7,6 +7,10 @@
 
 namespace slung::geometry {
 
+namespace {
+constexpr double kDirectionalClamp_lo = 0.25, kDirectionalClamp_hi = 4.0;
+}  // namespace
+
 Mat3 minkowski_outer(const Mat3& Q1, const Mat3& Q2, double rho) {
   return (1.0 + rho) * Q1 + (1.0 + 1.0 / rho) * Q2;
 }
@@ -74,10 +78,19 @@ SeparationValue spheroid_separation(const Vec3& p, const Vec3& n, double r, doub
     if (!(a > 1e-14) || !(b > 1e-14)) directional = false;
   }
   // tr Q1 = 2 r^2 + h^2 for a unit axis; written out so that rho does not depend on |n|.
-  rho = directional ? std::sqrt(b / a) : std::sqrt(Qo.trace() / (2.0 * r * r + h * h));
+  const double rho_tr = std::sqrt(Qo.trace() / (2.0 * r * r + h * h));
+  rho = rho_tr;
+  if (directional) {
+    // Any rho > 0 gives an outer ellipsoid; clamping to [rho_tr/4, 4 rho_tr] keeps the far-field
+    // skip bound of the planner tight (SafetyModel) and changes nothing near contact in practice.
+    rho = std::sqrt(b / a);
+    if (rho < kDirectionalClamp_lo * rho_tr || rho > kDirectionalClamp_hi * rho_tr) {
+      rho = std::clamp(rho, kDirectionalClamp_lo * rho_tr, kDirectionalClamp_hi * rho_tr);
+      directional = false;  // clamped: rho is locally constant, no d rho terms
+    }
+  }
   const Mat3 Qhat = (1.0 + rho) * Q1 + (1.0 + 1.0 / rho) * Qo;
-  const Eigen::LLT<Mat3> llt(Qhat);
-  const Vec3 w = llt.solve(p);
+  const Vec3 w = Qhat.inverse() * p;  // closed-form 3 x 3 inverse (cofactors)
   out.c = p.dot(w) - 1.0;
   const double wn = w.dot(n);
   out.dc_dp = 2.0 * w;

@@ -135,6 +135,7 @@ void SlungFirstOrder::step(const State& x, const Input& u, double h, State& next
 }
 
 // Exact Jacobians of the RK4 map (chain rule through the four stages, u held constant).
+// lazyProduct: coefficient-based products beat Eigen's blocked GEMM at 14 x 14.
 void SlungFirstOrder::step_jacobians(const State& x, const Input& u, double h, State& next, StateMatrix& Ad,
                                      InputMatrix& Bd) const {
   State k1, k2, k3, k4;
@@ -149,17 +150,17 @@ void SlungFirstOrder::step_jacobians(const State& x, const Input& u, double h, S
   StateMatrix dk2, dk3, dk4;
   InputMatrix ek2, ek3, ek4;
   D = StateMatrix::Identity() + (0.5 * h) * A1;
-  dk2.noalias() = A2 * D;
+  dk2.noalias() = A2.lazyProduct(D);
   ek2 = B2;
-  ek2.noalias() += (0.5 * h) * A2 * B1;
+  ek2.noalias() += (0.5 * h) * A2.lazyProduct(B1);
   D = StateMatrix::Identity() + (0.5 * h) * dk2;
-  dk3.noalias() = A3 * D;
+  dk3.noalias() = A3.lazyProduct(D);
   ek3 = B3;
-  ek3.noalias() += (0.5 * h) * A3 * ek2;
+  ek3.noalias() += (0.5 * h) * A3.lazyProduct(ek2);
   D = StateMatrix::Identity() + h * dk3;
-  dk4.noalias() = A4 * D;
+  dk4.noalias() = A4.lazyProduct(D);
   ek4 = B4;
-  ek4.noalias() += h * A4 * ek3;
+  ek4.noalias() += h * A4.lazyProduct(ek3);
   Ad = StateMatrix::Identity() + (h / 6.0) * (A1 + 2.0 * dk2 + 2.0 * dk3 + dk4);
   Bd = (h / 6.0) * (B1 + 2.0 * ek2 + 2.0 * ek3 + ek4);
 }

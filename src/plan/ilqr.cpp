@@ -43,20 +43,20 @@ bool Ilqr::backward_pass(int N, const TrajectoryCost& cost, double reg, double& 
     qx.noalias() += A.transpose() * vx;
     qu = e_.lu;
     qu.noalias() += B.transpose() * vx;
-    AtV.noalias() = A.transpose() * vxx;
-    BtV.noalias() = B.transpose() * vxx;
+    AtV.noalias() = A.transpose().lazyProduct(vxx);
+    BtV.noalias() = B.transpose().lazyProduct(vxx);
     qxx = e_.lxx;
-    qxx.noalias() += AtV * A;
+    qxx.noalias() += AtV.lazyProduct(A);
     quu = e_.luu;
-    quu.noalias() += BtV * B;
+    quu.noalias() += BtV.lazyProduct(B);
     qux = e_.lux;
-    qux.noalias() += BtV * A;
+    qux.noalias() += BtV.lazyProduct(A);
     InputSquare quu_reg = quu;
     quu_reg.diagonal().array() += reg;
     const Eigen::LLT<InputSquare> llt(quu_reg);
     if (llt.info() != Eigen::Success) return false;
     d_[k] = -llt.solve(qu);
-    K_[k] = -llt.solve(qux);
+    K_[k] = -llt.solve(qux);  // 3 x 14: small triangular solves
     const Input& d = d_[k];
     const InputStateMatrix& K = K_[k];
     dv1 += d.dot(qu);
@@ -66,9 +66,10 @@ bool Ilqr::backward_pass(int N, const TrajectoryCost& cost, double reg, double& 
     vx.noalias() += K.transpose() * qu;
     vx.noalias() += qux.transpose() * d;
     vxx = qxx;
-    vxx.noalias() += K.transpose() * quu * K;
-    vxx.noalias() += K.transpose() * qux;
-    vxx.noalias() += qux.transpose() * K;
+    const InputStateMatrix quuK = quu.lazyProduct(K);
+    vxx.noalias() += K.transpose().lazyProduct(quuK);
+    vxx.noalias() += K.transpose().lazyProduct(qux);
+    vxx.noalias() += qux.transpose().lazyProduct(K);
     vxx = 0.5 * (vxx + vxx.transpose()).eval();
   }
   return true;

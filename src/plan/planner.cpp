@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 
 #include <fmt/format.h>
 
@@ -22,16 +24,24 @@ double ms_since(Clock::time_point t) {
 // Augmented Lagrangian (2.24) for constraints c >= 0 in the Powell-Hestenes-Rockafellar form
 //   phi(c) = (max(0, lambda - mu c)^2 - lambda^2) / (2 mu),
 // whose multiplier update lambda <- max(0, lambda - mu c) is (2.26) with the sign kept >= 0.
+//
+// The seed imposes the collision constraints at the nodes only (every dt = 0.05 s); at 5 m/s the
+// load moves 25 cm between nodes and can cut through a thin obstacle. Here the state constraints
+// are also imposed at the intermediate times t_k + j dt/S, j = 1..S-1 (S = dt / 0.01 s), on the
+// state reached from (x_k, u_k) by one RK4 step of length j dt/S. That state depends only on the
+// stage variables, so the stage-wise structure of iLQR is kept (docs/planner.md).
 class Planner::AlCost final : public TrajectoryCost {
  public:
-  AlCost(const SafetyModel& safety, const PlannerSettings& s, int N)
-      : safety_(safety), N_(N), ns_(safety.num_state()), nu_(SafetyModel::num_input()), dt_(s.dt) {
+  AlCost(const model::SlungFirstOrder& m, const SafetyModel& safety, const PlannerSettings& s, int N)
+      : model_(m), safety_(safety), N_(N), ns_(safety.num_state()), nu_(SafetyModel::num_input()), dt_(s.dt) {
     for (int i = 0; i < model::kNx; ++i) {
       Q_(i) = s.q_diag[i];
       L_(i) = s.l_diag[i];
     }
     for (int i = 0; i < model::kNu; ++i) R_(i) = s.r_diag[i];
-    const std::size_t n = static_cast<std::size_t>((N + 1) * (ns_ + nu_));
+    S_ = std::max(1, static_cast<int>(std::lround(s.dt / std::max(s.constraint_substep, 1e-6))));
+    stride_ = S_ * ns_ + nu_;
+    const std::size_t n = static_cast<std::size_t>((N + 1) * stride_);
     lambda_.assign(n, 0.0);
     mu_.assign(n, s.penalty_init);
     c_buf_.resize(std::max(ns_, nu_));
@@ -39,14 +49,7 @@ class Planner::AlCost final : public TrajectoryCost {
   }
 
   void set_goal(const State& xf, const Input& ud) { xf_ = xf; ud_ = ud; }
-
-  double* lambda_state(int k) { return &lambda_[static_cast<std::size_t>(k * (ns_ + nu_))]; }
-  double* mu_state(int k) { return &mu_[static_cast<std::size_t>(k * (ns_ + nu_))]; }
-  double* lambda_input(int k) { return lambda_state(k) + ns_; }
-  double* mu_input(int k) { return mu_state(k) + ns_; }
-  const double* lambda_state(int k) const { return &lambda_[static_cast<std::size_t>(k * (ns_ + nu_))]; }
-  const double* mu_state(int k) const { return &mu_[static_cast<std::size_t>(k * (ns_ + nu_))]; }
-  int stride() const { return ns_ + nu_; }
+  int stride() const { return stride_; }
   std::vector<double>& lambda() { return lambda_; }
   std::vector<double>& mu() { return mu_; }
 
@@ -64,40 +67,50 @@ class Planner::AlCost final : public TrajectoryCost {
     const State dx = x - xf_;
     return 0.5 * dx.dot(L_.cwiseProduct(dx));
   }
+  double tau(int b) const { return dt_ * b / S_; }
+  std::size_t off(int k, int b) const { return static_cast<std::size_t>(k * stride_ + b * ns_); }
+  std::size_t off_input(int k) const { return static_cast<std::size_t>(k * stride_ + S_ * ns_); }
 
-  double al_state(int k, const State& x) const {
-    safety_.state_constraints(x, c_buf_.data(), nullptr);
-    const double* lam = lambda_state(k);
-    const double* mu = mu_state(k);
+  double al_block(std::size_t o, const State& xs) const {
+    safety_.state_constraints(xs, c_buf_.data(), nullptr, &lambda_[o]);
     double s = 0.0;
-    for (int j = 0; j < ns_; ++j) s += phi(c_buf_[j], lam[j], mu[j]);
-    return s;
-  }
-  double al_input(int k, const Input& u) const {
-    safety_.input_constraints(u, c_buf_.data(), nullptr);
-    const double* lam = lambda_state(k) + ns_;
-    const double* mu = mu_state(k) + ns_;
-    double s = 0.0;
-    for (int j = 0; j < nu_; ++j) s += phi(c_buf_[j], lam[j], mu[j]);
+    for (int j = 0; j < ns_; ++j) s += phi(c_buf_[j], lambda_[o + j], mu_[o + j]);
     return s;
   }
 
   double stage(int k, const State& x, const Input& u) const override {
-    // The state at k = 0 is fixed, so its constraints cannot be influenced: skipped.
-    return quad_stage(x, u) + (k > 0 ? al_state(k, x) : 0.0) + al_input(k, u);
-  }
-  double terminal(const State& x) const override { return quad_terminal(x) + al_state(N_, x); }
-
-  void add_state_terms(int k, const State& x, State& lx, StateMatrix& lxx) const {
-    safety_.state_constraints(x, c_buf_.data(), gx_buf_.data());
-    const double* lam = lambda_state(k);
-    const double* mu = mu_state(k);
-    for (int j = 0; j < ns_; ++j) {
-      const double a = lam[j] - mu[j] * c_buf_[j];
-      if (a <= 0.0) continue;
-      lx.noalias() -= a * gx_buf_[j];
-      lxx.noalias() += mu[j] * gx_buf_[j] * gx_buf_[j].transpose();
+    double J = quad_stage(x, u);
+    // The state at k = 0 is fixed, so its own constraints cannot be influenced: skipped.
+    if (k > 0) J += al_block(off(k, 0), x);
+    State xs;
+    for (int b = 1; b < S_; ++b) {
+      model_.step(x, u, tau(b), xs);
+      J += al_block(off(k, b), xs);
     }
+    safety_.input_constraints(u, c_buf_.data(), nullptr);
+    const std::size_t o = off_input(k);
+    for (int j = 0; j < nu_; ++j) J += phi(c_buf_[j], lambda_[o + j], mu_[o + j]);
+    return J;
+  }
+  double terminal(const State& x) const override { return quad_terminal(x) + al_block(off(N_, 0), x); }
+
+  // Gauss-Newton terms of the active constraints of one state block, as gradients in that state.
+  // Returns false when no constraint is active.
+  bool block_terms(std::size_t o, const State& xs, State& gx, StateMatrix& hxx) const {
+    safety_.state_constraints(xs, c_buf_.data(), gx_buf_.data(), &lambda_[o]);
+    bool any = false;
+    for (int j = 0; j < ns_; ++j) {
+      const double a = lambda_[o + j] - mu_[o + j] * c_buf_[j];
+      if (a <= 0.0) continue;
+      if (!any) {
+        gx.setZero();
+        hxx.setZero();
+        any = true;
+      }
+      gx.noalias() -= a * gx_buf_[j];
+      hxx.noalias() += mu_[o + j] * gx_buf_[j] * gx_buf_[j].transpose();
+    }
+    return any;
   }
 
   void stage_expansion(int k, const State& x, const Input& u, StageExpansion& e) const override {
@@ -107,65 +120,91 @@ class Planner::AlCost final : public TrajectoryCost {
     e.lu = dt_ * R_.cwiseProduct(u - ud_);
     e.luu = (dt_ * R_).asDiagonal();
     e.lux.setZero();
-    if (k > 0) add_state_terms(k, x, e.lx, e.lxx);
+    State g;
+    StateMatrix H;
+    if (k > 0 && block_terms(off(k, 0), x, g, H)) {
+      e.lx += g;
+      e.lxx += H;
+    }
+    State xs;
+    StateMatrix As;
+    InputMatrix Bs;
+    for (int b = 1; b < S_; ++b) {
+      model_.step(x, u, tau(b), xs);
+      if (!block_terms(off(k, b), xs, g, H)) continue;
+      model_.step_jacobians(x, u, tau(b), xs, As, Bs);
+      e.lx.noalias() += As.transpose() * g;
+      e.lu.noalias() += Bs.transpose() * g;
+      const StateMatrix HA = H.lazyProduct(As);
+      e.lxx.noalias() += As.transpose().lazyProduct(HA);
+      e.lux.noalias() += Bs.transpose().lazyProduct(HA);
+      const InputMatrix HB = H.lazyProduct(Bs);
+      e.luu.noalias() += Bs.transpose().lazyProduct(HB);
+    }
     Input gu[3];
     double cu[3];
     safety_.input_constraints(u, cu, gu);
-    const double* lam = lambda_state(k) + ns_;
-    const double* mu = mu_state(k) + ns_;
+    const std::size_t o = off_input(k);
     for (int j = 0; j < nu_; ++j) {
-      const double a = lam[j] - mu[j] * cu[j];
+      const double a = lambda_[o + j] - mu_[o + j] * cu[j];
       if (a <= 0.0) continue;
       e.lu.noalias() -= a * gu[j];
-      e.luu.noalias() += mu[j] * gu[j] * gu[j].transpose();
+      e.luu.noalias() += mu_[o + j] * gu[j] * gu[j].transpose();
     }
   }
 
   void terminal_expansion(const State& x, State& vx, StateMatrix& vxx) const override {
     vx = L_.cwiseProduct(x - xf_);
     vxx = L_.asDiagonal();
-    add_state_terms(N_, x, vx, vxx);
+    State g;
+    StateMatrix H;
+    if (block_terms(off(N_, 0), x, g, H)) {
+      vx += g;
+      vxx += H;
+    }
+  }
+
+  // Visits every constraint value with its multiplier slot: f(c, offset).
+  template <class F>
+  void for_each(const std::vector<State>& x, const std::vector<Input>& u, F&& f) const {
+    State xs;
+    for (int k = 0; k <= N_; ++k) {
+      for (int b = (k > 0 ? 0 : 1); b < (k < N_ ? S_ : 1); ++b) {
+        if (b == 0) xs = x[k];
+        else model_.step(x[k], u[k], tau(b), xs);
+        const std::size_t o = off(k, b);
+        safety_.state_constraints(xs, c_buf_.data(), nullptr, &lambda_[o]);
+        for (int j = 0; j < ns_; ++j) f(c_buf_[j], o + j);
+      }
+      if (k < N_) {
+        safety_.input_constraints(u[k], c_buf_.data(), nullptr);
+        const std::size_t o = off_input(k);
+        for (int j = 0; j < nu_; ++j) f(c_buf_[j], o + j);
+      }
+    }
   }
 
   // Multiplier and penalty update (Algorithm 1, lines 5-12); returns the max violation.
   double update(const std::vector<State>& x, const std::vector<Input>& u, double tol, double scale,
                 double mu_max) {
     double viol = 0.0;
-    for (int k = 0; k <= N_; ++k) {
-      if (k > 0) {
-        safety_.state_constraints(x[k], c_buf_.data(), nullptr);
-        double* lam = lambda_state(k);
-        double* mu = mu_state(k);
-        for (int j = 0; j < ns_; ++j) {
-          viol = std::max(viol, -c_buf_[j]);
-          lam[j] = std::max(0.0, lam[j] - mu[j] * c_buf_[j]);
-          if (c_buf_[j] < -tol) mu[j] = std::min(mu[j] * scale, mu_max);
-        }
-      }
-      if (k < N_) {
-        safety_.input_constraints(u[k], c_buf_.data(), nullptr);
-        double* lam = lambda_input(k);
-        double* mu = mu_input(k);
-        for (int j = 0; j < nu_; ++j) {
-          viol = std::max(viol, -c_buf_[j]);
-          lam[j] = std::max(0.0, lam[j] - mu[j] * c_buf_[j]);
-          if (c_buf_[j] < -tol) mu[j] = std::min(mu[j] * scale, mu_max);
-        }
-      }
-    }
+    for_each(x, u, [&](double c, std::size_t o) {
+      viol = std::max(viol, -c);
+      lambda_[o] = std::max(0.0, lambda_[o] - mu_[o] * c);
+      if (c < -tol) mu_[o] = std::min(mu_[o] * scale, mu_max);
+    });
     return viol;
   }
 
   double violation(const std::vector<State>& x, const std::vector<Input>& u) const {
     double viol = 0.0;
-    for (int k = 1; k <= N_; ++k) {
-      safety_.state_constraints(x[k], c_buf_.data(), nullptr);
-      for (int j = 0; j < ns_; ++j) viol = std::max(viol, -c_buf_[j]);
-    }
-    for (int k = 0; k < N_; ++k) {
-      safety_.input_constraints(u[k], c_buf_.data(), nullptr);
-      for (int j = 0; j < nu_; ++j) viol = std::max(viol, -c_buf_[j]);
-    }
+    std::size_t worst = 0;
+    for_each(x, u, [&](double c, std::size_t o) {
+      if (-c > viol) { viol = -c; worst = o; }
+    });
+    if (std::getenv("SLUNG_DEBUG_PLANNER") && viol > 0)
+      std::fprintf(stderr, "  worst: stage %zu slot %zu (ns %d S %d) lambda %.3g mu %.3g\n", worst / stride_,
+                   worst % stride_, ns_, S_, lambda_[worst], mu_[worst]);
     return viol;
   }
 
@@ -176,8 +215,9 @@ class Planner::AlCost final : public TrajectoryCost {
   }
 
  private:
+  const model::SlungFirstOrder& model_;
   const SafetyModel& safety_;
-  int N_, ns_, nu_;
+  int N_, ns_, nu_, S_ = 1, stride_ = 0;
   double dt_;
   State Q_, L_, xf_ = State::Zero();
   Input R_, ud_ = Input::Zero();
@@ -198,13 +238,13 @@ Planner::Planner(const Scenario& sc)
     : settings_(checked(sc.planner)),
       model_(model::FirstOrderParams::from(sc)),
       safety_(sc, settings_),
-      cost_(std::make_unique<AlCost>(safety_, settings_, settings_.horizon)),
+      cost_(std::make_unique<AlCost>(model_, safety_, settings_, settings_.horizon)),
       ilqr_(model_, settings_.horizon) {}
 
 Planner::~Planner() = default;
 
 double Planner::tracking_cost(const std::vector<State>& x, const std::vector<Input>& u, const State& xf) const {
-  AlCost c(safety_, settings_, settings_.horizon);
+  AlCost c(model_, safety_, settings_, settings_.horizon);
   c.set_goal(xf, model_.hover_input());
   return c.tracking(x, u);
 }
@@ -227,12 +267,14 @@ Plan Planner::plan(const State& x0, const Vec3& goal_load, double t0, const Plan
   if (warm && warm->valid() && static_cast<int>(warm->u.size()) == N) {
     const int shift = std::max(0, static_cast<int>(std::lround((t0 - warm->t0) / dt)));
     for (int k = 0; k < N; ++k) ilqr_.u_[k] = warm->u[std::min(k + shift, N - 1)];
-    if (shift > 0) {
+    // Multipliers and penalties are shifted with the inputs (keeping the pair consistent: a small
+    // penalty with a large multiplier would make inactive constraints push).
+    {
       for (int k = 0; k <= N; ++k) {
         const int src = std::min(k + shift, N);
         for (int j = 0; j < stride; ++j) {
           lam[k * stride + j] = lam[src * stride + j];
-          mu[k * stride + j] = std::max(settings_.penalty_init, 0.1 * mu[src * stride + j]);
+          mu[k * stride + j] = mu[src * stride + j];
         }
       }
     }
@@ -244,8 +286,9 @@ Plan Planner::plan(const State& x0, const Vec3& goal_load, double t0, const Plan
 
   IlqrOptions opt;
   opt.rel_tol = settings_.inner_tol;
-  opt.deadline = start + std::chrono::duration_cast<Clock::duration>(
-                             std::chrono::duration<double>(settings_.time_budget_s));
+  if (settings_.time_budget_s > 0)
+    opt.deadline = start + std::chrono::duration_cast<Clock::duration>(
+                               std::chrono::duration<double>(settings_.time_budget_s));
   Plan out;
   out.dt = dt;
   out.t0 = t0;
@@ -266,6 +309,9 @@ Plan Planner::plan(const State& x0, const Vec3& goal_load, double t0, const Plan
     }
     inner_converged = ii.converged;
     viol = cost_->violation(ilqr_.x_, ilqr_.u_);
+    if (std::getenv("SLUNG_DEBUG_PLANNER"))
+      std::fprintf(stderr, "outer %d: inner %d conv %d cost %.2f viol %.4g t %.2f ms\n", outer, ii.iterations,
+                   int(ii.converged), ii.cost, viol, ms_since(start));
     if (viol <= settings_.constraint_tol && inner_converged) break;
     if (ii.hit_deadline) break;
     cost_->update(ilqr_.x_, ilqr_.u_, settings_.constraint_tol, settings_.penalty_scale, settings_.penalty_max);

@@ -20,7 +20,8 @@ SafetyModel::SafetyModel(const Scenario& sc, const PlannerSettings& s)
       floor_(sc.world.floor_z()),
       f_min_(sc.vehicle.thrust_min),
       f_max_(sc.vehicle.thrust_max),
-      cos_tilt_(std::cos(sc.vehicle.max_tilt)) {
+      tilt_input_(sc.vehicle.max_tilt * std::min(1.0, -sc.vehicle.attitude_a / sc.vehicle.attitude_b)) {
+  // The attitude settles at (-b/a) times its setpoint, so the setpoint bound is scaled by -a/b.
   const double z_lo = sc.world.floor_z();
   const double z_hi = sc.world.has_bounds ? sc.world.upper.z() : z_lo + 10.0;
   for (std::size_t i = 0; i < sc.obstacles.size(); ++i) {
@@ -30,7 +31,21 @@ SafetyModel::SafetyModel(const Scenario& sc, const PlannerSettings& s)
       Vec3 ax = es.eigenvalues().cwiseSqrt().array() + s.margin;
       e.shape = es.eigenvectors() * ax.cwiseAbs2().asDiagonal() * es.eigenvectors().transpose();
     }
-    obstacles_.push_back({e, static_cast<int>(i)});
+    ObstacleEllipsoid oe{e, static_cast<int>(i)};
+    Eigen::SelfAdjointEigenSolver<Mat3> es(e.shape);
+    oe.axes = es.eigenvectors();
+    oe.eig = es.eigenvalues();
+    const double rs[3] = {r_vehicle_, r_cable_, r_load_}, hs[3] = {h_vehicle_, half_cable_, r_load_};
+    for (int b = 0; b < 3; ++b) {
+      const double b_max = std::max(rs[b], hs[b]) * std::max(rs[b], hs[b]);
+      const double rho_tr = std::sqrt(e.shape.trace() / (2 * rs[b] * rs[b] + hs[b] * hs[b]));
+      // The directional member clamps rho to [rho_tr/4, 4 rho_tr] (geometry/minkowski.cpp).
+      const double rho_lo = method_ == MinkowskiMethod::TraceMin ? rho_tr : 0.25 * rho_tr;
+      const double rho_hi = method_ == MinkowskiMethod::TraceMin ? rho_tr : 4.0 * rho_tr;
+      oe.alpha[b] = (1.0 + rho_hi) * b_max * 1.0001;
+      oe.beta[b] = (1.0 + 1.0 / rho_lo) * 1.0001;
+    }
+    obstacles_.push_back(oe);
   }
   if (!(f_max_ > f_min_)) {  // parser fills defaults; keep the model usable when built by hand
     f_min_ = 0.0;
@@ -38,7 +53,7 @@ SafetyModel::SafetyModel(const Scenario& sc, const PlannerSettings& s)
   }
 }
 
-void SafetyModel::state_constraints(const State& x, double* c, State* grad) const {
+void SafetyModel::state_constraints(const State& x, double* c, State* grad, const double* lambda) const {
   const Vec3 xL = x.segment<3>(Idx::xL), q = x.segment<3>(Idx::q);
   const double roll = x(Idx::roll), pitch = x(Idx::pitch);
   const double cr = std::cos(roll), sr = std::sin(roll), cp = std::cos(pitch), sp = std::sin(pitch);
@@ -51,30 +66,44 @@ void SafetyModel::state_constraints(const State& x, double* c, State* grad) cons
   for (const auto& ob : obstacles_) {
     const Vec3& po = ob.ellipsoid.center;
     const Mat3& Qo = ob.ellipsoid.shape;
-    // Vehicle: spheroid (r_M across, h_M/2 along the thrust axis) at x_L + q.
-    const auto sv = geometry::spheroid_separation(pv - po, nv, r_vehicle_, h_vehicle_, Qo, method_);
-    // Cable: spheroid (r_C across, l/2 along the cable) at x_L + q/2.
-    const auto sc = geometry::spheroid_separation(pc - po, nc, r_cable_, half_cable_, Qo, method_);
-    // Load: sphere r_L at x_L.
-    const auto sl = geometry::spheroid_separation(xL - po, nc, r_load_, r_load_, Qo, method_);
-    c[j] = sv.c;
-    c[j + 1] = sc.c;
-    c[j + 2] = sl.c;
-    if (grad) {
-      State& gv = grad[j];
-      gv.setZero();
-      gv.segment<3>(Idx::xL) = sv.dc_dp;
-      gv.segment<3>(Idx::q) = sv.dc_dp;
-      gv(Idx::roll) = sv.dc_dn.dot(dn_droll);
-      gv(Idx::pitch) = sv.dc_dn.dot(dn_dpitch);
-      State& gc = grad[j + 1];
-      gc.setZero();
-      gc.segment<3>(Idx::xL) = sc.dc_dp;
-      // d nc / dq = (I - nc nc') / |q|
-      gc.segment<3>(Idx::q) = 0.5 * sc.dc_dp + (sc.dc_dn - nc * nc.dot(sc.dc_dn)) / ql;
-      State& gl = grad[j + 2];
-      gl.setZero();
-      gl.segment<3>(Idx::xL) = sl.dc_dp;
+    const Vec3 p[3] = {pv - po, pc - po, xL - po};
+    for (int b = 0; b < 3; ++b) {
+      if (lambda && lambda[j + b] == 0.0) {
+        const Vec3 pt = ob.axes.transpose() * p[b];
+        const double lb = (pt.array().square() / (ob.alpha[b] + ob.beta[b] * ob.eig.array())).sum() - 1.0;
+        if (lb > 0.0) {
+          c[j + b] = lb;  // a lower bound of the true value, > 0: the term is inactive
+          if (grad) grad[j + b].setZero();
+          continue;
+        }
+      }
+      State* g = grad ? &grad[j + b] : nullptr;
+      if (g) g->setZero();
+      if (b == 0) {
+        // Vehicle: spheroid (r_M across, h_M/2 along the thrust axis) at x_L + q.
+        const auto sv = geometry::spheroid_separation(p[0], nv, r_vehicle_, h_vehicle_, Qo, method_);
+        c[j] = sv.c;
+        if (g) {
+          g->segment<3>(Idx::xL) = sv.dc_dp;
+          g->segment<3>(Idx::q) = sv.dc_dp;
+          (*g)(Idx::roll) = sv.dc_dn.dot(dn_droll);
+          (*g)(Idx::pitch) = sv.dc_dn.dot(dn_dpitch);
+        }
+      } else if (b == 1) {
+        // Cable: spheroid (r_C across, l/2 along the cable) at x_L + q/2.
+        const auto sc = geometry::spheroid_separation(p[1], nc, r_cable_, half_cable_, Qo, method_);
+        c[j + 1] = sc.c;
+        if (g) {
+          g->segment<3>(Idx::xL) = sc.dc_dp;
+          // d nc / dq = (I - nc nc') / |q|
+          g->segment<3>(Idx::q) = 0.5 * sc.dc_dp + (sc.dc_dn - nc * nc.dot(sc.dc_dn)) / ql;
+        }
+      } else {
+        // Load: sphere r_L at x_L.
+        const auto sl = geometry::spheroid_separation(p[2], nc, r_load_, r_load_, Qo, method_);
+        c[j + 2] = sl.c;
+        if (g) g->segment<3>(Idx::xL) = sl.dc_dp;
+      }
     }
     j += 3;
   }
@@ -91,16 +120,21 @@ void SafetyModel::state_constraints(const State& x, double* c, State* grad) cons
 }
 
 void SafetyModel::input_constraints(const model::Input& u, double* c, model::Input* grad) const {
-  const double f = u(0), cr = std::cos(u(1)), sr = std::sin(u(1)), cp = std::cos(u(2)), sp = std::sin(u(2));
+  const double f = u(0);
   // Scaled by the hover thrust so that all constraints are O(1).
   const double s = 1.0 / (0.5 * (f_min_ + f_max_));
   c[0] = (f - f_min_) * s;
   c[1] = (f_max_ - f) * s;
-  c[2] = cr * cp - cos_tilt_;
+  // Tilt: roll^2 + pitch^2 <= tilt^2. The true tilt acos(cos r cos p) is never larger (spherical
+  // Pythagoras), and unlike cos r cos p >= cos(tilt) this has no aliases at r, p = +-pi.
+  // Written (t^2 - r^2 - p^2) / (2 t), which is t - |angle| [rad] near the bound, so that the
+  // planner's constraint tolerance reads as an angle.
+  const double t = tilt_input_;
+  c[2] = (t * t - u(1) * u(1) - u(2) * u(2)) / (2.0 * t);
   if (grad) {
     grad[0] = model::Input(s, 0, 0);
     grad[1] = model::Input(-s, 0, 0);
-    grad[2] = model::Input(0, -sr * cp, -cr * sp);
+    grad[2] = model::Input(0, -u(1) / t, -u(2) / t);
   }
 }
 

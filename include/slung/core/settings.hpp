@@ -26,7 +26,8 @@ struct PlannerSettings {
   double penalty_init = 10.0;       // initial mu
   double penalty_scale = 10.0;      // mu <- mu * scale on insufficient progress
   double penalty_max = 1e8;
-  double margin = 0.0;              // [m] extra clearance added to every obstacle semi-axis
+  double margin = 0.05;             // [m] extra clearance added to every obstacle semi-axis (tracking errors)
+  double constraint_substep = 0.01; // [s] state constraints also every this between nodes (<= dt)
   MinkowskiMethod minkowski = MinkowskiMethod::Directional;
   // Diagonal weights of (2.14), Table 4.1. State order [x_L q v_L w roll~ pitch~].
   std::array<double, 14> q_diag{300, 300, 90, 30, 30, 30, 60, 60, 60, 10, 10, 10, 1000, 1000};
@@ -36,11 +37,13 @@ struct PlannerSettings {
 
 /// SLQ model predictive controller, seed Section 2.3.
 struct ControllerSettings {
-  double dt = 0.01;                 // [s] MPC rate 100 Hz and its discretization step
-  int horizon_min = 30;             // H_min (steps)
-  int horizon_max = 60;             // H_max (steps)
-  double k_adaptive = 20.0;         // [steps/m] H = round(k * distance to goal)
-  int max_iter = 3;                 // SLQ iterations per MPC step (warm started)
+  double dt = 0.05;                 // [s] discretization step of the prediction (the MPC runs at
+                                    //     SimulationSettings::control_rate, 100 Hz, re-solving each tick)
+  int horizon_min = 10;             // H_min (steps)
+  int horizon_max = 20;             // H_max (steps)
+  double k_adaptive = 4.0;          // [steps/m] H = round(k * distance to goal)
+  int max_iter = 2;                 // SLQ iterations per MPC step (warm started)
+  double input_delay = 0.02;        // [s] known actuation delay compensated by forward prediction
   int max_line_search = 6;
   double k_line = 3.0;              // alpha = 10^(-k_line (i-1)/(max_line-1))
   double stop_tol = 1e-6;           // stop_SLQ, relative
@@ -57,7 +60,8 @@ struct SimulationSettings {
   double setpoint_delay = 0.02;     // [s] pure delay on thrust/attitude setpoints
   double replan_rate = 10.0;        // [Hz]
   double control_rate = 100.0;      // [Hz]
-  bool model_planner_delay = true;  // apply the planner's measured computation time as latency
+  bool model_planner_delay = true;  // a new plan takes effect only after the planner's latency
+  double planner_latency = 0.05;    // [s] that latency; fixed so runs are reproducible (< 0: measured time)
   // Sensor noise, standard deviations (realistic motion-capture + IMU defaults).
   double noise_position = 0.002;    // [m]
   double noise_velocity = 0.01;     // [m/s]

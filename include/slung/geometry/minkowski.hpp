@@ -6,11 +6,12 @@
 // contains E1 (+) E2, and the sum is the intersection of the family. Two members are offered:
 //  - trace-minimising (seed (2.20)):  rho = sqrt(tr Q2 / tr Q1);
 //  - directional: tight along a direction l (support functions equal along l):
-//    rho = sqrt(l' Q2 l / l' Q1 l). With l = the centre-to-centre offset, this member is
-//    never looser than the trace one along the direction that decides a collision.
+//    rho = sqrt(l' Q2 l / l' Q1 l), clamped to [rho_trace/4, 4 rho_trace] in the constraint.
+//    With l = the centre-to-centre offset it is tight along the direction that decides a collision.
 #include "slung/core/settings.hpp"
 #include "slung/core/types.hpp"
 #include "slung/geometry/shapes.hpp"
+#include <Eigen/LU>
 
 namespace slung::geometry {
 

@@ -13,6 +13,11 @@ namespace slung::plan {
 struct ObstacleEllipsoid {
   geometry::Ellipsoid ellipsoid;  // enclosing ellipsoid (+ margin)
   int source = 0;                 // index into Scenario::obstacles
+  // Far-field bound (vehicle, cable, load): Qhat <= alpha I + beta Qo for every rho the method can
+  // choose, so p' Qhat^-1 p >= sum_i (V'p)_i^2 / (alpha + beta o_i) with Qo = V diag(o) V'.
+  Mat3 axes = Mat3::Identity();   // V
+  Vec3 eig = Vec3::Ones();        // o [m^2]
+  double alpha[3] = {0, 0, 0}, beta[3] = {0, 0, 0};
 };
 
 class SafetyModel {
@@ -21,11 +26,16 @@ class SafetyModel {
 
   /// 3 per obstacle (vehicle, cable, load) + 2 floor constraints (load, vehicle).
   int num_state() const { return 3 * static_cast<int>(obstacles_.size()) + 2; }
-  /// thrust >= min, thrust <= max, cos(roll) cos(pitch) >= cos(max tilt).
+  /// thrust >= min, thrust <= max, roll^2 + pitch^2 <= (max tilt)^2 on the setpoints.
   static constexpr int num_input() { return 3; }
 
   /// Values c[0..num_state) and, if grad != nullptr, their gradients with respect to x.
-  void state_constraints(const model::State& x, double* c, model::State* grad) const;
+  /// With `lambda` (the multipliers of these constraints), an obstacle pair whose multiplier is
+  /// zero and that is far enough for a cheap lower bound of c to be positive is not evaluated:
+  /// c receives that positive lower bound and a zero gradient
+  /// (exactly what the augmented Lagrangian needs: such a term is inactive).
+  void state_constraints(const model::State& x, double* c, model::State* grad,
+                         const double* lambda = nullptr) const;
   void input_constraints(const model::Input& u, double* c, model::Input* grad) const;
 
   const std::vector<ObstacleEllipsoid>& obstacles() const { return obstacles_; }
@@ -36,7 +46,7 @@ class SafetyModel {
   std::vector<ObstacleEllipsoid> obstacles_;
   MinkowskiMethod method_;
   double r_vehicle_, h_vehicle_, r_cable_, half_cable_, r_load_, floor_;
-  double f_min_, f_max_, cos_tilt_;
+  double f_min_, f_max_, tilt_input_;
 };
 
 }  // namespace slung::plan

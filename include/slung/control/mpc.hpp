@@ -1,0 +1,60 @@
+#pragma once
+// SLQ model predictive controller, seed Section 2.3, Algorithms 2 and 3: adaptive horizon,
+// geometric nominal controller for the first solve, warm start afterwards. After construction,
+// step() allocates no heap memory (tests/unit/control/mpc_test.cpp proves it).
+#include <memory>
+
+#include "slung/control/geometric.hpp"
+#include "slung/control/reference.hpp"
+#include "slung/core/scenario.hpp"
+#include "slung/plan/ilqr.hpp"
+
+namespace slung::control {
+
+struct MpcStepInfo {
+  int horizon = 0;        // H of Algorithm 3 (steps of ControllerSettings::dt)
+  int iterations = 0;
+  double cost = 0.0;
+  bool warm = false;
+  bool fallback = false;  // SLQ failed; the geometric controller's input was used
+};
+
+class Mpc {
+ public:
+  explicit Mpc(const Scenario& sc);  // allocates all workspaces
+  ~Mpc();
+
+  /// The reference (not copied: must outlive its use). Changing it keeps the warm start.
+  void set_reference(const Reference* ref) { ref_ = ref; }
+  void set_goal(const Vec3& goal_load) { goal_ = goal_load; }
+  void reset() { have_prev_ = false; hist_n_ = 0; }
+
+  /// Computes the input to apply at time t from the measured state x. No heap allocation.
+  model::Input step(double t, const model::State& x, MpcStepInfo* info = nullptr);
+
+  const model::SlungFirstOrder& model() const { return model_; }
+  const ControllerSettings& settings() const { return s_; }
+
+ private:
+  class TrackingCost;
+  ControllerSettings s_;
+  model::SlungFirstOrder model_;
+  GeometricController nominal_;
+  std::unique_ptr<TrackingCost> cost_;
+  plan::Ilqr slq_;
+  const Reference* ref_ = nullptr;
+  Vec3 goal_ = Vec3::Zero();
+  bool have_prev_ = false;
+  double t_prev_ = 0.0;
+  int h_prev_ = 0;
+  std::vector<model::Input> u_prev_;
+  double f_min_ = 0.0, f_max_ = 0.0, max_tilt_ = 0.6;
+  // Commanded inputs (time, input) for the delay compensation, a fixed ring buffer.
+  static constexpr int kHistory = 64;
+  double hist_t_[kHistory] = {};
+  model::Input hist_u_[kHistory];
+  int hist_n_ = 0, hist_head_ = 0;
+  model::Input commanded_at(double t) const;
+};
+
+}  // namespace slung::control
