@@ -466,6 +466,10 @@ LoadTrajectoryResult plan_load_trajectory(const Scenario& sc, const OccupancyGri
   t = Clock::now();
   const TeamBounds& tb = res.bounds;
   ConvexProblem qp(3 * N);
+  // Objective c' (H / max|H|) c (entries O(1); H itself reaches 1e11). Its value is then tiny
+  // (best sample: J_ref / max|H|, ~1e-6), so Clarabel's absolute gap tolerance is scaled by it:
+  // otherwise the default 1e-8 stops the solver far from the optimum.
+  const double obj_scale = std::max(res.best_sample_cost / hscale, 1e-300);
   const SpMat Hsp = SpMat(Hs.sparseView());
   for (int a = 0; a < 3; ++a) qp.add_hessian(Hsp, a * N, 2.0);  // 1/2 c'(2 Hs)c = c'Hs c
   const auto cc = bernstein::continuity_constraints(L, s.continuity_order);
@@ -503,6 +507,7 @@ LoadTrajectoryResult plan_load_trajectory(const Scenario& sc, const OccupancyGri
   Ain.setFromTriplets(ib.t.begin(), ib.t.end());
   qp.add_inequalities(Ain, Eigen::Map<const Eigen::VectorXd>(ib.b.data(), static_cast<Eigen::Index>(ib.b.size())));
   ConvexSettings qs = s.qp;
+  qs.tol_gap_abs = s.qp.tol_gap_abs * obj_scale;
   res.qp = qp.solve(qs);
   res.timing.qp_ms = ms_since(t);
   if (!res.qp.ok())

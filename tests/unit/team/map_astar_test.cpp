@@ -62,7 +62,9 @@ TEST(Map, FreeCellsKeepTheInflationDistance) {
       EXPECT_GE(sd, ms.inflation - 1e-9) << p.transpose();
     }
     // Points well inside an obstacle are never free.
-    if (sd < 0) EXPECT_TRUE(g.occupied(p));
+    if (sd < 0) {
+      EXPECT_TRUE(g.occupied(p));
+    }
   }
   EXPECT_GT(free_count, 10000);  // not trivially conservative
 }
