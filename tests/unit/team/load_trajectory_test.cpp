@@ -226,3 +226,36 @@ TEST(LoadTrajectory, BadSettingsThrow) {
     EXPECT_EQ(e.field(), "team_planner.segments");
   }
 }
+
+TEST(LoadTrajectory, UnboundedWorldAndNarrowPassage) {
+  Scenario sc = team_scenario();
+  sc.world.has_bounds = false;  // grid around start/goal, floor at z = 0
+  sc.world.lower = Vec3(-1e9, -1e9, 0.0);
+  sc.world.upper = Vec3(1e9, 1e9, 1e9);
+  sc.obstacles.clear();
+  auto box = [&](Vec3 lo, Vec3 hi) {
+    Obstacle o;
+    o.shape = Obstacle::Shape::Box;
+    o.min = lo;
+    o.max = hi;
+    sc.obstacles.push_back(o);
+  };
+  box(Vec3(2.5, -4, 0), Vec3(3.5, -0.4, 4));  // 0.8 m gap around y = 0
+  box(Vec3(2.5, 0.4, 0), Vec3(3.5, 4, 4));
+  const LoadPlannerSettings s;
+  const auto r = plan_load_trajectory(sc, s);
+  ASSERT_EQ(r.status, Status::Solved) << to_string(r.failed_stage) << ": " << r.message;
+  for (double t = 0.0; t <= r.trajectory.duration(); t += 0.01) {
+    const Vec3 x = r.trajectory.evaluate3(t);
+    for (const auto& ob : sc.obstacles) EXPECT_GE(geometry::signed_distance(ob, x), sc.load.radius) << "t=" << t;
+    EXPECT_GE(x.z(), sc.load.radius);
+  }
+  // Through the gap: the passage is narrower than 2 delta_max, so the clearance constraint
+  // (3.19) limits the lateral acceleration there.
+  bool through_gap = false;
+  for (double t = 0.0; t <= r.trajectory.duration(); t += 0.05) {
+    const Vec3 x = r.trajectory.evaluate3(t);
+    if (x.x() > 2.6 && x.x() < 3.4) through_gap = through_gap || std::abs(x.y()) < 0.3;
+  }
+  EXPECT_TRUE(through_gap);
+}
