@@ -3,7 +3,7 @@
 # Sets SLUNG_TEAM_AVAILABLE (ON when the team module exists). Without cargo the team planner is
 # skipped with a message (the rest of slung builds as usual).
 find_program(SLUNG_CARGO cargo HINTS $ENV{HOME}/.cargo/bin /root/.cargo/bin)
-if(NOT SLUNG_CARGO)
+if(NOT SLUNG_CARGO OR NOT EXISTS "${SLUNG_CARGO}")
   message(STATUS "slung: cargo not found -> team planner (Clarabel bridge) disabled")
   set(SLUNG_TEAM_AVAILABLE OFF)
   return()
