@@ -2,6 +2,8 @@
 
 #include <Eigen/Cholesky>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 
 namespace slung::plan {
 
@@ -108,6 +110,7 @@ IlqrInfo Ilqr::solve(const State& x0, int N, double dt, const TrajectoryCost& co
     ++info.iterations;
     // Line search (seed Algorithm 2 schedule) with a sufficient-decrease test.
     bool accepted = false;
+    double accepted_alpha = 0.0;
     double Jnew = J;
     for (int ls = 0; ls < opt.max_line_search; ++ls) {
       const double alpha =
@@ -123,7 +126,11 @@ IlqrInfo Ilqr::solve(const State& x0, int N, double dt, const TrajectoryCost& co
       Jt += cost.terminal(xn_[N]);
       const double expected = -(alpha * dv1 + alpha * alpha * dv2);
       if (std::isfinite(Jt) && Jt < J && (J - Jt) >= 1e-4 * expected) {
+        if (std::getenv("SLUNG_DEBUG_ILQR"))
+          std::fprintf(stderr, "    it %d alpha %.3g reg %.2g J %.6g -> %.6g expected %.3g\n", it, alpha, reg, J, Jt,
+                       expected);
         Jnew = Jt;
+        accepted_alpha = alpha;
         accepted = true;
         break;
       }
@@ -136,7 +143,10 @@ IlqrInfo Ilqr::solve(const State& x0, int N, double dt, const TrajectoryCost& co
       }
       continue;
     }
-    reg = std::max(opt.reg_init, reg * 0.3);
+    // Levenberg-Marquardt-like schedule: a short accepted step means the local quadratic model was
+    // too optimistic, so the next step is damped more; a full step relaxes the damping.
+    if (accepted_alpha < 0.5) reg = std::max(reg * 4.0, 1e-3);
+    else reg = std::max(opt.reg_init, reg * 0.3);
     for (int k = 0; k < N; ++k) {
       u_[k] = un_[k];
       x_[k] = xn_[k];

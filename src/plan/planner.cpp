@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <cstdio>
 #include <cstdlib>
 
@@ -296,6 +297,7 @@ Plan Planner::plan(const State& x0, const Vec3& goal_load, double t0, const Plan
   double viol = 0.0;
   bool inner_converged = false;
   int total = 0;
+  double prev_viol = std::numeric_limits<double>::infinity();
   for (int outer = 0; outer < settings_.max_outer_iter; ++outer) {
     opt.max_iter = std::min(settings_.max_inner_iter, settings_.max_total_iter - total);
     if (opt.max_iter <= 0) break;
@@ -314,7 +316,11 @@ Plan Planner::plan(const State& x0, const Vec3& goal_load, double t0, const Plan
                    int(ii.converged), ii.cost, viol, ms_since(start));
     if (viol <= settings_.constraint_tol && inner_converged) break;
     if (ii.hit_deadline) break;
-    cost_->update(ilqr_.x_, ilqr_.u_, settings_.constraint_tol, settings_.penalty_scale, settings_.penalty_max);
+    // Penalties grow only when the violation did not shrink enough since the last update (the
+    // classic rule): growing them every time makes the inner problems ill-conditioned.
+    const double scale = (viol > 0.5 * prev_viol) ? settings_.penalty_scale : 1.0;
+    prev_viol = viol;
+    cost_->update(ilqr_.x_, ilqr_.u_, settings_.constraint_tol, scale, settings_.penalty_max);
   }
   info.iterations = total;
   out.x.assign(ilqr_.x_.begin(), ilqr_.x_.begin() + N + 1);

@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# One-command set-up on a fresh Debian machine: installs the dependencies (Debian packages; the
+# Rust toolchain and Node.js are expected from the machine, see README), configures and builds slung
+# in build/, and runs `slung demo` (the seed's gap scenario) which writes slung-demo/.
+#   scripts/setup.sh            # everything
+#   SLUNG_SKIP_DEMO=1 scripts/setup.sh
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+pkgs=(build-essential cmake ninja-build pkg-config libeigen3-dev libyaml-cpp-dev libcli11-dev libfmt-dev
+      nlohmann-json3-dev libgtest-dev libbenchmark-dev)
+missing=()
+for p in "${pkgs[@]}"; do dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p"); done
+# The viewer's browser tests use Debian's Chromium (optional for building).
+if [ "${SLUNG_WITH_BROWSER:-1}" = 1 ] && ! command -v chromium >/dev/null 2>&1; then missing+=(chromium); fi
+if ! command -v npm >/dev/null 2>&1; then missing+=(nodejs npm); fi
+if ! command -v cargo >/dev/null 2>&1 && [ ! -x "$HOME/.cargo/bin/cargo" ]; then missing+=(cargo); fi
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "setup: installing ${missing[*]}"
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${missing[@]}" >/dev/null
+fi
+export PATH="$HOME/.cargo/bin:$PATH"
+
+jobs=$(nproc 2>/dev/null || echo 2)
+cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DSLUNG_BUILD_TESTS=ON
+cmake --build build -j"$jobs"
+
+if [ "${SLUNG_SKIP_DEMO:-0}" != 1 ]; then
+  ./build/bin/slung demo --dir slung-demo
+fi

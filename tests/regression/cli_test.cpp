@@ -1,0 +1,167 @@
+// End-to-end tests of the `slung` program: the examples fly, bad input gives exit code 2 with a
+// message naming the key and writes nothing.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct CliRun {
+  int code;
+  std::string output;
+};
+
+CliRun run(const std::string& args) {
+  const std::string cmd = std::string(SLUNG_CLI) + " " + args + " 2>&1";
+  std::string out;
+  FILE* p = popen(cmd.c_str(), "r");
+  char buf[4096];
+  while (p && fgets(buf, sizeof buf, p)) out += buf;
+  const int status = p ? pclose(p) : -1;
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+fs::path tmpdir() {
+  const fs::path d = fs::temp_directory_path() / ("slung-cli-test-" + std::to_string(::getpid()));
+  fs::create_directories(d);
+  return d;
+}
+
+std::string example(const char* name) { return std::string(SLUNG_SOURCE_DIR) + "/examples/" + name; }
+
+nlohmann::json read_json(const fs::path& p) {
+  std::ifstream in(p);
+  return nlohmann::json::parse(in);
+}
+
+const char* kValid = R"(format: slung-scenario/1
+system: single
+vehicle: {mass: 2.473, radius: 0.35, height: 0.3, attitude_response: {a: -7.904, b: 7.979}}
+load: {mass: 0.152, radius: 0.05}
+cable: {length: 1.2, radius: 0.1}
+start: {load_position: [0, 0, 1.0]}
+goal: {load_position: [2, 0, 1.0]}
+obstacles:
+  - {shape: ellipsoid, center: [1, 2, 1.5], semi_axes: [0.3, 0.3, 0.3]}
+)";
+
+}  // namespace
+
+class SingleExample : public ::testing::TestWithParam<const char*> {};
+
+// Acceptance: each example flies in `slung simulate` with no collision (true geometry), a taut
+// cable and the goal reached; the result follows slung-result/1.
+TEST_P(SingleExample, FliesInSimulate) {
+  const fs::path out = tmpdir() / (std::string(GetParam()) + ".json");
+  const CliRun r = run("simulate " + example(GetParam()) + " -o " + out.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  const auto j = read_json(out);
+  EXPECT_EQ(j["format"], "slung-result/1");
+  EXPECT_EQ(j["status"], "reached");
+  const auto& m = j["metrics"];
+  EXPECT_TRUE(m["goal_reached"].get<bool>());
+  EXPECT_TRUE(m["taut"].get<bool>());
+  EXPECT_GT(m["min_cable_tension"].get<double>(), 0.0);
+  EXPECT_GE(m["min_floor_clearance"].get<double>(), 0.0);
+  for (const char* body : {"vehicle", "cable", "load"})
+    if (!m["min_clearance"][body].is_null()) EXPECT_GT(m["min_clearance"][body].get<double>(), 0.0) << body;
+  EXPECT_LT(m["load_rmse"].get<double>(), 0.1);
+  // Samples are uniform with a step <= 0.01 s and reference has the same shape.
+  const auto& t = j["trajectory"]["t"];
+  ASSERT_GT(t.size(), 10u);
+  for (std::size_t i = 1; i < t.size(); ++i) ASSERT_LE(t[i].get<double>() - t[i - 1].get<double>(), 0.01 + 1e-9);
+  EXPECT_EQ(j["reference"]["t"].size(), t.size());
+  EXPECT_EQ(j["trajectory"]["vehicles"][0]["attitude_wxyz"].size(), t.size());
+  EXPECT_FALSE(j["scenario"]["obstacles"].is_null());
+}
+
+INSTANTIATE_TEST_SUITE_P(Examples, SingleExample, ::testing::Values("gap.yaml", "zigzag.yaml", "free.yaml"));
+
+TEST(Cli, PlanWritesADenselyCheckedResult) {
+  const fs::path out = tmpdir() / "plan.json";
+  const CliRun r = run("plan " + example("gap.yaml") + " -o " + out.string());
+  ASSERT_TRUE(r.code == 0 || r.code == 1) << r.output;
+  const auto j = read_json(out);
+  EXPECT_EQ(j["command"], "plan");
+  if (j["status"] == "solved") EXPECT_EQ(j["metrics"]["dense_check"], "passed");
+}
+
+TEST(Cli, SimulateIsReproduciblePerSeed) {
+  const fs::path a = tmpdir() / "a.json", b = tmpdir() / "b.json", c = tmpdir() / "c.json";
+  ASSERT_EQ(run("simulate " + example("free.yaml") + " --seed 7 -o " + a.string()).code, 0);
+  ASSERT_EQ(run("simulate " + example("free.yaml") + " --seed 7 -o " + b.string()).code, 0);
+  ASSERT_EQ(run("simulate " + example("free.yaml") + " --seed 8 -o " + c.string()).code, 0);
+  const auto ja = read_json(a), jb = read_json(b), jc = read_json(c);
+  EXPECT_EQ(ja["trajectory"], jb["trajectory"]);
+  EXPECT_NE(ja["trajectory"], jc["trajectory"]);
+}
+
+struct BadCase {
+  const char* name;
+  std::string yaml;
+  const char* key;
+};
+
+class BadScenario : public ::testing::TestWithParam<BadCase> {};
+
+TEST_P(BadScenario, ExitCode2NamesTheKeyAndWritesNothing) {
+  const BadCase& bc = GetParam();
+  const fs::path dir = tmpdir();
+  const fs::path in = dir / (std::string(bc.name) + ".yaml"), out = dir / (std::string(bc.name) + ".json");
+  { std::ofstream(in) << bc.yaml; }
+  fs::remove(out);
+  for (const char* cmd : {"plan", "simulate"}) {
+    const CliRun r = run(std::string(cmd) + " " + in.string() + " -o " + out.string());
+    EXPECT_EQ(r.code, 2) << r.output;
+    EXPECT_NE(r.output.find(bc.key), std::string::npos) << "message should name '" << bc.key << "': " << r.output;
+    EXPECT_NE(r.output.find(in.filename().string()), std::string::npos) << r.output;
+    EXPECT_FALSE(fs::exists(out));
+  }
+}
+
+std::string replace(std::string s, const std::string& a, const std::string& b) {
+  const auto i = s.find(a);
+  return i == std::string::npos ? s : s.replace(i, a.size(), b);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Malformed, BadScenario,
+    ::testing::Values(
+        BadCase{"missing_section", replace(kValid, "load: {mass: 0.152, radius: 0.05}\n", ""), "load"},
+        BadCase{"wrong_type", replace(kValid, "mass: 2.473", "mass: heavy"), "vehicle.mass"},
+        BadCase{"negative_mass", replace(kValid, "mass: 0.152", "mass: -0.152"), "load.mass"},
+        BadCase{"zero_length", replace(kValid, "length: 1.2", "length: 0"), "cable.length"},
+        BadCase{"nan", replace(kValid, "radius: 0.35", "radius: .nan"), "vehicle.radius"},
+        BadCase{"unknown_key", replace(kValid, "radius: 0.35", "radius: 0.35, colour: red"), "vehicle.colour"},
+        BadCase{"unknown_shape", replace(kValid, "shape: ellipsoid", "shape: torus"), "obstacles"},
+        BadCase{"goal_inside", replace(kValid, "center: [1, 2, 1.5]", "center: [2, 0, 1.0]"), "goal.load_position"},
+        BadCase{"start_inside", replace(kValid, "center: [1, 2, 1.5]", "center: [0, 0, 1.0]"), "start.load_position"},
+        BadCase{"yaml_syntax", replace(kValid, "cable: {length: 1.2, radius: 0.1}", "cable: {length: 1.2, radius: [0.1}"),
+                "YAML syntax error at line 5"}),
+    [](const auto& info) { return std::string(info.param.name); });
+
+TEST(Cli, MissingFileAndBadOptions) {
+  EXPECT_EQ(run("plan /nonexistent/scenario.yaml -o /tmp/x.json").code, 2);
+  EXPECT_EQ(run("plan " + example("gap.yaml") + " -o /nonexistent/dir/out.json").code, 2);
+  EXPECT_EQ(run("frobnicate").code, 2);
+  EXPECT_EQ(run("simulate " + example("gap.yaml") + " --baseline formation -o /tmp/x.json").code, 2);
+}
+
+TEST(Cli, ViewRejectsNonResults) {
+  const fs::path d = tmpdir();
+  { std::ofstream(d / "not.json") << "{\"format\": \"something-else/1\"}"; }
+  { std::ofstream(d / "broken.json") << "{not json"; }
+  EXPECT_EQ(run("view " + (d / "not.json").string() + " -o " + (d / "v.html").string()).code, 2);
+  EXPECT_EQ(run("view " + (d / "broken.json").string() + " -o " + (d / "v.html").string()).code, 2);
+  EXPECT_FALSE(fs::exists(d / "v.html"));
+}

@@ -1,0 +1,123 @@
+#include "slung/control/mpc.hpp"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+
+#include "slung/control/reference.hpp"
+#include "slung/io/scenario_io.hpp"
+#include "slung/plan/planner.hpp"
+#include "slung/sim/attitude_controller.hpp"
+#include "slung/sim/disturbance.hpp"
+#include "slung/sim/truth_model.hpp"
+
+// Counting global allocator: every heap allocation in this process goes through here.
+static std::atomic<long> g_allocations{0};
+void* operator new(std::size_t n) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t n) { return operator new(n); }
+void* operator new(std::size_t n, std::align_val_t al) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  const std::size_t a = static_cast<std::size_t>(al);
+  if (void* p = std::aligned_alloc(a, (n + a - 1) / a * a)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t n, std::align_val_t al) { return operator new(n, al); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+
+using namespace slung;
+using model::Idx;
+
+namespace {
+Scenario example(const char* name) {
+  Scenario sc = io::load_scenario(std::string(SLUNG_SOURCE_DIR) + "/examples/" + name);
+  sc.planner.time_budget_s = 10.0;
+  return sc;
+}
+}  // namespace
+
+TEST(Mpc, StepAllocatesNoHeapMemory) {
+  const Scenario sc = example("gap.yaml");
+  plan::Planner planner(sc);
+  const plan::Plan p = planner.plan(planner.model().rest_state(sc.start_load), sc.goal_load);
+  const control::Reference ref = control::make_reference(planner.model(), p, 0.01);
+  control::Mpc mpc(sc);
+  mpc.set_reference(&ref);
+  model::State x = ref.x.front();
+  mpc.step(0.0, x);  // first (nominal-controller) solve
+  long worst = 0;
+  for (int i = 1; i < 200; ++i) {
+    model::State xs;
+    model::Input us;
+    ref.sample(0.01 * i, xs, us);
+    xs(Idx::xL) += 0.01 * std::sin(i);
+    const long before = g_allocations.load();
+    const model::Input u = mpc.step(0.01 * i, xs);
+    worst = std::max(worst, g_allocations.load() - before);
+    ASSERT_TRUE(u.allFinite());
+  }
+  EXPECT_EQ(worst, 0) << "heap allocations inside Mpc::step";
+  // The counter works (sanity check that the test can fail).
+  const long before = g_allocations.load();
+  auto* v = new std::vector<double>(100);
+  delete v;
+  EXPECT_GE(g_allocations.load() - before, 2);
+}
+
+// Closed loop against the truth model (no noise): hover at a point, a 0.3 s push of 15 N on the
+// vehicle displaces the load; the MPC brings it back within 5 cm and damps the swing.
+TEST(Mpc, RejectsAPushInTheTruthModel) {
+  Scenario sc = example("free.yaml");
+  sc.goal_load = sc.start_load;
+  auto& ss = sc.simulation;
+  ss.noise_position = ss.noise_velocity = ss.noise_attitude = ss.noise_cable_angle = ss.noise_cable_rate = 0.0;
+  sim::SlungTruthModel truth = sim::SlungTruthModel::from(sc);
+  truth.reset(sim::TruthState::at_rest(sc.start_load, sc.cable.length), truth.hover_setpoint());
+  control::Mpc mpc(sc);
+  mpc.set_goal(sc.goal_load);
+  sim::SensorModel sensor(ss, 1);
+  double max_dev = 0.0, final_dev = 0.0, final_speed = 0.0;
+  const int steps = static_cast<int>(6.0 / truth.dt());
+  for (int k = 0; k < steps; ++k) {
+    const double t = truth.time();
+    if (k % 10 == 0) {
+      const model::Input u = mpc.step(t, sensor.measure(truth.state()));
+      truth.command(t, sim::setpoint_from_tilt(u(0), u(1), u(2), 0.0));
+    }
+    sim::ExternalForces ext;
+    if (t >= 1.0 && t < 1.3) ext.vehicle = Vec3(15.0, -8.0, 0.0);
+    truth.step(ext);
+    const double dev = (truth.state().load_position - sc.goal_load).norm();
+    max_dev = std::max(max_dev, dev);
+    final_dev = dev;
+    final_speed = truth.state().load_velocity.norm();
+  }
+  EXPECT_GT(max_dev, 0.1) << "the push should move the load noticeably";
+  EXPECT_LT(final_dev, 0.05);
+  EXPECT_LT(final_speed, 0.05);
+}
+
+TEST(Mpc, AdaptiveHorizonWithinLimits) {
+  Scenario sc = example("free.yaml");
+  control::Mpc mpc(sc);
+  mpc.set_goal(sc.goal_load);
+  control::MpcStepInfo info;
+  model::SlungFirstOrder m{model::FirstOrderParams::from(sc)};
+  mpc.step(0.0, m.rest_state(sc.goal_load + Vec3(20, 0, 0)), &info);
+  EXPECT_EQ(info.horizon, sc.controller.horizon_max);
+  mpc.step(0.01, m.rest_state(sc.goal_load), &info);
+  EXPECT_EQ(info.horizon, sc.controller.horizon_min);
+  EXPECT_TRUE(info.warm);
+}

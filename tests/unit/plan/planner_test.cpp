@@ -1,0 +1,188 @@
+#include "slung/plan/planner.hpp"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Cholesky>
+
+#include "slung/control/reference.hpp"
+#include "slung/geometry/minkowski.hpp"
+#include "slung/io/scenario_io.hpp"
+#include "slung/sim/single.hpp"
+
+using namespace slung;
+using namespace slung::plan;
+using model::Idx;
+
+namespace {
+
+Scenario free_scenario() {
+  Scenario sc;
+  sc.vehicle.thrust_min = 0.0;
+  sc.vehicle.thrust_max = 2.0 * (sc.vehicle.mass + sc.load.mass) * sc.gravity;
+  sc.start_load = Vec3(0, 0, 1.5);
+  sc.goal_load = Vec3(0, 0, 1.5);
+  sc.planner.time_budget_s = 10.0;
+  sc.planner.inner_tol = 1e-9;
+  sc.planner.max_inner_iter = 100;
+  return sc;
+}
+
+Scenario load_example(const std::string& name) {
+  Scenario sc = io::load_scenario(std::string(SLUNG_SOURCE_DIR) + "/examples/" + name);
+  sc.planner.time_budget_s = 10.0;  // tests check outcomes, not speed (see bench/)
+  return sc;
+}
+
+}  // namespace
+
+// Near hover and without active constraints, the AL-iLQR solution equals the finite-horizon LQR
+// solution of the model linearized at hover (the difference is second order in the offset).
+TEST(Planner, AgreesWithLqrNearHover) {
+  const Scenario sc = free_scenario();
+  Planner planner(sc);
+  const auto& m = planner.model();
+  const int N = sc.planner.horizon;
+  const double dt = sc.planner.dt;
+  const model::State xf = m.rest_state(sc.goal_load);
+  const model::Input ud = m.hover_input();
+  model::StateMatrix A;
+  model::InputMatrix B;
+  model::State tmp;
+  m.step_jacobians(xf, ud, dt, tmp, A, B);
+  model::State Q, L;
+  model::Input R;
+  for (int i = 0; i < model::kNx; ++i) { Q(i) = sc.planner.q_diag[i] * dt; L(i) = sc.planner.l_diag[i]; }
+  for (int i = 0; i < model::kNu; ++i) R(i) = sc.planner.r_diag[i] * dt;
+  std::vector<InputStateMatrix> K(N);
+  model::StateMatrix P = L.asDiagonal();
+  for (int k = N - 1; k >= 0; --k) {
+    const InputSquare H = InputSquare(R.asDiagonal()) + B.transpose() * P * B;
+    K[k] = -H.llt().solve(B.transpose() * P * A);
+    const model::StateMatrix Acl = A + B * K[k];
+    P = model::StateMatrix(Q.asDiagonal()) + A.transpose() * P * Acl;
+    P = 0.5 * (P + P.transpose()).eval();
+  }
+  for (double scale : {1.0, 0.5}) {
+    model::State dx0 = model::State::Zero();
+    dx0.segment<3>(Idx::xL) = scale * Vec3(0.04, -0.03, 0.02);
+    dx0(Idx::roll) = scale * 0.02;
+    const model::State x0 = xf + dx0;
+    const Plan p = planner.plan(x0, sc.goal_load);
+    ASSERT_EQ(p.info.status, Status::Solved) << p.info.message;
+    model::State dx = dx0;
+    double err = 0.0, mag = 0.0;
+    for (int k = 0; k < N; ++k) {
+      const model::Input du = K[k] * dx;
+      err = std::max(err, (p.u[k] - ud - du).norm());
+      mag = std::max(mag, du.norm());
+      dx = A * dx + B * du;
+    }
+    EXPECT_LT(err, 0.05 * mag) << "scale " << scale;
+  }
+}
+
+// After the AL loop every planner constraint holds at the nodes and between them, and the
+// independent dense check of the true geometry passes.
+TEST(Planner, ConstraintsHoldAfterAugmentedLagrangian) {
+  for (const char* name : {"gap.yaml", "zigzag.yaml"}) {
+    const Scenario sc = load_example(name);
+    Planner planner(sc);
+    const Plan p = planner.plan(planner.model().rest_state(sc.start_load), sc.goal_load);
+    EXPECT_LE(p.info.max_violation, sc.planner.constraint_tol) << name << ": " << p.info.message;
+    EXPECT_LE(planner.max_violation(p.x, p.u), sc.planner.constraint_tol);
+    const auto ref = control::make_reference(planner.model(), p, 0.01);
+    const Trajectory tr = sim::to_trajectory(planner.model(), 0.0, ref.dt, ref.x, ref.u);
+    const sim::SingleCheck chk = sim::check_single(sc, tr);
+    EXPECT_TRUE(chk.ok) << name << ": " << chk.failure;
+    // It moved toward the goal through the obstacles (not stuck at the start).
+    EXPECT_LT((tr.load_position.back() - sc.goal_load).norm(), 0.5) << name;
+  }
+}
+
+// Status is never `solved` when a constraint is violated: an impossible requirement (goal beyond
+// a wall that cannot be passed in the horizon) ends in another status.
+TEST(Planner, NeverSolvedWhenViolated) {
+  Scenario sc = load_example("gap.yaml");
+  sc.planner.max_outer_iter = 2;  // stop the AL loop early: violations remain
+  sc.planner.max_inner_iter = 3;
+  Planner planner(sc);
+  const Plan p = planner.plan(planner.model().rest_state(sc.start_load), sc.goal_load);
+  if (p.info.max_violation > sc.planner.constraint_tol) EXPECT_NE(p.info.status, Status::Solved);
+  EXPECT_GT(p.info.max_violation, sc.planner.constraint_tol) << "the early stop should leave violations";
+}
+
+TEST(Planner, WarmStartConvergesFasterThanCold) {
+  const Scenario sc = load_example("gap.yaml");
+  Planner planner(sc);
+  const Plan cold = planner.plan(planner.model().rest_state(sc.start_load), sc.goal_load);
+  const auto ref = control::make_reference(planner.model(), cold, 0.01);
+  model::State x;
+  model::Input u;
+  ref.sample(0.1, x, u);
+  const Plan warm = planner.plan(x, sc.goal_load, 0.1, &cold);
+  EXPECT_EQ(warm.info.status, Status::Solved) << warm.info.message;
+  EXPECT_LT(warm.info.iterations, cold.info.iterations);
+}
+
+// Safety constraint gradients (with inter-node states) against finite differences.
+TEST(SafetyModel, StateConstraintGradientsMatchFiniteDifferences) {
+  const Scenario sc = load_example("gap.yaml");
+  for (auto method : {MinkowskiMethod::TraceMin, MinkowskiMethod::Directional}) {
+    PlannerSettings ps = sc.planner;
+    ps.minkowski = method;
+    SafetyModel safety(sc, ps);
+    model::SlungFirstOrder m{model::FirstOrderParams::from(sc)};
+    model::State x = m.rest_state(Vec3(2.8, 0.1, 1.2));
+    x.segment<3>(Idx::q) = Vec3(0.4, 0.1, 1.1).normalized() * 1.2;
+    x(Idx::roll) = 0.1;
+    x(Idx::pitch) = -0.2;
+    const int n = safety.num_state();
+    std::vector<double> c(n), cp(n), cm(n);
+    std::vector<model::State> g(n);
+    safety.state_constraints(x, c.data(), g.data());
+    for (int i = 0; i < model::kNx; ++i) {
+      model::State xp = x, xm = x;
+      xp(i) += 1e-6;
+      xm(i) -= 1e-6;
+      safety.state_constraints(xp, cp.data(), nullptr);
+      safety.state_constraints(xm, cm.data(), nullptr);
+      for (int j = 0; j < n; ++j) {
+        const double fd = (cp[j] - cm[j]) / 2e-6;
+        EXPECT_NEAR(g[j](i), fd, 1e-5 * (1 + std::abs(fd))) << "constraint " << j << " state " << i;
+      }
+    }
+    model::Input u(20, 0.3, -0.2);
+    double cu[3], cup[3], cum[3];
+    model::Input gu[3];
+    safety.input_constraints(u, cu, gu);
+    for (int i = 0; i < 3; ++i) {
+      model::Input up = u, um = u;
+      up(i) += 1e-6;
+      um(i) -= 1e-6;
+      safety.input_constraints(up, cup, nullptr);
+      safety.input_constraints(um, cum, nullptr);
+      for (int j = 0; j < 3; ++j) EXPECT_NEAR(gu[j](i), (cup[j] - cum[j]) / 2e-6, 1e-6);
+    }
+  }
+}
+
+// The far-field skip returns a lower bound that is positive only where the exact value is positive.
+TEST(SafetyModel, FarFieldSkipIsALowerBound) {
+  const Scenario sc = load_example("zigzag.yaml");
+  SafetyModel safety(sc, sc.planner);
+  model::SlungFirstOrder m{model::FirstOrderParams::from(sc)};
+  const int n = safety.num_state();
+  std::vector<double> exact(n), skipped(n), zeros(n, 0.0);
+  std::srand(3);
+  for (int trial = 0; trial < 500; ++trial) {
+    const Vec3 p = Vec3(3.5, 0, 1.5) + 3.0 * Vec3::Random();
+    model::State x = m.rest_state(p);
+    x.segment<3>(Idx::q) = (Vec3(0, 0, 1) + 0.5 * Vec3::Random()).normalized() * 1.2;
+    safety.state_constraints(x, exact.data(), nullptr);
+    safety.state_constraints(x, skipped.data(), nullptr, zeros.data());
+    for (int j = 0; j < n; ++j) {
+      EXPECT_LE(skipped[j], exact[j] + 1e-9);
+      if (skipped[j] != exact[j]) EXPECT_GT(skipped[j], 0.0);
+    }
+  }
+}
