@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 
 #include "slung/control/mpc.hpp"
+#include "slung/core/stats.hpp"
 #include "slung/control/reference.hpp"
 #include "slung/geometry/clearance.hpp"
 #include "slung/sim/attitude_controller.hpp"
@@ -29,20 +30,7 @@ double ms_between(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double, std::milli>(b - a).count();
 }
 
-nlohmann::json stats(std::vector<double> v) {
-  nlohmann::json j = nlohmann::json::object();
-  if (v.empty()) return j;
-  std::sort(v.begin(), v.end());
-  double sum = 0.0;
-  for (double x : v) sum += x;
-  const std::size_t n = v.size();
-  j["median"] = n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-  j["mean"] = sum / static_cast<double>(n);
-  j["min"] = v.front();
-  j["max"] = v.back();
-  j["count"] = n;
-  return j;
-}
+nlohmann::json stats(std::vector<double> v) { return summary_stats(std::move(v)); }
 
 Quat attitude_of(const State& x) {
   return Quat(Eigen::AngleAxisd(x(Idx::pitch), Vec3::UnitY()) * Eigen::AngleAxisd(x(Idx::roll), Vec3::UnitX()));

@@ -1,0 +1,37 @@
+// Team jobs behind the CLI.
+#include "slung/team/api.hpp"
+
+#include <map>
+
+#include "slung/core/stats.hpp"
+#include "slung/team/team_planner.hpp"
+
+namespace slung::team {
+
+Result plan(const Scenario& sc) { return plan_team(sc).result; }
+
+Result simulate(const Scenario&, std::uint64_t, const std::string&) {
+  throw InvalidInput("system",
+                     "`slung simulate` does not fly team scenarios yet (the team simulator is a later "
+                     "milestone); use `slung plan` for team scenarios");
+}
+
+nlohmann::json bench(const Scenario& sc, int repeats) {
+  std::vector<double> total;
+  std::map<std::string, std::vector<double>> stages;
+  std::string status;
+  for (int i = 0; i < repeats; ++i) {
+    const TeamPlanResult r = plan_team(sc);
+    status = std::string(to_string(r.result.status));
+    total.push_back(r.result.timing.value("total_ms", 0.0));
+    if (r.result.timing.contains("stages_ms"))
+      for (const auto& [k, v] : r.result.timing["stages_ms"].items())
+        if (v.is_number()) stages[k].push_back(v.get<double>());
+  }
+  nlohmann::json st = nlohmann::json::object();
+  for (auto& [k, v] : stages) st[k] = summary_stats(v);
+  return {{"scenario", sc.name}, {"vehicles", sc.team.count}, {"repeats", repeats},
+          {"status", status}, {"total_ms", summary_stats(total)}, {"stages_ms", st}};
+}
+
+}  // namespace slung::team
