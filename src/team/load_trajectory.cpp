@@ -465,13 +465,35 @@ LoadTrajectoryResult plan_load_trajectory(const Scenario& sc, const OccupancyGri
   // ---- Problem 2: the load QP ------------------------------------------------------------
   t = Clock::now();
   const TeamBounds& tb = res.bounds;
-  ConvexProblem qp(3 * N);
-  // Objective c' (H / max|H|) c (entries O(1); H itself reaches 1e11). Its value is then tiny
-  // (best sample: J_ref / max|H|, ~1e-6), so Clarabel's absolute gap tolerance is scaled by it:
-  // otherwise the default 1e-8 stops the solver far from the optimum.
-  const double obj_scale = std::max(res.best_sample_cost / hscale, 1e-300);
-  const SpMat Hsp = SpMat(Hs.sparseView());
-  for (int a = 0; a < 3; ++a) qp.add_hessian(Hsp, a * N, 2.0);  // 1/2 c'(2 Hs)c = c'Hs c
+  // Objective through auxiliary variables: y = D_r c / s_y are the r-th derivative control points
+  // (degree d - r) scaled by s_y = sqrt(J_ref), J_ref = best sample cost, so that
+  //   int |x^(r)|^2 dt / J_ref = sum_k y_k' (T G_{d-r}) y_k      (G = Bernstein Gram matrix)
+  // is O(1) with an O(1), well-conditioned Hessian. Writing the cost as c'Hc directly gives
+  // H entries up to ~1e11 and an objective ~1e-9 after normalization, where the interior-point
+  // gap tests (relative to max(1, |obj|)) stop far from the optimum.
+  const int nd = d - s.cost_order + 1;           // control points of x^(r) per segment
+  const int ny = 3 * nB * nd;
+  const double jref = std::max(res.best_sample_cost, 1e-12);
+  const double sy = std::sqrt(jref);
+  const Eigen::MatrixXd Gd = bernstein::segment_cost_hessian(d - s.cost_order, 0, 1.0);  // Gram
+  const Eigen::MatrixXd Dr = bernstein::derivative_matrix(d, s.cost_order, T);
+  ConvexProblem qp(3 * N + ny);
+  for (int blk = 0; blk < 3 * nB; ++blk) qp.add_hessian(Eigen::MatrixXd(2.0 * T * Gd), 3 * N + blk * nd);
+  {
+    std::vector<Trip> ty;
+    int row = 0;
+    for (int a = 0; a < 3; ++a)
+      for (int k = 0; k < nB; ++k)
+        for (int m = 0; m < nd; ++m, ++row) {
+          const double rs = 1.0 / std::max(sy, Dr.row(m).cwiseAbs().maxCoeff());
+          ty.emplace_back(row, 3 * N + (a * nB + k) * nd + m, rs * sy);
+          for (int j = 0; j <= d; ++j)
+            if (Dr(m, j) != 0.0) ty.emplace_back(row, a * N + L.index(k, j), -rs * Dr(m, j));
+        }
+    SpMat Ay(row, 3 * N + ny);
+    Ay.setFromTriplets(ty.begin(), ty.end());
+    qp.add_equalities(Ay, Eigen::VectorXd::Zero(row));
+  }
   const auto cc = bernstein::continuity_constraints(L, s.continuity_order);
   for (int a = 0; a < 3; ++a) {
     Eigen::VectorXd st = Eigen::VectorXd::Zero(s.boundary_order + 1), en = st;
@@ -503,20 +525,19 @@ LoadTrajectoryResult plan_load_trajectory(const Scenario& sc, const OccupancyGri
       if (a < 2 && s.clearance_constraints) ib.add(Cl, col0, lo, hi);
     }
   }
-  SpMat Ain(ib.rows, 3 * N);
+  SpMat Ain(ib.rows, 3 * N + ny);
   Ain.setFromTriplets(ib.t.begin(), ib.t.end());
   qp.add_inequalities(Ain, Eigen::Map<const Eigen::VectorXd>(ib.b.data(), static_cast<Eigen::Index>(ib.b.size())));
   ConvexSettings qs = s.qp;
-  qs.tol_gap_abs = s.qp.tol_gap_abs * obj_scale;
   res.qp = qp.solve(qs);
   res.timing.qp_ms = ms_since(t);
   if (!res.qp.ok())
     return finish(res.qp.status == Status::Solved ? Status::Infeasible : res.qp.status, LoadStage::LoadQpInfeasible,
                   fmt::format("load QP (Problem 2): {}", res.qp.message));
   const Eigen::VectorXd& x = res.qp.x;
-  res.trajectory = bernstein::PiecewiseBernstein::from_stacked(L, x, 3);
-  res.cost = 0.0;
-  for (int a = 0; a < 3; ++a) res.cost += x.segment(a * N, N).dot(H * x.segment(a * N, N));
+  res.trajectory = bernstein::PiecewiseBernstein::from_stacked(L, x.head(3 * N), 3);
+  // int |x^(r)|^2 dt from the well-conditioned derivative variables (c'Hc loses digits).
+  res.cost = res.qp.objective * jref;
   // Independent post-check on the grid (never report an unchecked "solved").
   for (int k = 0; k < nB; ++k) {
     const Eigen::MatrixXd cp = res.trajectory.segment_control_points(k);
