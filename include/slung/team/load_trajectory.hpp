@@ -105,7 +105,8 @@ struct LoadTrajectoryResult {
   int checked_samples = 0;                    // collision-checked (all if exact_feasible_count)
   int feasible_samples = 0;                   // collision-free among the checked ones
   double best_sample_cost = 0.0;              // int |x_L^(6)|^2 dt of the best sample
-  double cost = 0.0;                          // int |x_L^(6)|^2 dt of the result
+  double cost = 0.0;                          // int |x_L^(6)|^2 dt of the result (from the QP's
+                                              // derivative variables, docs/team_load.md sec. 7)
   TeamBounds bounds;
   ConvexResult qp;                            // Problem 2 solver output
   LoadStageTimings timing;
