@@ -44,6 +44,11 @@ Eigen::MatrixXd derivative_matrix(int d, int r, double T = 1.0);
 Eigen::MatrixXd elevation_matrix(int d, int e);
 /// Exact H ((d+1) x (d+1), symmetric PSD) with  int_0^T (d^r p/dt^r)^2 dt = c' H c.
 /// (No factor 1/2: the seed's (3.5) J_L = 1/2 int |.|^2 corresponds to 1/2 c' H c.)
+/// segment_cost_hessian(n, 0, 1.0) is the Gram matrix of the degree-n basis on [0, 1].
+/// Numerics: for r = 6, d = 11 the entries reach ~1e11 with a 6-dim null space per segment; in an
+/// interior-point QP prefer variables y = derivative_matrix(d, r, T) c / s with objective
+/// T s^2 y' Gram(d - r) y (docs/team_load.md, section 7) -- the direct c'Hc form stalls far from
+/// the optimum.
 Eigen::MatrixXd segment_cost_hessian(int d, int r, double T = 1.0);
 
 // ---- piecewise, uniform segment duration --------------------------------------------------
