@@ -141,11 +141,17 @@ TeamPlanResult plan_team(const Scenario& sc, const TeamPlanSettings& settings) {
   z.tension.resize(n - 1);
   flatness::TeamFlatState fs;
   double max_moment = 0.0, max_rate = 0.0;
+  // derivative curves once (evaluate3(t, k) would rebuild them at every call)
+  std::vector<bernstein::PiecewiseBernstein> dload, dten;
+  for (int k = 0; k < flatness::kLoadDerivatives; ++k) dload.push_back(out.load.trajectory.derivative(k));
+  for (int i = 1; i < n; ++i)
+    for (int k = 0; k < flatness::kTensionDerivatives; ++k) dten.push_back(out.tension.tensions[i].derivative(k));
   for (int s = 0; s <= steps; ++s) {
     const double t = std::min(tf, s * settings.sample_dt);
-    for (int k = 0; k < flatness::kLoadDerivatives; ++k) z.load[k] = out.load.trajectory.evaluate3(t, k);
+    for (int k = 0; k < flatness::kLoadDerivatives; ++k) z.load[k] = dload[k].evaluate3(t);
     for (int i = 1; i < n; ++i)
-      for (int k = 0; k < flatness::kTensionDerivatives; ++k) z.tension[i - 1][k] = out.tension.tensions[i].evaluate3(t, k);
+      for (int k = 0; k < flatness::kTensionDerivatives; ++k)
+        z.tension[i - 1][k] = dten[(i - 1) * flatness::kTensionDerivatives + k].evaluate3(t);
     fl.evaluate(z, fs);
     if (!flatness::all_finite(fs)) {
       stages["flatness"] = ms_since(t0);

@@ -287,7 +287,7 @@ SamplingOutcome sample_tensions(const TensionInput& in, const TensionSettings& s
   const int chunks = 8;
   // Until a chunk has found a feasible sample every sample is checked; cap that blind search so
   // a hard scenario cannot take 20000 full checks (the fallback below is then used).
-  constexpr int kMaxBlindChecks = 60;
+  constexpr int kMaxBlindChecks = 16;
   const int per_chunk = (st.samples + chunks - 1) / chunks;
   std::vector<SamplingOutcome> outcome(chunks);
   std::atomic<int> next_chunk{0};
@@ -308,10 +308,17 @@ SamplingOutcome sample_tensions(const TensionInput& in, const TensionSettings& s
             if (d.z() < 0.2 * l) d.z() = 0.2 * l;
             W[i].row(k) = (Tz / d.z()) * d.transpose();  // xyz_to_T
           }
-          for (int a = 0; a < 3; ++a) {
+          for (int a = 0; a < 3; ++a) {  // J = w' Q w + r' w + k0, no temporaries
             const auto& A = ax[i][a];
-            const auto w = W[i].col(a);
-            J += w.dot(A.Q * w) + A.r.dot(w) + A.k0;
+            const double* w = W[i].col(a).data();
+            double acc = A.k0;
+            for (int c = 0; c < nw; ++c) {
+              const double* q = A.Q.col(c).data();
+              double qc = 0.0;
+              for (int r = 0; r < nw; ++r) qc += q[r] * w[r];
+              acc += w[c] * qc + A.r[c] * w[c];
+            }
+            J += acc;
           }
         }
         if (J >= out.cost) continue;  // cost first: only improving samples are checked
@@ -908,6 +915,24 @@ TensionResult plan_tensions(const TensionInput& in, const TensionSettings& st) {
         if (!res.sectors[k].free_space) for (const auto& h : res.sectors[k].normals) add_ge(i, k, j, h, 0.0);  // SFS (3.25)-(3.26)
         add_ge(i, k, j, mean_dir[i][k], Tmin);  // |T| >= u . T >= T_min (linearized lower bound)
       }
+  // Relative sectors. Exact form: the cone s |T_a| <= n . T_a. Linear sufficient form:
+  // n . T_a >= s T_max (>= s |T_a|). The linear form is used where the initialization keeps
+  // n . T a factor 1/linear_separation_slack above s T_max (cheap and not restrictive there),
+  // the cone elsewhere; separation_cones = true forces cones everywhere.
+  std::vector<std::array<char, 2>> use_cone(res.relative.size(), {1, 1});
+  for (std::size_t q = 0; q < res.relative.size(); ++q) {
+    const auto& r = res.relative[q];
+    for (int side = 0; side < 2; ++side) {
+      const int i = side == 0 ? r.a : r.b;
+      const Vec3 g = side == 0 ? r.normal : Vec3(-r.normal);
+      const Eigen::MatrixXd ci = init.best[i].segment_control_points(r.segment);
+      double m = kInf;
+      for (int j = 0; j < ci.rows(); ++j) m = std::min(m, g.dot(ci.row(j).transpose()));
+      use_cone[q][side] = st.separation_cones || r.sine * Tmax > st.linear_separation_slack * m;
+      if (!use_cone[q][side])
+        for (int j = 0; j < ncp(i); ++j) add_ge(i, r.segment, j, g, r.sine * Tmax);
+    }
+  }
   {
     SpMat A(static_cast<int>(rhs.size()), nvar);
     A.setFromTriplets(trip.begin(), trip.end());
@@ -916,8 +941,10 @@ TensionResult plan_tensions(const TensionInput& in, const TensionSettings& st) {
   for (int k = 0; k < nB; ++k)
     for (int i = 0; i < n; ++i)
       for (int j = 0; j < ncp(i); ++j) add_soc(i, k, j, Vec3::Zero(), Tmax, 1.0);  // |T| <= T_max
-  for (const auto& r : res.relative)  // relative sectors: s |T_a| <= n . T_a, s |T_b| <= -n . T_b
+  for (std::size_t q = 0; q < res.relative.size(); ++q)  // s |T_a| <= n . T_a, s |T_b| <= -n . T_b
     for (int side = 0; side < 2; ++side) {
+      if (!use_cone[q][side]) continue;
+      const auto& r = res.relative[q];
       const int i = side == 0 ? r.a : r.b;
       const Vec3 g = side == 0 ? r.normal : Vec3(-r.normal);
       for (int j = 0; j < ncp(i); ++j) add_soc(i, r.segment, j, g, 0.0, r.sine);

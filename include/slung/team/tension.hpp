@@ -39,15 +39,16 @@ struct TensionSettings {
   // Safe flight sectors
   int sector_vertices = 8;          // n_nu
   double sector_dbeta = 0.0349065850398866;  // [rad] Delta beta (2 deg) of expansion/shrinking
-  double sector_time_step = 0.1;    // [s] time step of the relative obstacle set X_O^k (3.22);
+  double sector_time_step = 0.05;   // [s] time step of the relative obstacle set X_O^k (3.22);
                                     // half the load displacement per step is added as slack
   double point_spacing = 0.05;      // [m] obstacle surface sampling
   double clearance_margin = 0.05;   // [m] added to vehicle and cable radii
   // Constraint margins (the dense checker tests the exact limits)
   double separation_margin = 0.05;  // [m] added to min_separation
-  bool separation_cones = false;    // relative sectors as cones s |T| <= n . T (exact), or the
-                                    // linear sufficient form n . T >= s T_max (default: half the
-                                    // SOCP time on team_cluttered, slightly more conservative)
+  bool separation_cones = false;    // true: every relative sector as the cone s |T| <= n . T.
+                                    // false: the linear sufficient form n . T >= s T_max where the
+                                    // initialization has slack (see linear_separation_slack)
+  double linear_separation_slack = 0.75;  // linear form when s T_max <= slack * min_j n . c_j(init)
   double tension_margin = 0.02;     // relative: T in [T_min (1 + m), T_max (1 - m)]
   double regularization = 1e-6;     // eps/max|H| of the proximal term eps |c - c_eq|^2 that makes
                                     // Problem 3 well conditioned (c_eq: optimum of the equalities

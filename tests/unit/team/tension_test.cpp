@@ -202,11 +202,14 @@ TEST(Tension, Algorithm6RemovesReflexVertices) {
 }
 
 TEST(Tension, SolvesWithObstaclesForThreeFourFiveVehicles) {
-  for (int n : {3, 4, 5}) {
+  for (int n : {3, 4, 5})
+    for (bool cones : {false, true}) {
     // the 5-vehicle formation is wider (fixed by min_separation), so its obstacles stand further out
     const double y = n == 5 ? 1.6 : 1.25;
     auto in = make_input(n, Vec3(0, 0, 1), Vec3(10, 0, 1), {cylinder(5, y, 0.4), cylinder(7, -y - 0.05, 0.4)});
-    const auto r = plan_tensions(in, fast_settings());
+    TensionSettings st = fast_settings();
+    st.separation_cones = cones;
+    const auto r = plan_tensions(in, st);
     ASSERT_EQ(r.status, Status::Solved) << "n " << n << ": " << r.message;
     ASSERT_EQ(static_cast<int>(r.tensions.size()), n);
     EXPECT_EQ(static_cast<int>(r.sectors.size()), 15);
@@ -250,7 +253,7 @@ TEST(Tension, SolvesWithObstaclesForThreeFourFiveVehicles) {
     std::printf("n=%d sampling %.1f ms sectors %.1f ms socp %.1f ms (%d iter) min sep %.3f clear %.3f T [%.2f, %.2f]\n",
                 n, r.timing.sampling_ms, r.timing.sectors_ms, r.timing.socp_ms, r.socp.iterations, rep.min_sep,
                 rep.min_clear, rep.min_T, rep.max_T);
-  }
+    }
 }
 
 // With no obstacle and loose bounds no inequality is active: Problem 3 must equal the
