@@ -134,34 +134,62 @@ void SlungFirstOrder::step(const State& x, const Input& u, double h, State& next
   next = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
 }
 
+namespace {
+// R = A M for a continuous-time Jacobian A with the sparsity of dynamics_jacobians():
+//   rows x_L: [0 0 I 0 0 0], rows q: [0 Sw 0 -Sq 0 0], rows v_L: [0 * 0 * * *], rows w: [0 * 0 0 * *],
+//   roll~, pitch~: a on the diagonal.
+// About 1/3 of the multiplications of the dense 14 x 14 product.
+template <int C>
+void apply_jacobian(const StateMatrix& A, const Eigen::Matrix<double, kNx, C>& M, Eigen::Matrix<double, kNx, C>& R) {
+  R.template middleRows<3>(Idx::xL) = M.template middleRows<3>(Idx::vL);
+  R.template middleRows<3>(Idx::q).noalias() =
+      A.template block<3, 3>(Idx::q, Idx::q).lazyProduct(M.template middleRows<3>(Idx::q));
+  R.template middleRows<3>(Idx::q).noalias() +=
+      A.template block<3, 3>(Idx::q, Idx::w).lazyProduct(M.template middleRows<3>(Idx::w));
+  R.template middleRows<3>(Idx::vL).noalias() =
+      A.template block<3, 3>(Idx::vL, Idx::q).lazyProduct(M.template middleRows<3>(Idx::q));
+  R.template middleRows<3>(Idx::vL).noalias() +=
+      A.template block<3, 3>(Idx::vL, Idx::w).lazyProduct(M.template middleRows<3>(Idx::w));
+  R.template middleRows<3>(Idx::vL).noalias() +=
+      A.template block<3, 2>(Idx::vL, Idx::roll).lazyProduct(M.template middleRows<2>(Idx::roll));
+  R.template middleRows<3>(Idx::w).noalias() =
+      A.template block<3, 3>(Idx::w, Idx::q).lazyProduct(M.template middleRows<3>(Idx::q));
+  R.template middleRows<3>(Idx::w).noalias() +=
+      A.template block<3, 2>(Idx::w, Idx::roll).lazyProduct(M.template middleRows<2>(Idx::roll));
+  R.row(Idx::roll) = A(Idx::roll, Idx::roll) * M.row(Idx::roll);
+  R.row(Idx::pitch) = A(Idx::pitch, Idx::pitch) * M.row(Idx::pitch);
+}
+}  // namespace
+
 // Exact Jacobians of the RK4 map (chain rule through the four stages, u held constant).
-// lazyProduct: coefficient-based products beat Eigen's blocked GEMM at 14 x 14.
+// The products with the stage Jacobians use their sparsity (apply_jacobian).
 void SlungFirstOrder::step_jacobians(const State& x, const Input& u, double h, State& next, StateMatrix& Ad,
                                      InputMatrix& Bd) const {
   State k1, k2, k3, k4;
-  StateMatrix A1, A2, A3, A4, D;
+  StateMatrix A1, A2, A3, A4;
   InputMatrix B1, B2, B3, B4;
   dynamics_jacobians(x, u, k1, A1, B1);
   dynamics_jacobians(x + 0.5 * h * k1, u, k2, A2, B2);
   dynamics_jacobians(x + 0.5 * h * k2, u, k3, A3, B3);
   dynamics_jacobians(x + h * k3, u, k4, A4, B4);
   next = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
-  // dk_i/dx, dk_i/du accumulated in place.
-  StateMatrix dk2, dk3, dk4;
-  InputMatrix ek2, ek3, ek4;
-  D = StateMatrix::Identity() + (0.5 * h) * A1;
-  dk2.noalias() = A2.lazyProduct(D);
-  ek2 = B2;
-  ek2.noalias() += (0.5 * h) * A2.lazyProduct(B1);
-  D = StateMatrix::Identity() + (0.5 * h) * dk2;
-  dk3.noalias() = A3.lazyProduct(D);
-  ek3 = B3;
-  ek3.noalias() += (0.5 * h) * A3.lazyProduct(ek2);
-  D = StateMatrix::Identity() + h * dk3;
-  dk4.noalias() = A4.lazyProduct(D);
-  ek4 = B4;
-  ek4.noalias() += h * A4.lazyProduct(ek3);
-  Ad = StateMatrix::Identity() + (h / 6.0) * (A1 + 2.0 * dk2 + 2.0 * dk3 + dk4);
+  // dk_i/dx = A_i (I + c dk_{i-1}/dx) = A_i + c A_i dk_{i-1}/dx, dk_i/du = B_i + c A_i dk_{i-1}/du.
+  StateMatrix dk2, dk3, dk4, T;
+  InputMatrix ek2, ek3, ek4, E;
+  apply_jacobian<kNx>(A2, A1, T);
+  dk2 = A2 + (0.5 * h) * T;
+  apply_jacobian<kNu>(A2, B1, E);
+  ek2 = B2 + (0.5 * h) * E;
+  apply_jacobian<kNx>(A3, dk2, T);
+  dk3 = A3 + (0.5 * h) * T;
+  apply_jacobian<kNu>(A3, ek2, E);
+  ek3 = B3 + (0.5 * h) * E;
+  apply_jacobian<kNx>(A4, dk3, T);
+  dk4 = A4 + h * T;
+  apply_jacobian<kNu>(A4, ek3, E);
+  ek4 = B4 + h * E;
+  Ad = (h / 6.0) * (A1 + 2.0 * dk2 + 2.0 * dk3 + dk4);
+  Ad.diagonal().array() += 1.0;
   Bd = (h / 6.0) * (B1 + 2.0 * ek2 + 2.0 * ek3 + ek4);
 }
 

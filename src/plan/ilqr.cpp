@@ -35,8 +35,8 @@ bool Ilqr::backward_pass(int N, const TrajectoryCost& cost, double reg, double& 
   StateMatrix qxx;
   InputSquare quu;
   InputStateMatrix qux;
-  Eigen::Matrix<double, model::kNu, model::kNx> BtV;
-  StateMatrix AtV;
+  StateMatrix VA;
+  InputMatrix VB;
   for (int k = N - 1; k >= 0; --k) {
     cost.stage_expansion(k, x_[k], u_[k], e_);
     const StateMatrix& A = A_[k];
@@ -45,14 +45,17 @@ bool Ilqr::backward_pass(int N, const TrajectoryCost& cost, double reg, double& 
     qx.noalias() += A.transpose() * vx;
     qu = e_.lu;
     qu.noalias() += B.transpose() * vx;
-    AtV.noalias() = A.transpose().lazyProduct(vxx);
-    BtV.noalias() = B.transpose().lazyProduct(vxx);
+    // Q_xx = l_xx + A' V A is symmetric: only its upper triangle is computed (V symmetric).
+    VA.noalias() = vxx.lazyProduct(A);
+    VB.noalias() = vxx.lazyProduct(B);
     qxx = e_.lxx;
-    qxx.noalias() += AtV.lazyProduct(A);
+    for (int j = 0; j < model::kNx; ++j)
+      for (int i = 0; i <= j; ++i) qxx(i, j) += A.col(i).dot(VA.col(j));
+    qxx.triangularView<Eigen::StrictlyLower>() = qxx.transpose();
     quu = e_.luu;
-    quu.noalias() += BtV.lazyProduct(B);
+    quu.noalias() += B.transpose().lazyProduct(VB);
     qux = e_.lux;
-    qux.noalias() += BtV.lazyProduct(A);
+    qux.noalias() += VB.transpose().lazyProduct(A);
     InputSquare quu_reg = quu;
     quu_reg.diagonal().array() += reg;
     const Eigen::LLT<InputSquare> llt(quu_reg);
@@ -61,16 +64,17 @@ bool Ilqr::backward_pass(int N, const TrajectoryCost& cost, double reg, double& 
     K_[k] = -llt.solve(qux);  // 3 x 14: small triangular solves
     const Input& d = d_[k];
     const InputStateMatrix& K = K_[k];
+    const Input quud = quu * d;
     dv1 += d.dot(qu);
-    dv2 += 0.5 * d.dot(quu * d);
+    dv2 += 0.5 * d.dot(quud);
+    // V_x = Q_x + K'(Q_uu d + Q_u) + Q_ux' d,  V_xx = Q_xx + K'(Q_uu K + Q_ux) + Q_ux' K.
     vx = qx;
-    vx.noalias() += K.transpose() * (quu * d);
-    vx.noalias() += K.transpose() * qu;
+    vx.noalias() += K.transpose() * (quud + qu);
     vx.noalias() += qux.transpose() * d;
+    InputStateMatrix M = qux;
+    M.noalias() += quu.lazyProduct(K);
     vxx = qxx;
-    const InputStateMatrix quuK = quu.lazyProduct(K);
-    vxx.noalias() += K.transpose().lazyProduct(quuK);
-    vxx.noalias() += K.transpose().lazyProduct(qux);
+    vxx.noalias() += K.transpose().lazyProduct(M);
     vxx.noalias() += qux.transpose().lazyProduct(K);
     vxx = 0.5 * (vxx + vxx.transpose()).eval();
   }

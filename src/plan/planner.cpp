@@ -46,6 +46,7 @@ class Planner::AlCost final : public TrajectoryCost {
     lambda_.assign(n, 0.0);
     mu_.assign(n, s.penalty_init);
     c_buf_.resize(std::max(ns_, nu_));
+    sub_.resize(S_);
     gx_buf_.resize(ns_);
   }
 
@@ -72,6 +73,22 @@ class Planner::AlCost final : public TrajectoryCost {
   std::size_t off(int k, int b) const { return static_cast<std::size_t>(k * stride_ + b * ns_); }
   std::size_t off_input(int k) const { return static_cast<std::size_t>(k * stride_ + S_ * ns_); }
 
+  // States reached from (x, u) by one RK4 step of each substep length tau(b), b = 1..S-1, into
+  // sub_[b]. Same arithmetic as model_.step(x, u, tau(b), .) (bitwise), with the first RK4 stage
+  // f(x, u), which does not depend on the step length, evaluated once.
+  void substeps(const State& x, const Input& u) const {
+    if (S_ <= 1) return;
+    State k1, k2, k3, k4;
+    model_.dynamics(x, u, k1);
+    for (int b = 1; b < S_; ++b) {
+      const double h = tau(b);
+      model_.dynamics(x + 0.5 * h * k1, u, k2);
+      model_.dynamics(x + 0.5 * h * k2, u, k3);
+      model_.dynamics(x + h * k3, u, k4);
+      sub_[b] = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+    }
+  }
+
   double al_block(std::size_t o, const State& xs) const {
     safety_.state_constraints(xs, c_buf_.data(), nullptr, &lambda_[o]);
     double s = 0.0;
@@ -83,11 +100,8 @@ class Planner::AlCost final : public TrajectoryCost {
     double J = quad_stage(x, u);
     // The state at k = 0 is fixed, so its own constraints cannot be influenced: skipped.
     if (k > 0) J += al_block(off(k, 0), x);
-    State xs;
-    for (int b = 1; b < S_; ++b) {
-      model_.step(x, u, tau(b), xs);
-      J += al_block(off(k, b), xs);
-    }
+    substeps(x, u);
+    for (int b = 1; b < S_; ++b) J += al_block(off(k, b), sub_[b]);
     safety_.input_constraints(u, c_buf_.data(), nullptr);
     const std::size_t o = off_input(k);
     for (int j = 0; j < nu_; ++j) J += phi(c_buf_[j], lambda_[o + j], mu_[o + j]);
@@ -130,9 +144,9 @@ class Planner::AlCost final : public TrajectoryCost {
     State xs;
     StateMatrix As;
     InputMatrix Bs;
+    substeps(x, u);
     for (int b = 1; b < S_; ++b) {
-      model_.step(x, u, tau(b), xs);
-      if (!block_terms(off(k, b), xs, g, H)) continue;
+      if (!block_terms(off(k, b), sub_[b], g, H)) continue;
       model_.step_jacobians(x, u, tau(b), xs, As, Bs);
       e.lx.noalias() += As.transpose() * g;
       e.lu.noalias() += Bs.transpose() * g;
@@ -168,11 +182,10 @@ class Planner::AlCost final : public TrajectoryCost {
   // Visits every constraint value with its multiplier slot: f(c, offset).
   template <class F>
   void for_each(const std::vector<State>& x, const std::vector<Input>& u, F&& f) const {
-    State xs;
     for (int k = 0; k <= N_; ++k) {
+      if (k < N_) substeps(x[k], u[k]);
       for (int b = (k > 0 ? 0 : 1); b < (k < N_ ? S_ : 1); ++b) {
-        if (b == 0) xs = x[k];
-        else model_.step(x[k], u[k], tau(b), xs);
+        const State& xs = b == 0 ? x[k] : sub_[b];
         const std::size_t o = off(k, b);
         safety_.state_constraints(xs, c_buf_.data(), nullptr, &lambda_[o]);
         for (int j = 0; j < ns_; ++j) f(c_buf_[j], o + j);
@@ -225,6 +238,7 @@ class Planner::AlCost final : public TrajectoryCost {
   std::vector<double> lambda_, mu_;
   mutable std::vector<double> c_buf_;
   mutable std::vector<State> gx_buf_;
+  mutable std::vector<State> sub_;  // substep states of the last substeps() call
 };
 
 namespace {

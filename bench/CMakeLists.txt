@@ -1,0 +1,13 @@
+# Google Benchmark benchmarks of the single-vehicle planner and the MPC step (bench/README.md).
+#   cmake -S . -B build-perf -G Ninja -DSLUNG_BUILD_BENCH=ON && cmake --build build-perf --target slung_bench
+#   ./build-perf/bench/slung_bench --benchmark_repetitions=1
+find_package(benchmark REQUIRED)
+add_executable(slung_bench planner_bench.cpp)
+target_compile_options(slung_bench PRIVATE ${SLUNG_WARNINGS})
+target_link_libraries(slung_bench PRIVATE slung::slung benchmark::benchmark)
+target_compile_definitions(slung_bench PRIVATE SLUNG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+add_executable(slung_bench_stats stats_main.cpp)
+target_compile_options(slung_bench_stats PRIVATE ${SLUNG_WARNINGS})
+target_link_libraries(slung_bench_stats PRIVATE slung::slung)
+target_compile_definitions(slung_bench_stats PRIVATE SLUNG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -1,0 +1,110 @@
+// Benchmarks: planner cold solve, warm-started replan and MPC step on the examples
+// (examples/{gap,zigzag,free}.yaml). Times are thread CPU time (UseRealTime is not set:
+// Google Benchmark measures CPU time of the benchmark thread, robust to machine load).
+// Counters: iLQR iterations and AL outer iterations of the last solve.
+#include <benchmark/benchmark.h>
+
+#include <cstdlib>
+#include <string>
+
+#include "slung/control/mpc.hpp"
+#include "slung/control/reference.hpp"
+#include "slung/io/scenario_io.hpp"
+#include "slung/plan/planner.hpp"
+
+namespace {
+
+using slung::model::Idx;
+using slung::model::Input;
+using slung::model::State;
+
+slung::Scenario scenario(const std::string& name) {
+  return slung::io::load_scenario(std::string(SLUNG_SOURCE_DIR) + "/examples/" + name + ".yaml");
+}
+
+void BM_PlannerCold(benchmark::State& st, const std::string& name) {
+  slung::Scenario sc = scenario(name);
+  slung::plan::Planner planner(sc);
+  planner.set_time_budget(0.0);  // iteration budgets only: the same work on every repetition
+  const State x0 = planner.model().rest_state(sc.start_load);
+  slung::plan::Plan p;
+  for (auto _ : st) {
+    p = planner.plan(x0, sc.goal_load);
+    benchmark::DoNotOptimize(p.x.data());
+  }
+  st.counters["iters"] = p.info.iterations;
+  st.counters["outer"] = p.info.outer_iterations;
+  st.counters["solved"] = p.info.status == slung::Status::Solved ? 1 : 0;
+  st.counters["cost"] = p.info.cost;
+}
+
+// Replans every 0.1 s along the cold plan's own prediction, warm-started from the previous plan
+// (what the closed loop does at 10 Hz), cycling over the first 3 s of the flight.
+void BM_PlannerWarm(benchmark::State& st, const std::string& name) {
+  slung::Scenario sc = scenario(name);
+  slung::plan::Planner planner(sc);
+  planner.set_time_budget(0.0);
+  const State x0 = planner.model().rest_state(sc.start_load);
+  const slung::plan::Plan cold = planner.plan(x0, sc.goal_load);
+  const slung::control::Reference ref = slung::control::make_reference(planner.model(), cold, 0.01);
+  slung::plan::Plan prev = cold;
+  int i = 0, iters = 0, n = 0;
+  for (auto _ : st) {
+    ++i;
+    if (0.1 * i > std::min(3.0, ref.t_end() - 0.5)) {
+      st.PauseTiming();
+      i = 1;
+      prev = cold;
+      st.ResumeTiming();
+    }
+    const double t = 0.1 * i;
+    State xs;
+    Input us;
+    ref.sample(t, xs, us);
+    slung::plan::Plan q = planner.plan(xs, sc.goal_load, t, &prev);
+    iters += q.info.iterations;
+    ++n;
+    prev = std::move(q);
+  }
+  st.counters["iters"] = n ? static_cast<double>(iters) / n : 0.0;
+}
+
+void BM_MpcStep(benchmark::State& st, const std::string& name) {
+  slung::Scenario sc = scenario(name);
+  slung::plan::Planner planner(sc);
+  planner.set_time_budget(0.0);
+  const State x0 = planner.model().rest_state(sc.start_load);
+  const slung::plan::Plan cold = planner.plan(x0, sc.goal_load);
+  const slung::control::Reference ref = slung::control::make_reference(planner.model(), cold, 0.01);
+  slung::control::Mpc mpc(sc);
+  mpc.set_goal(sc.goal_load);
+  mpc.set_reference(&ref);
+  const int steps = static_cast<int>((ref.t_end() - 0.1) / 0.01);
+  int i = 0;
+  unsigned s = 12345;
+  for (auto _ : st) {
+    const double t = 0.01 * (i % steps);
+    st.PauseTiming();
+    State xs;
+    Input us;
+    ref.sample(t, xs, us);
+    s = s * 1103515245u + 12345u;
+    xs(Idx::xL) += 0.01 * ((s >> 16) % 2001 / 1000.0 - 1.0);
+    st.ResumeTiming();
+    benchmark::DoNotOptimize(mpc.step(t, xs));
+    ++i;
+  }
+}
+
+}  // namespace
+
+BENCHMARK_CAPTURE(BM_PlannerCold, gap, std::string("gap"))->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_PlannerCold, zigzag, std::string("zigzag"))->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_PlannerCold, free, std::string("free"))->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_PlannerWarm, gap, std::string("gap"))->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_PlannerWarm, zigzag, std::string("zigzag"))->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_PlannerWarm, free, std::string("free"))->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_MpcStep, gap, std::string("gap"))->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_MpcStep, zigzag, std::string("zigzag"))->Unit(benchmark::kMicrosecond);
+
+BENCHMARK_MAIN();
