@@ -130,6 +130,9 @@ SingleCheck check_single(const Scenario& sc, const Trajectory& tr) {
 
 Result plan_single(const Scenario& sc) {
   plan::Planner planner(sc);
+  // Offline planning is governed by the iteration budgets only, so that the result does not depend
+  // on the machine's load; the wall-time budget guards real-time replanning (library use, bench).
+  planner.set_time_budget(0.0);
   const State x0 = planner.model().rest_state(sc.start_load);
   const plan::Plan p = planner.plan(x0, sc.goal_load);
   const control::Reference ref = control::make_reference(planner.model(), p, 0.01);
