@@ -82,7 +82,7 @@ SingleCheck check_single(const Scenario& sc, const Trajectory& tr) {
   const std::size_t n_obs = sc.obstacles.size();
   std::vector<double> per(3 * n_obs), worst(3 * n_obs, 1e9);
   geometry::Clearance minc;
-  double floor_min = 1e9, tension_min = 1e9, tilt_max = 0.0, f_min = 1e9, f_max = -1e9;
+  double floor_min = 1e9, tension_min = 1e9, tilt_max = 0.0, f_min = 1e9, f_max = -1e9, cable_angle_max = 0.0;
   const auto& veh = tr.vehicles.at(0);
   for (std::size_t i = 0; i < tr.size(); ++i) {
     const auto c = cc.obstacles(tr.load_position[i], veh.position[i], veh.attitude[i], per.data());
@@ -93,6 +93,7 @@ SingleCheck check_single(const Scenario& sc, const Trajectory& tr) {
     floor_min = std::min(floor_min, cc.floor_clearance(tr.load_position[i], veh.position[i], veh.attitude[i]));
     const Vec3 cable = veh.position[i] - tr.load_position[i];
     tension_min = std::min(tension_min, tr.cables[0].tension[i].dot(cable.normalized()));
+    cable_angle_max = std::max(cable_angle_max, std::acos(std::clamp(cable.normalized().z(), -1.0, 1.0)));
     const Vec3 n = veh.attitude[i] * Vec3::UnitZ();
     tilt_max = std::max(tilt_max, std::acos(std::clamp(n.z(), -1.0, 1.0)));
     f_min = std::min(f_min, veh.thrust[i]);
@@ -110,6 +111,7 @@ SingleCheck check_single(const Scenario& sc, const Trajectory& tr) {
   m["min_floor_clearance"] = floor_min;
   m["min_cable_tension"] = tension_min;
   m["max_tilt_deg"] = tilt_max * 180.0 / M_PI;
+  m["max_cable_angle_deg"] = cable_angle_max * 180.0 / M_PI;  // from the vertical
   m["thrust_range"] = {f_min, f_max};
   auto fail = [&](std::string why) {
     if (out.ok) out.failure = std::move(why);
@@ -198,7 +200,7 @@ Result simulate_single(const Scenario& sc_in, std::uint64_t seed) {
   Trajectory ref_tr = empty_single_trajectory();
   std::vector<double> plan_ms, mpc_ms, plan_t, mpc_t, clr_t, clr_v, clr_c, clr_l;
   std::map<std::string, int> plan_status;
-  double min_tension = 1e9, min_floor = 1e9, err_l2 = 0.0, err_v2 = 0.0;
+  double min_tension = 1e9, min_floor = 1e9, err_l2 = 0.0, err_v2 = 0.0, max_cable_angle = 0.0;
   Vec3 err_l_axis2 = Vec3::Zero(), err_v_axis2 = Vec3::Zero();
   geometry::Clearance minc;
   std::vector<double> per(3 * sc.obstacles.size()), worst(3 * sc.obstacles.size(), 1e9);
@@ -273,6 +275,7 @@ Result simulate_single(const Scenario& sc_in, std::uint64_t seed) {
       clr_v.push_back(c.vehicle);
       clr_c.push_back(c.cable);
       clr_l.push_back(c.load);
+      max_cable_angle = std::max(max_cable_angle, std::acos(std::clamp(ts.cable.normalized().z(), -1.0, 1.0)));
       const double fl = cc.floor_clearance(ts.load_position, ts.vehicle_position(), ts.attitude);
       min_floor = std::min(min_floor, fl);
       if (!ts.load_position.allFinite() || (ts.load_position - sc.goal_load).norm() > 100.0) {
@@ -328,6 +331,7 @@ Result simulate_single(const Scenario& sc_in, std::uint64_t seed) {
       {"min_floor_clearance", min_floor},
       {"min_cable_tension", min_tension},
       {"taut", min_tension > 0.0},
+      {"max_cable_angle_deg", max_cable_angle * 180.0 / M_PI},
       {"goal_reached", status == Status::Reached},
       {"final_goal_distance", (truth.state().load_position - sc.goal_load).norm()},
       {"flight_time", truth.time()},
