@@ -1,6 +1,7 @@
 #include "slung/plan/ilqr.hpp"
 
 #include <Eigen/Cholesky>
+#include <Eigen/LU>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -58,10 +59,13 @@ bool Ilqr::backward_pass(int N, const TrajectoryCost& cost, double reg, double& 
     qux.noalias() += VB.transpose().lazyProduct(A);
     InputSquare quu_reg = quu;
     quu_reg.diagonal().array() += reg;
+    // Positive definiteness by Cholesky; the solves use the explicit 3 x 3 inverse (cofactors):
+    // Eigen's LLT::solve on a 3 x 14 right-hand side goes through its blocked triangular solver.
     const Eigen::LLT<InputSquare> llt(quu_reg);
     if (llt.info() != Eigen::Success) return false;
-    d_[k] = -llt.solve(qu);
-    K_[k] = -llt.solve(qux);  // 3 x 14: small triangular solves
+    const InputSquare quu_inv = quu_reg.inverse();
+    d_[k].noalias() = -(quu_inv * qu);
+    K_[k].noalias() = -quu_inv.lazyProduct(qux);
     const Input& d = d_[k];
     const InputStateMatrix& K = K_[k];
     const Input quud = quu * d;

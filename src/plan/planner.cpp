@@ -46,7 +46,10 @@ class Planner::AlCost final : public TrajectoryCost {
     lambda_.assign(n, 0.0);
     mu_.assign(n, s.penalty_init);
     c_buf_.resize(std::max(ns_, nu_));
-    sub_.resize(S_);
+    sub_.resize(static_cast<std::size_t>(N) * S_);
+    sub_x_.resize(N);
+    sub_u_.resize(N);
+    sub_valid_.assign(N, 0);
     gx_buf_.resize(ns_);
   }
 
@@ -73,11 +76,15 @@ class Planner::AlCost final : public TrajectoryCost {
   std::size_t off(int k, int b) const { return static_cast<std::size_t>(k * stride_ + b * ns_); }
   std::size_t off_input(int k) const { return static_cast<std::size_t>(k * stride_ + S_ * ns_); }
 
-  // States reached from (x, u) by one RK4 step of each substep length tau(b), b = 1..S-1, into
-  // sub_[b]. Same arithmetic as model_.step(x, u, tau(b), .) (bitwise), with the first RK4 stage
-  // f(x, u), which does not depend on the step length, evaluated once.
-  void substeps(const State& x, const Input& u) const {
-    if (S_ <= 1) return;
+  // States reached from (x_k, u_k) by one RK4 step of each substep length tau(b), b = 1..S-1,
+  // returned as sub[b]. Same arithmetic as model_.step(x, u, tau(b), .) (bitwise), with the first
+  // RK4 stage f(x, u), which does not depend on the step length, evaluated once. Cached per stage:
+  // the accepted line-search rollout, the next expansion and the multiplier update all visit the
+  // same (x_k, u_k), so the substeps are integrated once for the three.
+  const State* substeps(int k, const State& x, const Input& u) const {
+    State* sub = &sub_[static_cast<std::size_t>(k) * S_];
+    if (S_ <= 1) return sub;
+    if (sub_valid_[k] && sub_x_[k] == x && sub_u_[k] == u) return sub;
     State k1, k2, k3, k4;
     model_.dynamics(x, u, k1);
     for (int b = 1; b < S_; ++b) {
@@ -85,8 +92,12 @@ class Planner::AlCost final : public TrajectoryCost {
       model_.dynamics(x + 0.5 * h * k1, u, k2);
       model_.dynamics(x + 0.5 * h * k2, u, k3);
       model_.dynamics(x + h * k3, u, k4);
-      sub_[b] = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+      sub[b] = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
     }
+    sub_x_[k] = x;
+    sub_u_[k] = u;
+    sub_valid_[k] = 1;
+    return sub;
   }
 
   double al_block(std::size_t o, const State& xs) const {
@@ -100,8 +111,8 @@ class Planner::AlCost final : public TrajectoryCost {
     double J = quad_stage(x, u);
     // The state at k = 0 is fixed, so its own constraints cannot be influenced: skipped.
     if (k > 0) J += al_block(off(k, 0), x);
-    substeps(x, u);
-    for (int b = 1; b < S_; ++b) J += al_block(off(k, b), sub_[b]);
+    const State* sub = substeps(k, x, u);
+    for (int b = 1; b < S_; ++b) J += al_block(off(k, b), sub[b]);
     safety_.input_constraints(u, c_buf_.data(), nullptr);
     const std::size_t o = off_input(k);
     for (int j = 0; j < nu_; ++j) J += phi(c_buf_[j], lambda_[o + j], mu_[o + j]);
@@ -144,9 +155,9 @@ class Planner::AlCost final : public TrajectoryCost {
     State xs;
     StateMatrix As;
     InputMatrix Bs;
-    substeps(x, u);
+    const State* sub = substeps(k, x, u);
     for (int b = 1; b < S_; ++b) {
-      if (!block_terms(off(k, b), sub_[b], g, H)) continue;
+      if (!block_terms(off(k, b), sub[b], g, H)) continue;
       model_.step_jacobians(x, u, tau(b), xs, As, Bs);
       e.lx.noalias() += As.transpose() * g;
       e.lu.noalias() += Bs.transpose() * g;
@@ -183,9 +194,9 @@ class Planner::AlCost final : public TrajectoryCost {
   template <class F>
   void for_each(const std::vector<State>& x, const std::vector<Input>& u, F&& f) const {
     for (int k = 0; k <= N_; ++k) {
-      if (k < N_) substeps(x[k], u[k]);
+      const State* sub = k < N_ ? substeps(k, x[k], u[k]) : nullptr;
       for (int b = (k > 0 ? 0 : 1); b < (k < N_ ? S_ : 1); ++b) {
-        const State& xs = b == 0 ? x[k] : sub_[b];
+        const State& xs = b == 0 ? x[k] : sub[b];
         const std::size_t o = off(k, b);
         safety_.state_constraints(xs, c_buf_.data(), nullptr, &lambda_[o]);
         for (int j = 0; j < ns_; ++j) f(c_buf_[j], o + j);
@@ -238,7 +249,10 @@ class Planner::AlCost final : public TrajectoryCost {
   std::vector<double> lambda_, mu_;
   mutable std::vector<double> c_buf_;
   mutable std::vector<State> gx_buf_;
-  mutable std::vector<State> sub_;  // substep states of the last substeps() call
+  // Substep states of stage k (S per stage) and the (x_k, u_k) they were integrated from.
+  mutable std::vector<State> sub_, sub_x_;
+  mutable std::vector<Input> sub_u_;
+  mutable std::vector<char> sub_valid_;
 };
 
 namespace {
@@ -315,6 +329,14 @@ Plan Planner::plan(const State& x0, const Vec3& goal_load, double t0, const Plan
   for (int outer = 0; outer < settings_.max_outer_iter; ++outer) {
     opt.max_iter = std::min(settings_.max_inner_iter, settings_.max_total_iter - total);
     if (opt.max_iter <= 0) break;
+    // Inexact inner solves while the violation is large (the multipliers are still far from their
+    // values at the solution, so solving the inner problem to inner_tol is wasted work):
+    // rel_tol = inner_tol sqrt(viol / constraint_tol), within [inner_tol, 10 inner_tol]. Only an
+    // inner solve at inner_tol counts as converged, so a solution is always finished at inner_tol.
+    const double v = outer == 0 ? (warm ? 0.0 : std::numeric_limits<double>::infinity()) : viol;
+    opt.rel_tol = std::clamp(settings_.inner_tol * std::sqrt(v / settings_.constraint_tol), settings_.inner_tol,
+                             10.0 * settings_.inner_tol);
+    const bool tight = opt.rel_tol <= settings_.inner_tol;
     const IlqrInfo ii = ilqr_.solve(x0, N, dt, *cost_, opt);
     total += ii.iterations;
     info.outer_iterations = outer + 1;
@@ -323,7 +345,7 @@ Plan Planner::plan(const State& x0, const Vec3& goal_load, double t0, const Plan
       info.message = "iLQR produced a non-finite cost or could not regularize the backward pass";
       break;
     }
-    inner_converged = ii.converged;
+    inner_converged = ii.converged && tight;
     viol = cost_->violation(ilqr_.x_, ilqr_.u_);
     if (std::getenv("SLUNG_DEBUG_PLANNER"))
       std::fprintf(stderr, "outer %d: inner %d conv %d cost %.2f viol %.4g t %.2f ms\n", outer, ii.iterations,
