@@ -361,13 +361,13 @@ LoadTrajectoryResult plan_load_trajectory(const Scenario& sc, const OccupancyGri
     return cost[static_cast<std::size_t>(a)] < cost[static_cast<std::size_t>(b)] ||
            (cost[static_cast<std::size_t>(a)] == cost[static_cast<std::size_t>(b)] && a < b);
   });
-  auto collision_free = [&](long si) {
+  auto collision_free = [&](long si) -> std::uint8_t {
     const Eigen::Map<const Eigen::MatrixXd> xw(X.data() + si * stride_s, nw, 3);
     for (int oi = 0; oi < npts; ++oi) {
       const int p = order[static_cast<std::size_t>(oi)];
       const auto row = EG.row(p);
       const Vec3 pt(base(p, 0) + row.dot(xw.col(0)), base(p, 1) + row.dot(xw.col(1)), base(p, 2) + row.dot(xw.col(2)));
-      if (map.occupied(pt)) return false;
+      if (map.occupied(pt)) return 0;
     }
     // Corridor compatibility: the cells of the two joints of every segment must span a free
     // box, so each segment gets a corridor seed containing both joints and consecutive corridors
@@ -380,21 +380,24 @@ LoadTrajectoryResult plan_load_trajectory(const Scenario& sc, const OccupancyGri
     Index3 prev = map.cell_of(point(0));
     for (int k = 0; k < nB; ++k) {
       const Index3 next = map.cell_of(point((k + 1) * nchk));
-      if (!map.box_free(prev.cwiseMin(next), prev.cwiseMax(next))) return false;
+      if (!map.box_free(prev.cwiseMin(next), prev.cwiseMax(next))) return 1;
       prev = next;
     }
-    return true;
+    return 2;
   };
   const long kRound = s.exact_feasible_count ? n_samples : 256;
   std::vector<std::uint8_t> feasible(static_cast<std::size_t>(n_samples), 0);
-  long checked = 0, best_rank = -1, n_feasible = 0;
-  for (long r0 = 0; r0 < n_samples && best_rank < 0; r0 += kRound) {
+  // Preference: corridor-compatible (level 2) over merely collision-free (level 1). Once a
+  // level-1 sample is known, at most kExtraRounds more rounds look for a level-2 one.
+  constexpr long kExtraRounds = 8;
+  long checked = 0, best_rank = -1, best1_rank = -1, n_feasible = 0, extra = 0;
+  for (long r0 = 0; r0 < n_samples && best_rank < 0 && extra <= kExtraRounds; r0 += kRound) {
     const long r1 = std::min(n_samples, r0 + kRound);
     std::atomic<long> next{r0};
     auto check = [&]() {
       for (long r = next.fetch_add(16); r < r1; r = next.fetch_add(16))
         for (long q = r; q < std::min(r1, r + 16); ++q)
-          feasible[static_cast<std::size_t>(q)] = collision_free(rank[static_cast<std::size_t>(q)]) ? 1 : 0;
+          feasible[static_cast<std::size_t>(q)] = collision_free(rank[static_cast<std::size_t>(q)]);
     };
     std::vector<std::thread> pool;
     const int nt = static_cast<int>(std::min<long>(n_threads, (r1 - r0 + 15) / 16));
@@ -402,12 +405,16 @@ LoadTrajectoryResult plan_load_trajectory(const Scenario& sc, const OccupancyGri
     check();
     for (auto& th : pool) th.join();
     checked = r1;
-    for (long q = r0; q < r1; ++q)
-      if (feasible[static_cast<std::size_t>(q)]) {
-        ++n_feasible;
-        if (best_rank < 0) best_rank = q;
-      }
+    if (best1_rank >= 0) ++extra;
+    for (long q = r0; q < r1; ++q) {
+      const std::uint8_t lv = feasible[static_cast<std::size_t>(q)];
+      if (lv >= 1) ++n_feasible;
+      if (lv == 2 && best_rank < 0) best_rank = q;
+      if (lv >= 1 && best1_rank < 0) best1_rank = q;
+    }
   }
+  res.corridor_compatible = best_rank >= 0;
+  if (best_rank < 0) best_rank = best1_rank;
   SampleBest win;
   win.feasible = n_feasible;
   if (best_rank >= 0) {

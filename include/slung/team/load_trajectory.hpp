@@ -104,6 +104,8 @@ struct LoadTrajectoryResult {
   int samples = 0;                            // drawn (team_planner.samples)
   int checked_samples = 0;                    // collision-checked (all if exact_feasible_count)
   int feasible_samples = 0;                   // collision-free among the checked ones
+  bool corridor_compatible = false;           // best sample's joint boxes are free (else the
+                                              // cheapest merely collision-free sample was used)
   double best_sample_cost = 0.0;              // int |x_L^(6)|^2 dt of the best sample
   double cost = 0.0;                          // int |x_L^(6)|^2 dt of the result (from the QP's
                                               // derivative variables, docs/team_load.md sec. 7)
