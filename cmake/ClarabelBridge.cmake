@@ -39,7 +39,7 @@ endif()
 # slung libraries and linked by path.
 get_filename_component(_slung_clarabel_name ${_slung_clarabel_lib} NAME)
 install(FILES ${_slung_clarabel_lib} DESTINATION ${CMAKE_INSTALL_LIBDIR})
-slung_module(team DEPS ${_slung_team_deps} EXTRA_LIBS
+slung_module(team DEPS ${_slung_team_deps} slung_sim EXTRA_LIBS
   $<BUILD_INTERFACE:slung_clarabel_bridge>
   $<INSTALL_INTERFACE:$<INSTALL_PREFIX>/${CMAKE_INSTALL_LIBDIR}/${_slung_clarabel_name}>
   Threads::Threads ${CMAKE_DL_LIBS} m)
