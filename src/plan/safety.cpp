@@ -44,6 +44,7 @@ SafetyModel::SafetyModel(const Scenario& sc, const PlannerSettings& s)
       const double rho_hi = method_ == MinkowskiMethod::TraceMin ? rho_tr : 4.0 * rho_tr;
       oe.alpha[b] = (1.0 + rho_hi) * b_max * 1.0001;
       oe.beta[b] = (1.0 + 1.0 / rho_lo) * 1.0001;
+      oe.inv_w[b] = (oe.alpha[b] + oe.beta[b] * oe.eig.array()).inverse().matrix();
     }
     obstacles_.push_back(oe);
   }
@@ -55,12 +56,26 @@ SafetyModel::SafetyModel(const Scenario& sc, const PlannerSettings& s)
 
 void SafetyModel::state_constraints(const State& x, double* c, State* grad, const double* lambda) const {
   const Vec3 xL = x.segment<3>(Idx::xL), q = x.segment<3>(Idx::q);
-  const double roll = x(Idx::roll), pitch = x(Idx::pitch);
-  const double cr = std::cos(roll), sr = std::sin(roll), cp = std::cos(pitch), sp = std::sin(pitch);
-  const Vec3 nv(sp * cr, -sr, cp * cr);
-  const Vec3 dn_droll(-sp * sr, -cr, -cp * sr), dn_dpitch(cp * cr, 0.0, -sp * cr);
-  const double ql = q.norm();
-  const Vec3 nc = q / ql;
+  // The thrust axis (trigonometry) and the cable direction are computed on first use: far from
+  // every obstacle all pairs take the far-field bound and need neither.
+  bool have_nv = false, have_nc = false;
+  Vec3 nv, dn_droll, dn_dpitch, nc;
+  double ql = 0.0;
+  auto vehicle_axis = [&]() {
+    if (have_nv) return;
+    const double roll = x(Idx::roll), pitch = x(Idx::pitch);
+    const double cr = std::cos(roll), sr = std::sin(roll), cp = std::cos(pitch), sp = std::sin(pitch);
+    nv = Vec3(sp * cr, -sr, cp * cr);
+    dn_droll = Vec3(-sp * sr, -cr, -cp * sr);
+    dn_dpitch = Vec3(cp * cr, 0.0, -sp * cr);
+    have_nv = true;
+  };
+  auto cable_axis = [&]() {
+    if (have_nc) return;
+    ql = q.norm();
+    nc = q / ql;
+    have_nc = true;
+  };
   const Vec3 pv = xL + q, pc = xL + 0.5 * q;
   int j = 0;
   for (const auto& ob : obstacles_) {
@@ -70,7 +85,7 @@ void SafetyModel::state_constraints(const State& x, double* c, State* grad, cons
     for (int b = 0; b < 3; ++b) {
       if (lambda && lambda[j + b] == 0.0) {
         const Vec3 pt = ob.axes.transpose() * p[b];
-        const double lb = (pt.array().square() / (ob.alpha[b] + ob.beta[b] * ob.eig.array())).sum() - 1.0;
+        const double lb = pt.cwiseAbs2().dot(ob.inv_w[b]) - 1.0;
         if (lb > 0.0) {
           c[j + b] = lb;  // a lower bound of the true value, > 0: the term is inactive
           if (grad) grad[j + b].setZero();
@@ -79,6 +94,8 @@ void SafetyModel::state_constraints(const State& x, double* c, State* grad, cons
       }
       State* g = grad ? &grad[j + b] : nullptr;
       if (g) g->setZero();
+      if (b == 0) vehicle_axis();
+      else cable_axis();
       if (b == 0) {
         // Vehicle: spheroid (r_M across, h_M/2 along the thrust axis) at x_L + q.
         const auto sv = geometry::spheroid_separation(p[0], nv, r_vehicle_, h_vehicle_, Qo, method_);

@@ -18,6 +18,7 @@ struct ObstacleEllipsoid {
   Mat3 axes = Mat3::Identity();   // V
   Vec3 eig = Vec3::Ones();        // o [m^2]
   double alpha[3] = {0, 0, 0}, beta[3] = {0, 0, 0};
+  Vec3 inv_w[3] = {Vec3::Zero(), Vec3::Zero(), Vec3::Zero()};  // 1 / (alpha + beta o_i) per body
 };
 
 class SafetyModel {
