@@ -329,14 +329,6 @@ Plan Planner::plan(const State& x0, const Vec3& goal_load, double t0, const Plan
   for (int outer = 0; outer < settings_.max_outer_iter; ++outer) {
     opt.max_iter = std::min(settings_.max_inner_iter, settings_.max_total_iter - total);
     if (opt.max_iter <= 0) break;
-    // Inexact inner solves while the violation is large (the multipliers are still far from their
-    // values at the solution, so solving the inner problem to inner_tol is wasted work):
-    // rel_tol = inner_tol sqrt(viol / constraint_tol), within [inner_tol, 10 inner_tol]. Only an
-    // inner solve at inner_tol counts as converged, so a solution is always finished at inner_tol.
-    const double v = outer == 0 ? (warm ? 0.0 : std::numeric_limits<double>::infinity()) : viol;
-    opt.rel_tol = std::clamp(settings_.inner_tol * std::sqrt(v / settings_.constraint_tol), settings_.inner_tol,
-                             10.0 * settings_.inner_tol);
-    const bool tight = opt.rel_tol <= settings_.inner_tol;
     const IlqrInfo ii = ilqr_.solve(x0, N, dt, *cost_, opt);
     total += ii.iterations;
     info.outer_iterations = outer + 1;
@@ -345,7 +337,7 @@ Plan Planner::plan(const State& x0, const Vec3& goal_load, double t0, const Plan
       info.message = "iLQR produced a non-finite cost or could not regularize the backward pass";
       break;
     }
-    inner_converged = ii.converged && tight;
+    inner_converged = ii.converged;
     viol = cost_->violation(ilqr_.x_, ilqr_.u_);
     if (std::getenv("SLUNG_DEBUG_PLANNER"))
       std::fprintf(stderr, "outer %d: inner %d conv %d cost %.2f viol %.4g t %.2f ms\n", outer, ii.iterations,
