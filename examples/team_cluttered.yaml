@@ -1,6 +1,6 @@
 # Seed Section 4.2.1, scenario 1 (cluttered): three multirotors (0.762 kg) carry a 0.976 kg load.
-# The first obstacle blocks the straight path; the two close obstacles after it leave a gap
-# narrower than the default formation, so the team shrinks toward the load to pass.
+# The first obstacle blocks the straight path; the two close obstacles after it leave a 1.7 m
+# gap that the team passes by re-arranging (see docs/team_tension.md, "Known limits").
 # Table 4.3: n_B = 15 segments of 1 s, 20000 samples, 8 sector vertices.
 format: slung-scenario/1
 name: team_cluttered

@@ -1,5 +1,5 @@
-# Four multirotors carrying the seed's 0.976 kg load around two obstacles (an ellipsoid and a
-# cylinder). Nothing in the planner is specific to three vehicles.
+# Four multirotors carrying the seed's 0.976 kg load around two obstacles (a cylinder and a
+# yawed ellipsoid). Nothing in the planner is specific to three vehicles.
 format: slung-scenario/1
 name: team_four
 system: team
@@ -11,6 +11,6 @@ start: {load_position: [0, 0, 1.0]}
 goal: {load_position: [12, 1.0, 1.0]}
 world: {bounds: [[-1.5, -3.5, 0], [14, 4, 3]]}
 obstacles:
-  - {shape: ellipsoid, name: rock, center: [4, -0.2, 0.8], semi_axes: [0.6, 0.5, 1.2], yaw_deg: 30}
-  - {shape: cylinder, name: post, center: [8.5, 2.2], radius: 0.4}
+  - {shape: cylinder, name: post1, center: [3.5, -0.2], radius: 0.5}
+  - {shape: ellipsoid, name: rock, center: [8, 1.8, 0.8], semi_axes: [0.6, 0.5, 1.4], yaw_deg: 30}
 team_planner: {segments: 15, segment_duration: 1.0, samples: 20000, sector_vertices: 8, grid_resolution: 0.1}

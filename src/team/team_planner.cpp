@@ -100,6 +100,7 @@ TeamPlanResult plan_team(const Scenario& sc, const TeamPlanSettings& settings) {
       formation_tensions(n, sc.load.mass, sc.gravity, out.formation_elevation, out.formation_heading);
   tin.goal_tension = tin.start_tension;
   tin.obstacles = sc.obstacles;
+  tin.world = sc.world;
   TensionSettings ts = settings.tension;
   ts.samples = sc.team_planner.samples;
   ts.sector_vertices = sc.team_planner.sector_vertices;

@@ -741,7 +741,34 @@ TensionResult plan_tensions(const TensionInput& in, const TensionSettings& st) {
     zmax = std::max(zmax, z);
     zmin = std::min(zmin, z);
   }
-  const auto surface = obstacle_surface_points(in.obstacles, st.point_spacing, zmin - 0.5, zmax + l + 0.5);
+  auto surface = obstacle_surface_points(in.obstacles, st.point_spacing, zmin - 0.5, zmax + l + 0.5);
+  if (in.world.has_bounds) {  // the world's side walls and ceiling near the load path
+    Vec3 lo = in.load.evaluate3(0.0), hi = lo;
+    for (int s = 0; s <= 200; ++s) {
+      const Vec3 p = in.load.evaluate3(in.load.duration() * s / 200);
+      lo = lo.cwiseMin(p);
+      hi = hi.cwiseMax(p);
+    }
+    const double reach = l + in.vehicle_radius + 0.5;
+    lo = (lo.array() - reach).matrix().cwiseMax(in.world.lower);
+    hi = (hi.array() + reach).matrix().cwiseMin(in.world.upper);
+    const double h = st.point_spacing;
+    for (int ax = 0; ax < 3; ++ax)
+      for (int side = 0; side < 2; ++side) {
+        if (ax == 2 && side == 0) continue;  // the floor is below the load: never in a sector
+        const double w = side ? in.world.upper[ax] : in.world.lower[ax];
+        if (w < lo[ax] - 1e-9 || w > hi[ax] + 1e-9) continue;
+        const int u = (ax + 1) % 3, v = (ax + 2) % 3;
+        for (double a = lo[u]; a <= hi[u] + 1e-9; a += h)
+          for (double b = lo[v]; b <= hi[v] + 1e-9; b += h) {
+            Vec3 p;
+            p[ax] = w;
+            p[u] = a;
+            p[v] = b;
+            surface.push_back(p);
+          }
+      }
+  }
   res.sectors.resize(nB);
   std::vector<char> sector_ok(nB, 1);
   auto sector_job = [&](int k) {

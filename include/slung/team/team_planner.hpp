@@ -17,7 +17,16 @@
 namespace slung::team {
 
 struct TeamPlanSettings {
-  LoadPlannerSettings load;         // Problem 2 (team-A); beta_min is shared with the tensions
+  // Problem 2 (team-A); beta_min is shared with the tensions. The load keeps extra distance from
+  // the obstacles so that the vehicles beside it have room (measured on the team examples:
+  // with the plain load inflation the tension SOCP is infeasible next to obstacles).
+  LoadPlannerSettings load = default_load_settings();
+  static LoadPlannerSettings default_load_settings() {
+    LoadPlannerSettings s;
+    s.inflation_margin = 0.2;       // [m] on top of load.radius
+    s.joint_clearance = 0.6;        // [m]
+    return s;
+  }
   TensionSettings tension;          // Problem 3; samples/sector_vertices/threads/seed are taken
                                     // from scenario.team_planner
   double sample_dt = 0.01;          // [s] output sampling

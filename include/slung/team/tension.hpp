@@ -80,6 +80,7 @@ struct TensionInput {
   std::vector<Vec3> start_tension;  // [N] T_i at t = 0 (at rest), one per vehicle
   std::vector<Vec3> goal_tension;   // [N] T_i at t_f (at rest)
   std::vector<Obstacle> obstacles;
+  WorldParams world;                // side walls and ceiling (when bounded) also limit the sectors
 };
 
 /// Shared safe flight sector of one segment: the convex polyhedral cone spanned by the
