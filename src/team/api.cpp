@@ -5,15 +5,16 @@
 
 #include "slung/core/stats.hpp"
 #include "slung/team/team_planner.hpp"
+#include "slung/team/team_sim.hpp"
 
 namespace slung::team {
 
 Result plan(const Scenario& sc) { return plan_team(sc).result; }
 
-Result simulate(const Scenario&, std::uint64_t, const std::string&) {
-  throw InvalidInput("system",
-                     "`slung simulate` does not fly team scenarios yet (the team simulator is a later "
-                     "milestone); use `slung plan` for team scenarios");
+Result simulate(const Scenario& sc, std::uint64_t seed, const std::string& baseline) {
+  if (!baseline.empty() && baseline != "formation")
+    throw InvalidInput("--baseline", "unknown baseline '" + baseline + "' (team: 'formation')");
+  return simulate_team(sc, seed, baseline == "formation");
 }
 
 nlohmann::json bench(const Scenario& sc, int repeats) {

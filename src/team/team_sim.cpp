@@ -1,0 +1,574 @@
+// Team closed-loop simulator and formation baseline, see include/slung/team/team_sim.hpp and
+// docs/team_control.md.
+#include "slung/team/team_sim.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <fmt/format.h>
+
+#include "slung/core/error.hpp"
+#include "slung/geometry/shapes.hpp"
+#include "slung/sim/disturbance.hpp"
+#include "slung/team/team_planner.hpp"
+
+namespace slung::team {
+
+namespace {
+
+constexpr int kNv = 13;  // packed vehicle state: p v quat Omega
+constexpr int kLoad = 6;
+
+Trajectory empty_like(int n) {
+  Trajectory tr;
+  tr.vehicles.resize(static_cast<std::size_t>(n));
+  tr.cables.resize(static_cast<std::size_t>(n));
+  return tr;
+}
+
+// Appends sample s of `src` to `dst` at time t.
+void push_sample(Trajectory& dst, const Trajectory& src, std::size_t s, double t) {
+  dst.t.push_back(t);
+  dst.load_position.push_back(src.load_position[s]);
+  dst.load_velocity.push_back(src.load_velocity[s]);
+  for (std::size_t i = 0; i < src.vehicles.size(); ++i) {
+    const auto& v = src.vehicles[i];
+    auto& d = dst.vehicles[i];
+    d.position.push_back(v.position[s]);
+    d.velocity.push_back(v.velocity[s]);
+    d.attitude.push_back(v.attitude[s]);
+    d.thrust.push_back(v.thrust[s]);
+    dst.cables[i].tension.push_back(src.cables[i].tension[s]);
+  }
+}
+
+// Thrust and zero-yaw attitude of the thrust vector F [N] (F along body z).
+void thrust_attitude(const Vec3& F, double& thrust, Quat& attitude) {
+  thrust = F.norm();
+  double roll_t = 0.0, pitch_t = 0.0;
+  sim::tilt_from_direction(F / thrust, roll_t, pitch_t);
+  attitude = sim::quat_from_zyx(roll_t, pitch_t, 0.0);  // yaw 0: ZYX angles = yaw-compensated tilt
+}
+
+nlohmann::json vec_json(const Vec3& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); }
+nlohmann::json rms_json(const Vec3& sum2, double n) {
+  return vec_json(Vec3(std::sqrt(sum2.x() / n), std::sqrt(sum2.y() / n), std::sqrt(sum2.z() / n)));
+}
+
+}  // namespace
+
+// ---- cable -----------------------------------------------------------------------------------
+
+Vec3 cable_force(const CableSpring& c, const Vec3& xv, const Vec3& vv, const Vec3& xl, const Vec3& vl, bool* taut) {
+  const Vec3 d = xv - xl;
+  const double len = d.norm();
+  if (len <= c.rest_length || len <= 0.0) {
+    if (taut) *taut = false;
+    return Vec3::Zero();
+  }
+  const Vec3 u = d / len;
+  const double T = c.stiffness * (len - c.rest_length) + c.damping * u.dot(vv - vl);
+  if (taut) *taut = T > 0.0;
+  return T > 0.0 ? Vec3(T * u) : Vec3::Zero();
+}
+
+// ---- truth model -----------------------------------------------------------------------------
+
+TeamTruthModel::TeamTruthModel(const TeamTruthParams& p, const sim::AttitudeControllerParams& ctrl,
+                               const SimulationSettings& s, double rate_hz)
+    : p_(p), h_(1.0 / rate_hz) {
+  const int n = p.count();
+  if (n < 2) throw InvalidInput("vehicles.count", fmt::format("team simulator needs >= 2 vehicles, got {}", n));
+  if (!(rate_hz >= 1000.0)) throw InvalidInput("simulation.truth_rate", fmt::format("must be >= 1000 Hz, got {}", rate_hz));
+  if (!(p.load_mass > 0)) throw InvalidInput("load.mass", "must be positive");
+  if (!(p.cable.rest_length > 0) || !(p.cable.stiffness > 0) || !(p.cable.damping >= 0))
+    throw InvalidInput("cable", "rest length and stiffness must be positive, damping non-negative");
+  for (int i = 0; i < n; ++i) {
+    bodies_.emplace_back(p.vehicle_mass[static_cast<std::size_t>(i)], p.inertia, p.gravity);
+    fc_.emplace_back(ctrl, p.inertia, s);
+  }
+  u_.assign(static_cast<std::size_t>(n), sim::Actuation{});
+  taut_.assign(static_cast<std::size_t>(n), 1);
+  const int nx = kLoad + kNv * n;
+  x_ = k1_ = k2_ = k3_ = k4_ = tmp_ = Eigen::VectorXd::Zero(nx);
+}
+
+void TeamTruthModel::reset(const Vec3& xl, const Vec3& vl, const std::vector<sim::RigidBodyState>& veh,
+                           const std::vector<sim::AttitudeSetpoint>& initial, double t0) {
+  const int n = count();
+  if (static_cast<int>(veh.size()) != n || static_cast<int>(initial.size()) != n)
+    throw InvalidInput("vehicles", "reset needs one state and one setpoint per vehicle");
+  t0_ = t0;
+  k_ = 0;
+  slack_events_ = 0;
+  x_.segment<3>(0) = xl;
+  x_.segment<3>(3) = vl;
+  for (int i = 0; i < n; ++i) {
+    const int o = kLoad + kNv * i;
+    const auto& v = veh[static_cast<std::size_t>(i)];
+    const Quat q = v.attitude.normalized();
+    x_.segment<3>(o) = v.position;
+    x_.segment<3>(o + 3) = v.velocity;
+    x_.segment<4>(o + 6) << q.w(), q.x(), q.y(), q.z();
+    x_.segment<3>(o + 10) = v.body_rate;
+    fc_[static_cast<std::size_t>(i)].reset(initial[static_cast<std::size_t>(i)], t0);
+    u_[static_cast<std::size_t>(i)] = fc_[static_cast<std::size_t>(i)].held();
+    bool t = false;
+    cable_force(i, &t);
+    taut_[static_cast<std::size_t>(i)] = t;
+  }
+}
+
+sim::RigidBodyState TeamTruthModel::vehicle(int i) const {
+  const int o = kLoad + kNv * i;
+  sim::RigidBodyState s;
+  s.position = x_.segment<3>(o);
+  s.velocity = x_.segment<3>(o + 3);
+  s.attitude = Quat(x_(o + 6), x_(o + 7), x_(o + 8), x_(o + 9));
+  s.body_rate = x_.segment<3>(o + 10);
+  return s;
+}
+
+Vec3 TeamTruthModel::cable_force(int i, bool* taut) const {
+  const int o = kLoad + kNv * i;
+  return team::cable_force(p_.cable, x_.segment<3>(o), x_.segment<3>(o + 3), x_.segment<3>(0), x_.segment<3>(3), taut);
+}
+
+void TeamTruthModel::derivative(const Eigen::VectorXd& x, const Vec3* vf, const Vec3& lf, Eigen::VectorXd& xd) const {
+  const int n = count();
+  const Vec3 xl = x.segment<3>(0), vl = x.segment<3>(3);
+  Vec3 fl = lf - p_.load_mass * p_.gravity * Vec3::UnitZ();
+  for (int i = 0; i < n; ++i) {
+    const int o = kLoad + kNv * i;
+    sim::RigidBodyState s;
+    s.position = x.segment<3>(o);
+    s.velocity = x.segment<3>(o + 3);
+    s.attitude = Quat(x(o + 6), x(o + 7), x(o + 8), x(o + 9));
+    s.body_rate = x.segment<3>(o + 10);
+    const Vec3 T = team::cable_force(p_.cable, s.position, s.velocity, xl, vl);
+    fl += T;
+    const Vec3 ext = vf[i] - T;
+    const sim::RigidBodyDerivative d = bodies_[static_cast<std::size_t>(i)].derivative(s, u_[static_cast<std::size_t>(i)], ext);
+    xd.segment<3>(o) = d.velocity;
+    xd.segment<3>(o + 3) = d.acceleration;
+    xd.segment<4>(o + 6) = d.attitude_rate;
+    xd.segment<3>(o + 10) = d.angular_acceleration;
+  }
+  xd.segment<3>(0) = vl;
+  xd.segment<3>(3) = fl / p_.load_mass;
+}
+
+int TeamTruthModel::step(const Vec3* vf, const Vec3& lf) {
+  const int n = count();
+  const double t = time();
+  for (int i = 0; i < n; ++i) {
+    const sim::RigidBodyState s = vehicle(i);
+    u_[static_cast<std::size_t>(i)] = fc_[static_cast<std::size_t>(i)].actuation(t, s.attitude, s.body_rate);
+  }
+  const double h = h_;
+  derivative(x_, vf, lf, k1_);
+  tmp_.noalias() = x_ + 0.5 * h * k1_;
+  derivative(tmp_, vf, lf, k2_);
+  tmp_.noalias() = x_ + 0.5 * h * k2_;
+  derivative(tmp_, vf, lf, k3_);
+  tmp_.noalias() = x_ + h * k3_;
+  derivative(tmp_, vf, lf, k4_);
+  x_ += (h / 6.0) * (k1_ + 2.0 * k2_ + 2.0 * k3_ + k4_);
+  ++k_;
+  int new_slack = 0;
+  for (int i = 0; i < n; ++i) {
+    const int o = kLoad + kNv * i;
+    x_.segment<4>(o + 6).normalize();
+    bool t_now = false;
+    cable_force(i, &t_now);
+    auto& was = taut_[static_cast<std::size_t>(i)];
+    if (was && !t_now) ++new_slack;
+    was = t_now;
+  }
+  slack_events_ += new_slack;
+  return new_slack;
+}
+
+// ---- references ------------------------------------------------------------------------------
+
+TeamReference make_team_reference(const Trajectory& plan, double m, double g) {
+  TeamReference r;
+  r.trajectory = plan;
+  if (plan.size() >= 2) r.dt = plan.t[1] - plan.t[0];
+  const std::size_t n = plan.vehicles.size();
+  if (plan.size() == 0 || n < 2 || plan.cables.size() != n)
+    throw InvalidInput("reference", "team reference needs >= 2 vehicles with cables and at least one sample");
+  r.acceleration.assign(n, std::vector<Vec3>(plan.size()));
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t s = 0; s < plan.size(); ++s) {
+      const auto& v = plan.vehicles[i];
+      const Vec3 F = v.thrust[s] * (v.attitude[s].normalized() * Vec3::UnitZ());
+      r.acceleration[i][s] = (F - plan.cables[i].tension[s]) / m - g * Vec3::UnitZ();  // seed (3.1)
+    }
+  return r;
+}
+
+VehicleReference TeamReference::at(int i, double t) const {
+  const std::size_t N = trajectory.size();
+  const double u = std::clamp((t - trajectory.t.front()) / dt, 0.0, static_cast<double>(N - 1));
+  const std::size_t s0 = std::min(static_cast<std::size_t>(u), N - 1), s1 = std::min(s0 + 1, N - 1);
+  const double a = u - static_cast<double>(s0);
+  const auto& v = trajectory.vehicles[static_cast<std::size_t>(i)];
+  const auto& acc = acceleration[static_cast<std::size_t>(i)];
+  const auto& T = trajectory.cables[static_cast<std::size_t>(i)].tension;
+  VehicleReference r;
+  r.position = (1 - a) * v.position[s0] + a * v.position[s1];
+  r.velocity = (1 - a) * v.velocity[s0] + a * v.velocity[s1];
+  r.acceleration = (1 - a) * acc[s0] + a * acc[s1];
+  r.cable_force = -((1 - a) * T[s0] + a * T[s1]);
+  if (s0 == N - 1) {  // held after the end: at rest
+    r.velocity.setZero();
+    r.acceleration.setZero();
+  }
+  return r;
+}
+
+namespace {
+
+// Fills velocity (central differences), thrust and attitude of the vehicles from their positions
+// and the tensions: F = m (a + g e3) + T_i.
+void complete_vehicles(Trajectory& tr, double m, double g) {
+  const std::size_t N = tr.size();
+  const double dt = N >= 2 ? tr.t[1] - tr.t[0] : 0.01;
+  for (std::size_t i = 0; i < tr.vehicles.size(); ++i) {
+    auto& v = tr.vehicles[i];
+    v.velocity.assign(N, Vec3::Zero());
+    for (std::size_t s = 1; s + 1 < N; ++s) v.velocity[s] = (v.position[s + 1] - v.position[s - 1]) / (2 * dt);
+    v.attitude.assign(N, Quat::Identity());
+    v.thrust.assign(N, 0.0);
+    for (std::size_t s = 0; s < N; ++s) {
+      Vec3 a = Vec3::Zero();
+      if (s >= 1 && s + 1 < N) a = (v.velocity[s + 1] - v.velocity[s - 1]) / (2 * dt);
+      const Vec3 F = m * (a + g * Vec3::UnitZ()) + tr.cables[i].tension[s];
+      thrust_attitude(F, v.thrust[s], v.attitude[s]);
+    }
+  }
+}
+
+}  // namespace
+
+Trajectory formation_baseline_trajectory(const Scenario& sc, const Trajectory& plan) {
+  const std::size_t n = plan.vehicles.size(), N = plan.size();
+  if (n < 2 || N == 0) throw InvalidInput("reference", "formation baseline needs a team plan");
+  const double l = sc.cable.length, r_max = 0.95 * l;
+  Trajectory tr = empty_like(static_cast<int>(n));
+  tr.t = plan.t;
+  tr.load_position = plan.load_position;
+  tr.load_velocity = plan.load_velocity;
+  std::vector<Vec3> off(n);
+  for (std::size_t s = 0; s < N; ++s) {
+    const Vec3& xl = plan.load_position[s];
+    Eigen::Vector2d c = Eigen::Vector2d::Zero();
+    for (std::size_t i = 0; i < n; ++i) {
+      off[i] = plan.vehicles[i].position[s] - xl;
+      c += off[i].head<2>();
+    }
+    c /= static_cast<double>(n);
+    double sum_qz = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+      Eigen::Vector2d o = off[i].head<2>() - c;  // centroid above the load
+      if (o.norm() > r_max) o *= r_max / o.norm();
+      off[i] = Vec3(o.x(), o.y(), std::sqrt(l * l - o.squaredNorm()));
+      sum_qz += off[i].z() / l;
+    }
+    const double T = sc.load.mass * sc.gravity / sum_qz;  // static shares
+    for (std::size_t i = 0; i < n; ++i) {
+      tr.vehicles[i].position.push_back(xl + off[i]);
+      tr.cables[i].tension.push_back(T * off[i] / l);
+    }
+  }
+  complete_vehicles(tr, sc.vehicle.mass, sc.gravity);
+  return tr;
+}
+
+Trajectory hover_trajectory(const Scenario& sc, const Vec3& xl, double elevation, double duration) {
+  const int n = sc.team.count;
+  const double l = sc.cable.length;
+  const std::size_t N = static_cast<std::size_t>(std::lround(duration / 0.01)) + 1;
+  Trajectory tr = empty_like(n);
+  const double T = sc.load.mass * sc.gravity / (n * std::sin(elevation));
+  for (std::size_t s = 0; s < N; ++s) {
+    tr.t.push_back(0.01 * static_cast<double>(s));
+    tr.load_position.push_back(xl);
+    tr.load_velocity.push_back(Vec3::Zero());
+    for (int i = 0; i < n; ++i) {
+      const double az = 2.0 * M_PI * i / n;
+      const Vec3 q(std::cos(elevation) * std::cos(az), std::cos(elevation) * std::sin(az), std::sin(elevation));
+      tr.vehicles[static_cast<std::size_t>(i)].position.push_back(xl + l * q);
+      tr.cables[static_cast<std::size_t>(i)].tension.push_back(T * q);
+    }
+  }
+  complete_vehicles(tr, sc.vehicle.mass, sc.gravity);
+  return tr;
+}
+
+// ---- closed loop -----------------------------------------------------------------------------
+
+Result fly_team(const Scenario& sc, const Trajectory& reference, std::uint64_t seed, const TeamSimSettings& st) {
+  const SimulationSettings& ss0 = sc.simulation;
+  const int n = static_cast<int>(reference.vehicles.size());
+  if (n != sc.team.count) throw InvalidInput("reference", "vehicle count differs from vehicles.count");
+  const TeamReference ref = make_team_reference(reference, sc.vehicle.mass, sc.gravity);
+  const double tf = ref.duration();
+
+  // Disturbances (realistic defaults where the scenario leaves them at 0).
+  SimulationSettings ss = ss0;
+  if (ss.wind_gust_std == 0.0) ss.wind_gust_std = st.default_gust_std;
+  if (ss.mass_mismatch == 0.0) ss.mass_mismatch = st.default_mass_mismatch;
+  if (!(ss.mass_mismatch > -1.0)) throw InvalidInput("simulation.mass_mismatch", "must be > -1");
+
+  // Cable model from the plan's initial tensions.
+  double T0 = 0.0;
+  for (int i = 0; i < n; ++i) T0 += reference.cables[static_cast<std::size_t>(i)].tension[0].norm() / n;
+  if (!(st.cable.static_stretch > 0) || !(T0 > 0)) throw InvalidInput("cable", "static stretch and initial tension must be positive");
+  const double share = sc.load.mass / n, mu = share * sc.vehicle.mass / (share + sc.vehicle.mass);
+  TeamTruthParams tp;
+  tp.load_mass = sc.load.mass * (1.0 + ss.mass_mismatch);
+  tp.vehicle_mass.assign(static_cast<std::size_t>(n), sc.vehicle.mass * (1.0 + ss.mass_mismatch));
+  tp.inertia = sc.vehicle.inertia;
+  tp.gravity = sc.gravity;
+  tp.cable.stiffness = T0 / st.cable.static_stretch;
+  tp.cable.rest_length = sc.cable.length - st.cable.static_stretch;
+  tp.cable.damping = 2.0 * st.cable.damping_ratio * std::sqrt(tp.cable.stiffness * mu);
+  sim::AttitudeControllerParams ac;
+  ac.thrust_min = sc.vehicle.thrust_min;
+  ac.thrust_max = sc.vehicle.thrust_max;
+  const double rate = std::max(ss.truth_rate, st.min_truth_rate);
+  TeamTruthModel truth(tp, ac, ss, rate);
+  const double h = truth.dt();
+  const int per_control = std::max(1, static_cast<int>(std::lround(rate / ss.control_rate)));
+  const double dt_c = per_control * h;
+
+  // Controllers (nominal masses: each vehicle knows only its own model).
+  DobControllerGains gains = st.gains;
+  if (gains.lead_xy < 0) gains.lead_xy = ss.setpoint_delay + 1.0 / std::abs(sc.vehicle.attitude_a);
+  if (gains.lead_z < 0) gains.lead_z = ss.setpoint_delay;
+  std::vector<DobPositionController> ctrl;
+  std::vector<sim::WindModel> wind;
+  std::vector<sim::Rng> sensor;
+  std::vector<sim::RigidBodyState> x0(static_cast<std::size_t>(n));
+  std::vector<sim::AttitudeSetpoint> sp0(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) {
+    const auto iu = static_cast<std::size_t>(i);
+    ctrl.emplace_back(sc.vehicle.mass, sc.gravity, gains, sc.vehicle.max_tilt, sc.vehicle.thrust_min, sc.vehicle.thrust_max);
+    ctrl.back().reset(Vec3::Zero());
+    wind.emplace_back(ss, seed + 0x100000000ull * static_cast<std::uint64_t>(i + 1));
+    sensor.emplace_back(seed, 100 + static_cast<std::uint64_t>(i));
+    x0[iu].position = reference.vehicles[iu].position[0];
+    x0[iu].attitude = reference.vehicles[iu].attitude[0].normalized();
+    const Vec3 e = sim::zyx_from_quat(x0[iu].attitude);
+    sp0[iu].thrust = reference.vehicles[iu].thrust[0];
+    sp0[iu].roll = e.x();
+    sp0[iu].pitch = e.y();
+    sp0[iu].yaw = e.z();
+  }
+  truth.reset(reference.load_position[0], Vec3::Zero(), x0, sp0);
+
+  Result r;
+  r.system = "team";
+  r.command = "simulate";
+  r.trajectory = empty_like(n);
+  Trajectory ref_out = empty_like(n);
+  const std::size_t n_obs = sc.obstacles.size();
+  const double rv = sc.vehicle.radius, rc = sc.cable.radius, rL = sc.load.radius;
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  double min_v = kInf, min_c = kInf, min_l = kInf, min_floor = kInf, min_sep = kInf, min_T = kInf, max_T = 0.0;
+  Vec3 el2 = Vec3::Zero(), elv2 = Vec3::Zero();
+  std::vector<Vec3> ep2(static_cast<std::size_t>(n), Vec3::Zero()), ev2(static_cast<std::size_t>(n), Vec3::Zero());
+  std::vector<Vec3> thrust_sum(static_cast<std::size_t>(n), Vec3::Zero()), wf(static_cast<std::size_t>(n), Vec3::Zero());
+  std::vector<Vec3> dhat_max(static_cast<std::size_t>(n), Vec3::Zero());
+  std::vector<double> clr_t, clr_v, clr_c, clr_l;
+  int thrust_count = 0;
+  Status status = Status::NotReached;
+  std::string message;
+  double reached_since = -1.0;
+  const long long max_steps = static_cast<long long>(std::ceil((tf + st.settle_time) / h));
+  long long k = 0;
+  for (; k <= max_steps; ++k) {
+    const double t = truth.time();
+    if (k % per_control == 0) {
+      for (int i = 0; i < n; ++i) {
+        const auto iu = static_cast<std::size_t>(i);
+        const sim::RigidBodyState s = truth.vehicle(i);
+        sim::Rng& rng = sensor[iu];
+        const Vec3 p = s.position + rng.normal3(ss.noise_position);
+        const Vec3 v = s.velocity + rng.normal3(ss.noise_velocity);
+        Vec3 tv = thrust_count > 0 ? Vec3(thrust_sum[iu] / thrust_count)
+                                   : Vec3(truth.actuation(i).thrust * sim::MultirotorBody::body_z(s.attitude));
+        tv += rng.normal3(ss.noise_attitude).cross(tv);  // attitude estimate error
+        const auto sp = ctrl[iu].update(dt_c, p, v, tv, ref.at(i, t), ref.at(i, t + gains.lead_xy),
+                                        ref.at(i, t + gains.lead_z));
+        truth.command(i, t, sp);
+        thrust_sum[iu].setZero();
+      }
+      thrust_count = 0;
+      // record flown and planned samples
+      const std::size_t s_ref = std::min(ref.trajectory.size() - 1,
+                                         static_cast<std::size_t>(std::lround(std::max(0.0, t - ref.trajectory.t.front()) / ref.dt)));
+      push_sample(ref_out, ref.trajectory, s_ref, t);
+      const Vec3 xl = truth.load_position(), vl = truth.load_velocity();
+      r.trajectory.t.push_back(t);
+      r.trajectory.load_position.push_back(xl);
+      r.trajectory.load_velocity.push_back(vl);
+      const bool at_end = s_ref + 1 == ref.trajectory.size();
+      const Vec3 el = xl - ref.trajectory.load_position[s_ref];
+      const Vec3 elv = vl - (at_end ? Vec3::Zero() : ref.trajectory.load_velocity[s_ref]);
+      el2 += el.cwiseAbs2();
+      elv2 += elv.cwiseAbs2();
+      double cv = kInf, cc = kInf, cl = kInf, fl = xl.z() - rL - sc.world.floor_z();
+      for (const auto& ob : sc.obstacles) cl = std::min(cl, geometry::signed_distance(ob, xl) - rL);
+      bool finite = xl.allFinite();
+      for (int i = 0; i < n; ++i) {
+        const auto iu = static_cast<std::size_t>(i);
+        const sim::RigidBodyState s = truth.vehicle(i);
+        auto& tv = r.trajectory.vehicles[iu];
+        tv.position.push_back(s.position);
+        tv.velocity.push_back(s.velocity);
+        tv.attitude.push_back(s.attitude);
+        tv.thrust.push_back(truth.actuation(i).thrust);
+        const Vec3 T = truth.cable_force(i);
+        r.trajectory.cables[iu].tension.push_back(T);
+        min_T = std::min(min_T, T.norm());
+        max_T = std::max(max_T, T.norm());
+        const auto& rv_ = ref.trajectory.vehicles[iu];
+        ep2[iu] += (s.position - rv_.position[s_ref]).cwiseAbs2();
+        ev2[iu] += (s.velocity - (at_end ? Vec3::Zero() : rv_.velocity[s_ref])).cwiseAbs2();
+        dhat_max[iu] = dhat_max[iu].cwiseMax(ctrl[iu].residual_estimate().cwiseAbs());
+        finite = finite && s.position.allFinite();
+        fl = std::min(fl, s.position.z() - rv - sc.world.floor_z());
+        for (const auto& ob : sc.obstacles) {
+          cv = std::min(cv, geometry::signed_distance(ob, s.position) - rv);
+          if (geometry::signed_distance(ob, xl) > (s.position - xl).norm() + rc) continue;
+          cc = std::min(cc, geometry::segment_signed_distance(ob, xl, s.position, 0.25) - rc);
+        }
+        for (int j = 0; j < i; ++j) min_sep = std::min(min_sep, (s.position - truth.vehicle(j).position).norm());
+      }
+      min_v = std::min(min_v, cv);
+      min_c = std::min(min_c, cc);
+      min_l = std::min(min_l, cl);
+      min_floor = std::min(min_floor, fl);
+      if (n_obs) {
+        clr_t.push_back(t);
+        clr_v.push_back(cv);
+        clr_c.push_back(std::isfinite(cc) ? cc : 1e9);
+        clr_l.push_back(cl);
+      }
+      if (!finite || (xl - sc.goal_load).norm() > 100.0) {
+        status = Status::Diverged;
+        message = fmt::format("state diverged at t = {:.2f} s", t);
+        break;
+      }
+      if ((n_obs && std::min({cv, cc, cl}) < 0.0) || fl < 0.0 || min_sep < 2.0 * rv) {
+        status = Status::Collision;
+        message = fmt::format("collision at t = {:.2f} s (vehicle {:.3f} m, cable {:.3f} m, load {:.3f} m, floor {:.3f} m, "
+                              "vehicle distance {:.3f} m)", t, cv, cc, cl, fl, min_sep);
+        break;
+      }
+      const bool at_goal = (xl - sc.goal_load).norm() < ss.goal_tolerance && vl.norm() < ss.goal_speed_tolerance;
+      if (at_goal && t + 1e-9 >= tf && reached_since < 0) reached_since = t;
+      if (!at_goal) reached_since = -1.0;
+      if (reached_since >= 0 && t - reached_since >= st.goal_hold - 1e-9) {
+        status = Status::Reached;
+        message = fmt::format("goal reached at t = {:.2f} s and held for {:.1f} s", reached_since, st.goal_hold);
+        break;
+      }
+    }
+    for (int i = 0; i < n; ++i) {
+      const auto iu = static_cast<std::size_t>(i);
+      wf[iu] = wind[iu].advance(h);
+      if (i == st.push_vehicle && t >= st.push_start && t < st.push_start + st.push_duration) wf[iu] += st.push_force;
+    }
+    truth.step(wf.data());
+    for (int i = 0; i < n; ++i)
+      thrust_sum[static_cast<std::size_t>(i)] +=
+          truth.actuation(i).thrust * sim::MultirotorBody::body_z(truth.vehicle(i).attitude);
+    ++thrust_count;
+  }
+  const long long slack = truth.slack_events();
+  if (status == Status::NotReached)
+    message = fmt::format("goal not reached within {:.1f} s (load {:.2f} m from the goal)", truth.time(),
+                          (truth.load_position() - sc.goal_load).norm());
+  if (slack > 0 && (status == Status::Reached || status == Status::NotReached)) {
+    status = Status::Slack;
+    message = fmt::format("{} slack cable event(s); {}", slack, message);
+  }
+  r.status = status;
+  r.message = message;
+  r.reference = std::move(ref_out);
+
+  const double N = std::max<double>(1.0, static_cast<double>(r.trajectory.size()));
+  nlohmann::json veh = nlohmann::json::array();
+  Vec3 vmax = Vec3::Zero();
+  double vnorm = 0.0;
+  for (int i = 0; i < n; ++i) {
+    const auto iu = static_cast<std::size_t>(i);
+    veh.push_back({{"vehicle", i}, {"position", rms_json(ep2[iu], N)}, {"velocity", rms_json(ev2[iu], N)},
+                   {"max_abs_observer_estimate_n", vec_json(dhat_max[iu])}});
+    vmax = vmax.cwiseMax((ep2[iu] / N).cwiseSqrt());
+    vnorm = std::max(vnorm, std::sqrt(ep2[iu].sum() / N));
+  }
+  auto opt = [&](double v) { return n_obs && std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
+  r.metrics = {
+      {"rmse", {{"load", {{"position", rms_json(el2, N)}, {"velocity", rms_json(elv2, N)}}}, {"vehicles", veh}}},
+      {"load_rmse", std::sqrt(el2.sum() / N)},
+      {"vehicle_rmse", vnorm},
+      {"load_rmse_axis", rms_json(el2, N)},
+      {"vehicle_rmse_axis", vec_json(vmax)},
+      {"min_clearance", {{"vehicle", opt(min_v)}, {"cable", opt(min_c)}, {"load", opt(min_l)}}},
+      {"min_floor_clearance", min_floor},
+      {"min_inter_vehicle_distance", min_sep},
+      {"slack_events", slack},
+      {"taut", slack == 0},
+      {"min_cable_tension", min_T},
+      {"max_cable_tension", max_T},
+      {"goal_reached", status == Status::Reached},
+      {"final_goal_distance", (truth.load_position() - sc.goal_load).norm()},
+      {"flight_time", truth.time()},
+      {"plan_duration", tf},
+      {"seed", seed},
+      {"disturbances",
+       {{"wind_gust_std_n", ss.wind_gust_std}, {"wind_mean_n", ss.wind_mean}, {"mass_mismatch", ss.mass_mismatch},
+        {"noise_position_m", ss.noise_position}, {"noise_velocity_m_s", ss.noise_velocity},
+        {"noise_attitude_rad", ss.noise_attitude}}},
+      {"cable_model",
+       {{"stiffness_n_m", tp.cable.stiffness}, {"damping_n_s_m", tp.cable.damping}, {"rest_length_m", tp.cable.rest_length}}},
+      {"controller",
+       {{"kp", vec_json(gains.kp)}, {"kd", vec_json(gains.kd)}, {"observer_gain", gains.observer_gain},
+        {"lead_xy_s", gains.lead_xy}, {"lead_z_s", gains.lead_z}, {"truth_rate_hz", rate},
+        {"control_rate_hz", 1.0 / dt_c}}},
+  };
+  if (n_obs) r.extras["clearance_series"] = {{"t", clr_t}, {"vehicle", clr_v}, {"cable", clr_c}, {"load", clr_l}};
+  r.extras["safety_ellipsoids"] = {{"vehicle", {{"radius", sc.vehicle.radius}, {"half_height", 0.5 * sc.vehicle.height}}},
+                                   {"cable", {{"radius", sc.cable.radius}}},
+                                   {"load", {{"radius", sc.load.radius}}}};
+  return r;
+}
+
+Result simulate_team(const Scenario& sc, std::uint64_t seed, bool baseline) {
+  return simulate_team(sc, seed, baseline, TeamSimSettings{});
+}
+
+Result simulate_team(const Scenario& sc, std::uint64_t seed, bool baseline, const TeamSimSettings& st) {
+  TeamPlanResult plan = plan_team(sc);
+  if (!plan.ok()) {
+    Result r = std::move(plan.result);
+    r.command = "simulate";
+    r.message = "planning failed, nothing flown: " + r.message;
+    return r;
+  }
+  const Trajectory reference =
+      baseline ? formation_baseline_trajectory(sc, plan.result.trajectory) : plan.result.trajectory;
+  Result r = fly_team(sc, reference, seed, st);
+  r.metrics["baseline"] = baseline ? "formation" : "none";
+  r.timing = {{"planner_ms", plan.result.timing.value("total_ms", 0.0)}};
+  r.extras["tension_bounds"] = {{"min", plan.bounds.tension_min}, {"max", plan.bounds.tension_max}};
+  return r;
+}
+
+}  // namespace slung::team
