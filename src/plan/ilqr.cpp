@@ -125,12 +125,20 @@ IlqrInfo Ilqr::solve(const State& x0, int N, double dt, const TrajectoryCost& co
           opt.max_line_search > 1 ? std::pow(10.0, -opt.k_line * ls / (opt.max_line_search - 1)) : 1.0;
       xn_[0] = x0;
       double Jt = 0.0;
+      bool pruned = false;
       for (int k = 0; k < N; ++k) {
         un_[k] = u_[k] + alpha * d_[k];
         un_[k].noalias() += K_[k] * (xn_[k] - x_[k]);
         Jt += cost.stage(k, xn_[k], un_[k]);
+        // Cannot end below J whatever the remaining stages cost (margin for the rounding of the sum).
+        const double lb = cost.suffix_lower_bound(k + 1);
+        if (Jt + lb >= J + 1e-9 * (std::abs(J) + std::abs(lb))) {
+          pruned = true;
+          break;
+        }
         model_.step(xn_[k], un_[k], dt, xn_[k + 1]);
       }
+      if (pruned) continue;
       Jt += cost.terminal(xn_[N]);
       const double expected = -(alpha * dv1 + alpha * alpha * dv2);
       if (std::isfinite(Jt) && Jt < J && (J - Jt) >= 1e-4 * expected) {

@@ -50,6 +50,7 @@ class Planner::AlCost final : public TrajectoryCost {
     sub_x_.resize(N);
     sub_u_.resize(N);
     sub_valid_.assign(N, 0);
+    suffix_lb_.assign(N + 2, 0.0);
     gx_buf_.resize(ns_);
   }
 
@@ -119,6 +120,22 @@ class Planner::AlCost final : public TrajectoryCost {
     return J;
   }
   double terminal(const State& x) const override { return quad_terminal(x) + al_block(off(N_, 0), x); }
+
+  // The quadratic terms are >= 0 and phi(c, lambda, mu) >= -lambda^2 / (2 mu), so
+  // -sum lambda^2 / (2 mu) over the slots of stages k..N bounds the cost of those stages from below.
+  double suffix_lower_bound(int k) const override { return suffix_lb_[static_cast<std::size_t>(k)]; }
+  /// Recomputes the bounds of suffix_lower_bound(); after every change of the multipliers or penalties.
+  void refresh_bounds() {
+    suffix_lb_[N_ + 1] = 0.0;
+    for (int k = N_; k >= 0; --k) {
+      double s = 0.0;
+      for (int j = 0; j < stride_; ++j) {
+        const std::size_t o = static_cast<std::size_t>(k * stride_ + j);
+        s -= lambda_[o] * lambda_[o] / (2.0 * mu_[o]);
+      }
+      suffix_lb_[k] = suffix_lb_[k + 1] + s;
+    }
+  }
 
   // Gauss-Newton terms of the active constraints of one state block, as gradients in that state.
   // Returns false when no constraint is active.
@@ -218,6 +235,7 @@ class Planner::AlCost final : public TrajectoryCost {
       lambda_[o] = std::max(0.0, lambda_[o] - mu_[o] * c);
       if (c < -tol) mu_[o] = std::min(mu_[o] * scale, mu_max);
     });
+    refresh_bounds();
     return viol;
   }
 
@@ -253,6 +271,7 @@ class Planner::AlCost final : public TrajectoryCost {
   mutable std::vector<State> sub_, sub_x_;
   mutable std::vector<Input> sub_u_;
   mutable std::vector<char> sub_valid_;
+  std::vector<double> suffix_lb_;  // suffix_lower_bound(k), refreshed by refresh_bounds()
 };
 
 namespace {
@@ -313,6 +332,7 @@ Plan Planner::plan(const State& x0, const Vec3& goal_load, double t0, const Plan
     std::fill(mu.begin(), mu.end(), settings_.penalty_init);
   }
 
+  cost_->refresh_bounds();
   IlqrOptions opt;
   opt.rel_tol = settings_.inner_tol;
   if (settings_.time_budget_s > 0)

@@ -4,6 +4,7 @@
 // object, regularized backward Riccati pass, and a line search on the step length.
 // All buffers are allocated in the constructor; solve() allocates nothing.
 #include <chrono>
+#include <limits>
 #include <vector>
 
 #include <Eigen/Core>
@@ -37,6 +38,10 @@ class TrajectoryCost {
   virtual double terminal(const State& x) const = 0;
   virtual void stage_expansion(int k, const State& x, const Input& u, StageExpansion& e) const = 0;
   virtual void terminal_expansion(const State& x, State& vx, StateMatrix& vxx) const = 0;
+  /// A lower bound of sum_{i >= k} l_i + l_N over every trajectory (k = N: of l_N alone). The line
+  /// search stops a trial rollout as soon as its partial cost plus this bound cannot beat the
+  /// current cost (the same trials are rejected, only earlier). Default: no bound.
+  virtual double suffix_lower_bound(int k) const { return -std::numeric_limits<double>::infinity(); }
 };
 
 struct IlqrOptions {
