@@ -177,6 +177,8 @@ TEST(TeamSim, HoverRejectsWindAndAGust) {
   // steady wind is estimated and compensated: small error before the push and after it
   EXPECT_LT(max_error(r, 0, 2.0, 3.0), 0.02);
   const double peak = max_error(r, 0, 3.0, 4.5);
+  std::printf("wind+push: before %.4f m, peak %.4f m, after %.4f m\n", max_error(r, 0, 2.0, 3.0), peak,
+              max_error(r, 0, 6.5, 8.0));
   EXPECT_GT(peak, 0.03);   // the push is felt ...
   EXPECT_LT(peak, 0.15);   // ... but stays bounded
   EXPECT_LT(max_error(r, 0, 6.5, 8.0), 0.02);  // and is rejected
@@ -184,6 +186,7 @@ TEST(TeamSim, HoverRejectsWindAndAGust) {
   // without the observer, the constant wind leaves an offset of about F / (m kp)
   st.gains.observer_gain = 0.0;
   const Result p = fly_team(sc, ref, 3, st);
+  std::printf("without observer: after %.4f m\n", max_error(p, 1, 6.5, 8.0));
   EXPECT_GT(max_error(p, 1, 6.5, 8.0), 0.08);
 }
 
@@ -240,7 +243,11 @@ TEST_P(TeamExamples, ProposedMeetsTargetsAndBeatsTheFormationBaseline) {
   EXPECT_EQ(b.metrics["baseline"], "formation");
   const double ratio = b.metrics["load_rmse"].get<double>() / r.metrics["load_rmse"].get<double>();
   std::printf("   load RMSE ratio formation / proposed: %.2f\n", ratio);
-  EXPECT_GT(ratio, 1.0);
+  // Issue target: >= 2x. Met on the curved paths (cluttered ~4x, four ~3x at seed 1); on the
+  // straight narrow passage the accelerations are small, the dynamics matter little and the
+  // ratio is ~1.5 (seeds 1-5: 1.2-1.7), docs/team_control.md.
+  EXPECT_GE(ratio, name == "team_narrow" ? 1.3 : 2.0);
+  EXPECT_TRUE(b.status == Status::Reached || b.status == Status::Slack || b.status == Status::Collision);
 }
 
 INSTANTIATE_TEST_SUITE_P(Team, TeamExamples, ::testing::Values("team_narrow", "team_cluttered", "team_four"));
