@@ -159,6 +159,35 @@ TEST(TeamDob, ConvergesToAConstantForce) {
   EXPECT_THROW(DisturbanceObserver(0.0, 1.0), InvalidInput);
 }
 
+// ---- formation baseline ----------------------------------------------------------------------
+
+TEST(TeamFormationBaseline, CentroidAboveTheLoadCableLengthStaticTensions) {
+  const Scenario sc = hover_scenario();
+  Trajectory plan = hover_trajectory(sc, sc.start_load, 0.8, 1.0);
+  // a "dynamic" plan: the vehicles lead the load by 0.2 m in x (net horizontal tension)
+  for (auto& v : plan.vehicles)
+    for (auto& p : v.position) p.x() += 0.2;
+  const Trajectory b = formation_baseline_trajectory(sc, plan);
+  ASSERT_EQ(b.size(), plan.size());
+  const int n = sc.team.count;
+  for (std::size_t s = 0; s < b.size(); s += 10) {
+    Vec3 c = Vec3::Zero(), Tsum = Vec3::Zero();
+    for (int i = 0; i < n; ++i) {
+      const Vec3 d = b.vehicles[i].position[s] - b.load_position[s];
+      EXPECT_NEAR(d.norm(), sc.cable.length, 1e-12);            // altitude from the cable length
+      EXPECT_LE(d.head<2>().norm(), 0.95 * sc.cable.length + 1e-12);  // within the cable radius
+      EXPECT_GT(d.z(), 0.0);
+      c += d / n;
+      Tsum += b.cables[i].tension[s];
+    }
+    EXPECT_NEAR(c.head<2>().norm(), 0.0, 1e-12);  // centroid above the load: no dynamics
+    EXPECT_NEAR((Tsum - sc.load.mass * sc.gravity * Vec3::UnitZ()).norm(), 0.0, 1e-9);  // static shares
+  }
+  // thrust/attitude consistent with the vehicle equation: the reference acceleration is ~0 (hover)
+  const TeamReference ref = make_team_reference(b, sc.vehicle.mass, sc.gravity);
+  for (int i = 0; i < n; ++i) EXPECT_LT(ref.at(i, 0.5).acceleration.norm(), 1e-9);
+}
+
 // ---- closed loop -----------------------------------------------------------------------------
 
 TEST(TeamSim, HoverRejectsWindAndAGust) {
