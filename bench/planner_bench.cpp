@@ -47,14 +47,16 @@ void BM_PlannerWarm(benchmark::State& st, const std::string& name) {
   const State x0 = planner.model().rest_state(sc.start_load);
   const slung::plan::Plan cold = planner.plan(x0, sc.goal_load);
   const slung::control::Reference ref = slung::control::make_reference(planner.model(), cold, 0.01);
-  slung::plan::Plan prev = cold;
+  slung::plan::Plan prev = planner.plan(x0, sc.goal_load);
   int i = 0, iters = 0, n = 0;
   for (auto _ : st) {
     ++i;
     if (0.1 * i > std::min(3.0, ref.t_end() - 0.5)) {
+      // Back to the start: re-plan cold (untimed) so that the multipliers kept inside the planner
+      // belong to `prev` again.
       st.PauseTiming();
       i = 1;
-      prev = cold;
+      prev = planner.plan(x0, sc.goal_load);
       st.ResumeTiming();
     }
     const double t = 0.1 * i;
