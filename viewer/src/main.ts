@@ -439,7 +439,11 @@ function start(app: HTMLElement, raw: unknown) {
     window.slungViewer = current.api();
     document.title = `slung · ${model.scenario.name ?? 'result'} · ${model.status}`;
   } catch (e) {
-    const msg = e instanceof ResultError ? e.message : `unexpected error: ${(e as Error).message}`;
+    let msg = e instanceof ResultError ? e.message : `unexpected error: ${(e as Error).message}`;
+    // A failed plan has no trajectory: say what the planner said.
+    const r = raw as { status?: unknown; message?: unknown } | null;
+    if (r && typeof r === 'object' && typeof r.status === 'string')
+      msg += ` (status "${r.status}"${typeof r.message === 'string' ? `: ${r.message}` : ''})`;
     showMessage(app, 'This result cannot be shown', msg);
   }
 }

@@ -259,7 +259,7 @@ TEST_P(TeamExamples, ProposedMeetsTargetsAndBeatsTheFormationBaseline) {
   const std::string name = GetParam();
   const Scenario sc = example(name);
   const Result r = simulate_team(sc, 1, false);
-  if (!r.metrics.contains("rmse")) GTEST_SKIP() << name << ": the team planner failed: " << r.message;
+  ASSERT_TRUE(r.metrics.contains("rmse")) << name << ": the team planner failed: " << r.message;
   print_rmse(name + " proposed", r);
   EXPECT_EQ(r.status, Status::Reached) << r.message;
   EXPECT_EQ(r.metrics["slack_events"].get<int>(), 0);
