@@ -101,6 +101,19 @@ class Planner::AlCost final : public TrajectoryCost {
     return sub;
   }
 
+  // True when the inter-node constraint states of stage k need not be integrated: their
+  // multipliers are zero and SafetyModel certifies every constraint positive over the interval.
+  bool substeps_clear(int k, const State& x, const Input& u, double* c_lower = nullptr) const {
+    if (S_ <= 1) return true;
+    const std::size_t o0 = off(k, 1), o1 = off(k, S_);
+    for (std::size_t o = o0; o < o1; ++o)
+      if (lambda_[o] != 0.0) return false;
+    double lo = 0.0;
+    if (!safety_.certified_clear(x, u, dt_, lo)) return false;
+    if (c_lower) *c_lower = lo;
+    return true;
+  }
+
   double al_block(std::size_t o, const State& xs) const {
     safety_.state_constraints(xs, c_buf_.data(), nullptr, &lambda_[o]);
     double s = 0.0;
@@ -112,8 +125,10 @@ class Planner::AlCost final : public TrajectoryCost {
     double J = quad_stage(x, u);
     // The state at k = 0 is fixed, so its own constraints cannot be influenced: skipped.
     if (k > 0) J += al_block(off(k, 0), x);
-    const State* sub = substeps(k, x, u);
-    for (int b = 1; b < S_; ++b) J += al_block(off(k, b), sub[b]);
+    if (!substeps_clear(k, x, u)) {
+      const State* sub = substeps(k, x, u);
+      for (int b = 1; b < S_; ++b) J += al_block(off(k, b), sub[b]);
+    }
     safety_.input_constraints(u, c_buf_.data(), nullptr);
     const std::size_t o = off_input(k);
     for (int j = 0; j < nu_; ++j) J += phi(c_buf_[j], lambda_[o + j], mu_[o + j]);
@@ -172,8 +187,8 @@ class Planner::AlCost final : public TrajectoryCost {
     State xs;
     StateMatrix As;
     InputMatrix Bs;
-    const State* sub = substeps(k, x, u);
-    for (int b = 1; b < S_; ++b) {
+    const State* sub = substeps_clear(k, x, u) ? nullptr : substeps(k, x, u);
+    for (int b = 1; sub && b < S_; ++b) {
       if (!block_terms(off(k, b), sub[b], g, H)) continue;
       model_.step_jacobians(x, u, tau(b), xs, As, Bs);
       e.lx.noalias() += As.transpose() * g;
@@ -211,10 +226,16 @@ class Planner::AlCost final : public TrajectoryCost {
   template <class F>
   void for_each(const std::vector<State>& x, const std::vector<Input>& u, F&& f) const {
     for (int k = 0; k <= N_; ++k) {
-      const State* sub = k < N_ ? substeps(k, x[k], u[k]) : nullptr;
+      double c_lower = 0.0;
+      const bool clear = k < N_ && substeps_clear(k, x[k], u[k], &c_lower);
+      const State* sub = (k < N_ && !clear) ? substeps(k, x[k], u[k]) : nullptr;
       for (int b = (k > 0 ? 0 : 1); b < (k < N_ ? S_ : 1); ++b) {
-        const State& xs = b == 0 ? x[k] : sub[b];
         const std::size_t o = off(k, b);
+        if (b > 0 && clear) {  // certified: every constraint of this state is >= c_lower > 0
+          for (int j = 0; j < ns_; ++j) f(c_lower, o + j);
+          continue;
+        }
+        const State& xs = b == 0 ? x[k] : sub[b];
         safety_.state_constraints(xs, c_buf_.data(), nullptr, &lambda_[o]);
         for (int j = 0; j < ns_; ++j) f(c_buf_[j], o + j);
       }

@@ -22,6 +22,10 @@ SafetyModel::SafetyModel(const Scenario& sc, const PlannerSettings& s)
       f_max_(sc.vehicle.thrust_max),
       tilt_input_(sc.vehicle.max_tilt * std::min(1.0, -sc.vehicle.attitude_a / sc.vehicle.attitude_b)) {
   // The attitude settles at (-b/a) times its setpoint, so the setpoint bound is scaled by -a/b.
+  m_vehicle_ = sc.vehicle.mass;
+  m_total_ = sc.vehicle.mass + sc.load.mass;
+  cable_length_ = sc.cable.length;
+  gravity_ = sc.gravity;
   const double z_lo = sc.world.floor_z();
   const double z_hi = sc.world.has_bounds ? sc.world.upper.z() : z_lo + 10.0;
   for (std::size_t i = 0; i < sc.obstacles.size(); ++i) {
@@ -46,6 +50,8 @@ SafetyModel::SafetyModel(const Scenario& sc, const PlannerSettings& s)
       oe.beta[b] = (1.0 + 1.0 / rho_lo) * 1.0001;
       oe.inv_w[b] = (oe.alpha[b] + oe.beta[b] * oe.eig.array()).inverse().matrix();
     }
+    if (obstacles_.size() < 64)
+      for (int b = 0; b < 3; ++b) inv_sqrt_wmin_[obstacles_.size()][b] = std::sqrt(oe.inv_w[b].maxCoeff());
     obstacles_.push_back(oe);
   }
   if (!(f_max_ > f_min_)) {  // parser fills defaults; keep the model usable when built by hand
@@ -153,6 +159,44 @@ void SafetyModel::input_constraints(const model::Input& u, double* c, model::Inp
     grad[1] = model::Input(-s, 0, 0);
     grad[2] = model::Input(0, -u(1) / t, -u(2) / t);
   }
+}
+
+}  // namespace slung::plan
+
+namespace slung::plan {
+
+bool SafetyModel::certified_clear(const State& x, const model::Input& u, double T, double& c_lower) const {
+  if (obstacles_.size() > 64) return false;
+  const Vec3 xL = x.segment<3>(Idx::xL), q = x.segment<3>(Idx::q), vL = x.segment<3>(Idx::vL);
+  const Vec3 w = x.segment<3>(Idx::w);
+  const double f = std::max(std::abs(u(0)), f_max_), l = cable_length_;
+  // |w'| <= f / (m_M l); |q''| <= l |w'| + |w|^2 l; |a_L| <= (f + m_M |q''|) / m + g.
+  const double wmax = w.norm() + f / (m_vehicle_ * l) * T;
+  const double qdd = f / m_vehicle_ + wmax * wmax * l;
+  const double aL = (f + m_vehicle_ * qdd) / m_total_ + gravity_;
+  const double aV = aL + qdd;
+  const Vec3 vV = vL + w.cross(q);
+  const double DL = 1.5 * (vL.norm() * T + 0.5 * aL * T * T);
+  const double DV = 1.5 * (vV.norm() * T + 0.5 * aV * T * T);
+  const double D[3] = {DV, std::max(DL, DV), DL};
+  const Vec3 pv = xL + q, pc = xL + 0.5 * q;
+  double lo = 1e300;
+  for (std::size_t i = 0; i < obstacles_.size(); ++i) {
+    const auto& ob = obstacles_[i];
+    const Vec3 p[3] = {pv - ob.ellipsoid.center, pc - ob.ellipsoid.center, xL - ob.ellipsoid.center};
+    for (int b = 0; b < 3; ++b) {
+      const Vec3 pt = ob.axes.transpose() * p[b];
+      // ||p'||_W >= ||p||_W - D / sqrt(min w) for every p' within D of p.
+      const double r = std::sqrt(pt.cwiseAbs2().dot(ob.inv_w[b])) - D[b] * inv_sqrt_wmin_[i][b];
+      if (r <= 1.0) return false;
+      lo = std::min(lo, r * r - 1.0);
+    }
+  }
+  // Floor: load sphere and vehicle ellipsoid stay above it.
+  const double fl = std::min(xL.z() - r_load_ - floor_ - DL, pv.z() - h_vehicle_ - floor_ - DV);
+  if (fl <= 0.0) return false;
+  c_lower = std::min(lo, fl);
+  return true;
 }
 
 }  // namespace slung::plan

@@ -39,6 +39,15 @@ class SafetyModel {
                          const double* lambda = nullptr) const;
   void input_constraints(const model::Input& u, double* c, model::Input* grad) const;
 
+  /// True when every state constraint is certified positive for all states reachable from x within
+  /// `horizon` seconds under thrust <= max(u_f, thrust_max): the body centres move at most
+  /// D = 1.5 (|v| T + a_max T^2 / 2) (a_max from the model: |w'| <= f / (m_M l) and the pendulum
+  /// terms), and the far-field ellipsoidal bound still holds at distance D. The planner then skips
+  /// the inter-node constraint states of that stage (their augmented terms are exactly zero when
+  /// their multipliers are zero). `c_lower` receives a positive lower bound of those constraints.
+  bool certified_clear(const model::State& x, const model::Input& u, double horizon, double& c_lower) const;
+
+
   const std::vector<ObstacleEllipsoid>& obstacles() const { return obstacles_; }
   MinkowskiMethod method() const { return method_; }
   void set_method(MinkowskiMethod m) { method_ = m; }
@@ -48,6 +57,8 @@ class SafetyModel {
   MinkowskiMethod method_;
   double r_vehicle_, h_vehicle_, r_cable_, half_cable_, r_load_, floor_;
   double f_min_, f_max_, tilt_input_;
+  double m_vehicle_ = 2.473, m_total_ = 2.625, cable_length_ = 1.2, gravity_ = 9.81;
+  double inv_sqrt_wmin_[64][3];  // per obstacle and body: 1 / sqrt(min_i (alpha + beta o_i)) [1/m]
 };
 
 }  // namespace slung::plan

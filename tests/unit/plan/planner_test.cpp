@@ -186,3 +186,38 @@ TEST(SafetyModel, FarFieldSkipIsALowerBound) {
     }
   }
 }
+
+// The interval certificate is sound: whenever it says clear, every constraint of every state
+// reached within the interval (RK4 substeps, as the planner integrates them) is positive.
+TEST(SafetyModel, IntervalCertificateIsSound) {
+  const Scenario sc = load_example("gap.yaml");
+  SafetyModel safety(sc, sc.planner);
+  model::SlungFirstOrder m{model::FirstOrderParams::from(sc)};
+  const int n = safety.num_state();
+  std::vector<double> c(n);
+  std::srand(11);
+  int certified = 0;
+  for (int trial = 0; trial < 3000; ++trial) {
+    model::State x = m.rest_state(Vec3(3, 0, 1.6) + Vec3(3.0, 1.0, 0.8).cwiseProduct(Vec3::Random()));
+    x.segment<3>(Idx::q) = (Vec3(0, 0, 1) + 0.6 * Vec3::Random()).normalized() * sc.cable.length;
+    x.segment<3>(Idx::vL) = 4.0 * Vec3::Random();
+    Vec3 w = 2.0 * Vec3::Random();
+    const Vec3 qn = x.segment<3>(Idx::q).normalized();
+    x.segment<3>(Idx::w) = w - w.dot(qn) * qn;
+    x(Idx::roll) = 0.5 * (std::rand() / double(RAND_MAX) - 0.5);
+    x(Idx::pitch) = 0.5 * (std::rand() / double(RAND_MAX) - 0.5);
+    const model::Input u(sc.vehicle.thrust_max * std::rand() / double(RAND_MAX), 0.6 * (std::rand() / double(RAND_MAX) - 0.5),
+                         0.6 * (std::rand() / double(RAND_MAX) - 0.5));
+    double lower = 0.0;
+    if (!safety.certified_clear(x, u, sc.planner.dt, lower)) continue;
+    ++certified;
+    EXPECT_GT(lower, 0.0);
+    for (int s = 1; s <= 10; ++s) {
+      model::State xs;
+      m.step(x, u, sc.planner.dt * s / 10.0, xs);
+      safety.state_constraints(xs, c.data(), nullptr);
+      for (int j = 0; j < n; ++j) ASSERT_GT(c[j], 0.0) << "trial " << trial << " substep " << s << " constraint " << j;
+    }
+  }
+  EXPECT_GT(certified, 100) << "the certificate should apply to states away from the obstacles";
+}
