@@ -59,6 +59,8 @@ struct TensionSettings {
   static ConvexSettings default_socp_settings() {
     ConvexSettings c;
     c.tol_gap_abs = 1e-12;  // the objective is small in SI units: let the relative gap decide
+    c.tol_gap_rel = 1e-6;   // tensions to ~1e-6 relative: far below the checker's tolerances
+    c.tol_feas = 1e-7;
     c.presolve = false;     // measured: presolve and equilibration cost more than they save here
     c.equilibrate = false;  // (team_cluttered: 75 ms -> 40 ms, same solution)
     return c;
