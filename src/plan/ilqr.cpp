@@ -8,6 +8,14 @@
 
 namespace slung::plan {
 
+namespace {
+// Read once: the solve loop (also the MPC step) must not scan the environment every iteration.
+bool debug_ilqr() {
+  static const bool on = std::getenv("SLUNG_DEBUG_ILQR") != nullptr;
+  return on;
+}
+}  // namespace
+
 Ilqr::Ilqr(const model::SlungFirstOrder& model, int max_horizon)
     : x_(max_horizon + 1), u_(max_horizon), K_(max_horizon), d_(max_horizon), model_(model),
       xn_(max_horizon + 1), un_(max_horizon), A_(max_horizon), B_(max_horizon) {
@@ -142,7 +150,7 @@ IlqrInfo Ilqr::solve(const State& x0, int N, double dt, const TrajectoryCost& co
       Jt += cost.terminal(xn_[N]);
       const double expected = -(alpha * dv1 + alpha * alpha * dv2);
       if (std::isfinite(Jt) && Jt < J && (J - Jt) >= 1e-4 * expected) {
-        if (std::getenv("SLUNG_DEBUG_ILQR"))
+        if (debug_ilqr())
           std::fprintf(stderr, "    it %d alpha %.3g reg %.2g J %.6g -> %.6g expected %.3g\n", it, alpha, reg, J, Jt,
                        expected);
         Jnew = Jt;

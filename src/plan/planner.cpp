@@ -13,6 +13,13 @@
 
 namespace slung::plan {
 
+namespace {
+bool debug_planner() {
+  static const bool on = std::getenv("SLUNG_DEBUG_PLANNER") != nullptr;  // read once
+  return on;
+}
+}  // namespace
+
 using model::Idx;
 
 namespace {
@@ -266,7 +273,7 @@ class Planner::AlCost final : public TrajectoryCost {
     for_each(x, u, [&](double c, std::size_t o) {
       if (-c > viol) { viol = -c; worst = o; }
     });
-    if (std::getenv("SLUNG_DEBUG_PLANNER") && viol > 0)
+    if (debug_planner() && viol > 0)
       std::fprintf(stderr, "  worst: stage %zu slot %zu (ns %d S %d) lambda %.3g mu %.3g\n", worst / stride_,
                    worst % stride_, ns_, S_, lambda_[worst], mu_[worst]);
     return viol;
@@ -311,12 +318,6 @@ Planner::Planner(const Scenario& sc)
       ilqr_(model_, settings_.horizon) {}
 
 Planner::~Planner() = default;
-
-double Planner::tracking_cost(const std::vector<State>& x, const std::vector<Input>& u, const State& xf) const {
-  AlCost c(model_, safety_, settings_, settings_.horizon);
-  c.set_goal(xf, model_.hover_input());
-  return c.tracking(x, u);
-}
 
 double Planner::max_violation(const std::vector<State>& x, const std::vector<Input>& u) const {
   return cost_->violation(x, u);
@@ -380,7 +381,7 @@ Plan Planner::plan(const State& x0, const Vec3& goal_load, double t0, const Plan
     }
     inner_converged = ii.converged;
     viol = cost_->violation(ilqr_.x_, ilqr_.u_);
-    if (std::getenv("SLUNG_DEBUG_PLANNER"))
+    if (debug_planner())
       std::fprintf(stderr, "outer %d: inner %d conv %d cost %.2f viol %.4g t %.2f ms\n", outer, ii.iterations,
                    int(ii.converged), ii.cost, viol, ms_since(start));
     if (viol <= settings_.constraint_tol && inner_converged) break;

@@ -30,8 +30,6 @@ double ms_between(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double, std::milli>(b - a).count();
 }
 
-nlohmann::json stats(std::vector<double> v) { return summary_stats(std::move(v)); }
-
 Quat attitude_of(const State& x) {
   return Quat(Eigen::AngleAxisd(x(Idx::pitch), Vec3::UnitY()) * Eigen::AngleAxisd(x(Idx::roll), Vec3::UnitX()));
 }
@@ -339,7 +337,7 @@ Result simulate_single(const Scenario& sc_in, std::uint64_t seed) {
       {"planner_status_counts", plan_status},
       {"seed", seed},
   };
-  r.timing = {{"planner_ms", stats(plan_ms)}, {"mpc_ms", stats(mpc_ms)}};
+  r.timing = {{"planner_ms", summary_stats(plan_ms)}, {"mpc_ms", summary_stats(mpc_ms)}};
   r.extras["timing_series"] = {{"planner", {{"t", plan_t}, {"ms", plan_ms}}}, {"mpc", {{"t", mpc_t}, {"ms", mpc_ms}}}};
   if (has_obs)
     r.extras["clearance_series"] = {{"t", clr_t}, {"vehicle", clr_v}, {"cable", clr_c}, {"load", clr_l}};
@@ -388,9 +386,9 @@ nlohmann::json bench_single(const Scenario& sc, int repeats) {
     if (i > 0) mpc_ms.push_back(ms_between(t0, Clock::now()));
   }
   return {{"scenario", sc.name},
-          {"planner_cold_ms", stats(cold)},
-          {"planner_warm_ms", stats(warm)},
-          {"mpc_step_ms", stats(mpc_ms)},
+          {"planner_cold_ms", summary_stats(cold)},
+          {"planner_warm_ms", summary_stats(warm)},
+          {"mpc_step_ms", summary_stats(mpc_ms)},
           {"planner_status", std::string(to_string(p.info.status))}};
 }
 

@@ -51,8 +51,6 @@ class Planner {
   /// Overrides the wall-time budget [s] (<= 0: none; the simulator uses iteration budgets only so
   /// that runs are reproducible whatever the machine load).
   void set_time_budget(double seconds) { settings_.time_budget_s = seconds; }
-  /// Quadratic cost J_T of (2.14) of a trajectory.
-  double tracking_cost(const std::vector<State>& x, const std::vector<Input>& u, const State& xf) const;
   /// Max violation max(0, -c) of every planner constraint along a trajectory.
   double max_violation(const std::vector<State>& x, const std::vector<Input>& u) const;
 
@@ -63,7 +61,6 @@ class Planner {
   SafetyModel safety_;
   std::unique_ptr<AlCost> cost_;
   Ilqr ilqr_;
-  Plan last_;  // multipliers are kept inside cost_
 };
 
 }  // namespace slung::plan
