@@ -59,15 +59,17 @@ class Planner::AlCost final : public TrajectoryCost {
     sub_x_.resize(N);
     sub_u_.resize(N);
     sub_valid_.assign(N, 0);
-    cert_.resize(N);
+    cache_.resize(N + 1);
+    cval_.assign(n, 0.0);
     suffix_lb_.assign(N + 2, 0.0);
     gx_buf_.resize(ns_);
   }
 
   void set_goal(const State& xf, const Input& ud) { xf_ = xf; ud_ = ud; }
-  /// Forgets the cached certificates (the safety model may have changed since the last solve).
-  void reset_certificates() {
-    for (auto& c : cert_) c.valid = false;
+  /// Forgets the cached constraint values (the safety model or the multipliers, on which the
+  /// far-field skip depends, may have changed since the last solve).
+  void reset_cache() {
+    for (auto& c : cache_) c.valid = false;
   }
   int stride() const { return stride_; }
   /// Cold multipliers: lambda = 0; mu = penalty_init, input constraints input_penalty_init (they
@@ -123,47 +125,86 @@ class Planner::AlCost final : public TrajectoryCost {
     return sub;
   }
 
-  // True when the inter-node constraint states of stage k need not be integrated: their
-  // multipliers are zero and SafetyModel certifies every constraint positive over the interval.
-  bool substeps_clear(int k, const State& x, const Input& u, double* c_lower = nullptr) const {
-    if (S_ <= 1) return true;
-    const std::size_t o0 = off(k, 1), o1 = off(k, S_);
-    for (std::size_t o = o0; o < o1; ++o)
-      if (lambda_[o] != 0.0) return false;
-    // The certificate depends on (x_k, u_k) only: cached per stage like the substeps (the line
-    // search, the expansion and the multiplier update visit the same pair).
-    Certificate& cert = cert_[static_cast<std::size_t>(k)];
-    if (!(cert.valid && cert.x == x && cert.u == u)) {
-      cert.clear = safety_.certified_clear(x, u, dt_, cert.c_lower);
-      cert.x = x;
-      cert.u = u;
-      cert.valid = true;
+  // Constraint values at (x_k, u_k) of the node block, the inputs and, on first use, the
+  // inter-node states, cached per stage. The accepted line-search rollout, the next expansion,
+  // the violation and multiplier update and the rollout that opens the next inner solve all visit
+  // the same pair, so each value is computed once for all of them. The values depend on the
+  // multipliers only through the far-field skip of SafetyModel::state_constraints, which returns
+  // a positive lower bound for a zero multiplier; that is a valid value for as long as the
+  // multiplier stays zero, and the update keeps it zero (max(0, 0 - mu c) = 0 for c > 0). The
+  // skip threshold is near_active, so a near-active constraint always has its exact value.
+  struct StageCache {
+    State x;
+    Input u;
+    bool valid = false;       // x, u set; node and input values computed, certificate taken
+    bool sub_values = false;  // inter-node values computed
+    bool clear = false;       // SafetyModel::certified_clear over the interval
+    double c_lower = 0.0;     // its lower bound of the inter-node constraints
+  };
+  const StageCache& values(int k, const State& x, const Input& u) const {
+    StageCache& s = cache_[static_cast<std::size_t>(k)];
+    if (s.valid && s.x == x && s.u == u) return s;
+    s.x = x;
+    s.u = u;
+    s.valid = true;
+    s.sub_values = false;
+    // The state at k = 0 is fixed, so its own constraints cannot be influenced: never evaluated.
+    if (k > 0) safety_.state_constraints(x, &cval_[off(k, 0)], nullptr, &lambda_[off(k, 0)], near_);
+    s.clear = true;
+    if (k < N_) {
+      safety_.input_constraints(u, &cval_[off_input(k)], nullptr);
+      if (S_ > 1) s.clear = safety_.certified_clear(x, u, dt_, s.c_lower);
     }
-    if (cert.clear && c_lower) *c_lower = cert.c_lower;
-    return cert.clear;
-  }
-
-  double al_block(std::size_t o, const State& xs) const {
-    safety_.state_constraints(xs, c_buf_.data(), nullptr, &lambda_[o]);
-    double s = 0.0;
-    for (int j = 0; j < ns_; ++j) s += phi(c_buf_[j], lambda_[o + j], mu_[o + j]);
     return s;
+  }
+  // True when the inter-node states of stage k carry no augmented term and need not be
+  // integrated: their multipliers are zero and SafetyModel certifies every constraint positive.
+  bool substeps_inactive(int k, const StageCache& s) const {
+    if (S_ <= 1) return true;
+    if (!s.clear) return false;
+    for (std::size_t o = off(k, 1), o1 = off(k, S_); o < o1; ++o)
+      if (lambda_[o] != 0.0) return false;
+    return true;
+  }
+  // The inter-node states of stage k with their constraint values in cval_ (after values()).
+  const State* inter_node(int k) const {
+    StageCache& s = cache_[static_cast<std::size_t>(k)];
+    const State* sub = substeps(k, s.x, s.u);
+    if (!s.sub_values) {
+      for (int b = 1; b < S_; ++b)
+        safety_.state_constraints(sub[b], &cval_[off(k, b)], nullptr, &lambda_[off(k, b)], near_);
+      s.sub_values = true;
+    }
+    return sub;
+  }
+  double phi_sum(std::size_t o, int n) const {
+    double J = 0.0;
+    for (int j = 0; j < n; ++j) J += phi(cval_[o + j], lambda_[o + j], mu_[o + j]);
+    return J;
+  }
+  // Whether any constraint of the block at o (cached values) is active or near-active.
+  bool block_needed(std::size_t o) const {
+    for (int j = 0; j < ns_; ++j) {
+      const double c = cval_[o + j];
+      if (lambda_[o + j] - mu_[o + j] * c > 0.0 || (near_ > 0.0 && c < near_)) return true;
+    }
+    return false;
   }
 
   double stage(int k, const State& x, const Input& u) const override {
+    const StageCache& s = values(k, x, u);
     double J = quad_stage(x, u);
-    // The state at k = 0 is fixed, so its own constraints cannot be influenced: skipped.
-    if (k > 0) J += al_block(off(k, 0), x);
-    if (!substeps_clear(k, x, u)) {
-      const State* sub = substeps(k, x, u);
-      for (int b = 1; b < S_; ++b) J += al_block(off(k, b), sub[b]);
+    if (k > 0) J += phi_sum(off(k, 0), ns_);
+    if (!substeps_inactive(k, s)) {
+      inter_node(k);
+      for (int b = 1; b < S_; ++b) J += phi_sum(off(k, b), ns_);
     }
-    safety_.input_constraints(u, c_buf_.data(), nullptr);
-    const std::size_t o = off_input(k);
-    for (int j = 0; j < nu_; ++j) J += phi(c_buf_[j], lambda_[o + j], mu_[o + j]);
-    return J;
+    return J + phi_sum(off_input(k), nu_);
   }
-  double terminal(const State& x) const override { return quad_terminal(x) + al_block(off(N_, 0), x); }
+  double terminal(const State& x) const override {
+    values(N_, x, Input::Zero());
+    return quad_terminal(x) + phi_sum(off(N_, 0), ns_);
+  }
 
   // The quadratic terms are >= 0 and phi(c, lambda, mu) >= -lambda^2 / (2 mu), so
   // -sum lambda^2 / (2 mu) over the slots of stages k..N bounds the cost of those stages from below.
@@ -212,16 +253,18 @@ class Planner::AlCost final : public TrajectoryCost {
     e.lux.setZero();
     State g;
     StateMatrix H;
-    if (k > 0 && block_terms(off(k, 0), x, g, H)) {
+    const StageCache& s = values(k, x, u);
+    // Blocks without an active or near-active constraint (cached values) contribute nothing.
+    if (k > 0 && block_needed(off(k, 0)) && block_terms(off(k, 0), x, g, H)) {
       e.lx += g;
       e.lxx += H;
     }
     State xs;
     StateMatrix As;
     InputMatrix Bs;
-    const State* sub = substeps_clear(k, x, u) ? nullptr : substeps(k, x, u);
+    const State* sub = substeps_inactive(k, s) ? nullptr : inter_node(k);
     for (int b = 1; sub && b < S_; ++b) {
-      if (!block_terms(off(k, b), sub[b], g, H)) continue;
+      if (!block_needed(off(k, b)) || !block_terms(off(k, b), sub[b], g, H)) continue;
       model_.step_jacobians(x, u, tau(b), xs, As, Bs);
       e.lx.noalias() += As.transpose() * g;
       e.lu.noalias() += Bs.transpose() * g;
@@ -255,7 +298,8 @@ class Planner::AlCost final : public TrajectoryCost {
     vxx = L_.asDiagonal();
     State g;
     StateMatrix H;
-    if (block_terms(off(N_, 0), x, g, H)) {
+    values(N_, x, Input::Zero());
+    if (block_needed(off(N_, 0)) && block_terms(off(N_, 0), x, g, H)) {
       vx += g;
       vxx += H;
     }
@@ -265,24 +309,17 @@ class Planner::AlCost final : public TrajectoryCost {
   template <class F>
   void for_each(const std::vector<State>& x, const std::vector<Input>& u, F&& f) const {
     for (int k = 0; k <= N_; ++k) {
-      double c_lower = 0.0;
-      const bool clear = k < N_ && substeps_clear(k, x[k], u[k], &c_lower);
-      const State* sub = (k < N_ && !clear) ? substeps(k, x[k], u[k]) : nullptr;
-      for (int b = (k > 0 ? 0 : 1); b < (k < N_ ? S_ : 1); ++b) {
-        const std::size_t o = off(k, b);
-        if (b > 0 && clear) {  // certified: every constraint of this state is >= c_lower > 0
-          for (int j = 0; j < ns_; ++j) f(c_lower, o + j);
-          continue;
-        }
-        const State& xs = b == 0 ? x[k] : sub[b];
-        safety_.state_constraints(xs, c_buf_.data(), nullptr, &lambda_[o]);
-        for (int j = 0; j < ns_; ++j) f(c_buf_[j], o + j);
+      const StageCache& s = values(k, x[k], k < N_ ? u[k] : Input::Zero());
+      if (k > 0)
+        for (int j = 0; j < ns_; ++j) f(cval_[off(k, 0) + j], off(k, 0) + j);
+      if (k == N_) break;
+      if (substeps_inactive(k, s)) {  // certified: every constraint of these states is >= c_lower > 0
+        for (std::size_t o = off(k, 1), o1 = off(k, S_); o < o1; ++o) f(s.c_lower, o);
+      } else {
+        inter_node(k);
+        for (std::size_t o = off(k, 1), o1 = off(k, S_); o < o1; ++o) f(cval_[o], o);
       }
-      if (k < N_) {
-        safety_.input_constraints(u[k], c_buf_.data(), nullptr);
-        const std::size_t o = off_input(k);
-        for (int j = 0; j < nu_; ++j) f(c_buf_[j], o + j);
-      }
+      for (int j = 0; j < nu_; ++j) f(cval_[off_input(k) + j], off_input(k) + j);
     }
   }
 
@@ -332,13 +369,8 @@ class Planner::AlCost final : public TrajectoryCost {
   mutable std::vector<State> sub_, sub_x_;
   mutable std::vector<Input> sub_u_;
   mutable std::vector<char> sub_valid_;
-  struct Certificate {
-    State x;
-    Input u;
-    double c_lower = 0.0;
-    bool clear = false, valid = false;
-  };
-  mutable std::vector<Certificate> cert_;  // SafetyModel::certified_clear of stage k's (x_k, u_k)
+  mutable std::vector<StageCache> cache_;  // per stage k = 0..N, see values()
+  mutable std::vector<double> cval_;       // constraint values, multiplier layout
   std::vector<double> suffix_lb_;  // suffix_lower_bound(k), refreshed by refresh_bounds()
 };
 
@@ -373,7 +405,7 @@ Plan Planner::plan(const State& x0, const Vec3& goal_load, double t0, const Plan
   const double dt = settings_.dt;
   const State xf = model_.rest_state(goal_load);
   cost_->set_goal(xf, model_.hover_input());
-  cost_->reset_certificates();
+  cost_->reset_cache();
 
   // Initial guess: the previous plan shifted in time (inputs and multipliers), else hover.
   auto& lam = cost_->lambda();
