@@ -102,8 +102,55 @@ void BM_MpcStep(benchmark::State& st, const std::string& name) {
   }
 }
 
+// Kernels of one iLQR iteration, on the states of the gap example's cold plan (cycled): the RK4
+// step, its exact Jacobians, and the state constraints (values only / with gradients).
+void BM_ModelStep(benchmark::State& st) {
+  ColdPlan c("gap");
+  const auto& m = c.planner.model();
+  State next;
+  std::size_t k = 0;
+  for (auto _ : st) {
+    m.step(c.plan.x[k], c.plan.u[k], c.plan.dt, next);
+    benchmark::DoNotOptimize(next.data());
+    k = (k + 1) % c.plan.u.size();
+  }
+}
+
+void BM_ModelStepJacobians(benchmark::State& st) {
+  ColdPlan c("gap");
+  const auto& m = c.planner.model();
+  State next;
+  slung::model::StateMatrix A;
+  slung::model::InputMatrix B;
+  std::size_t k = 0;
+  for (auto _ : st) {
+    m.step_jacobians(c.plan.x[k], c.plan.u[k], c.plan.dt, next, A, B);
+    benchmark::DoNotOptimize(A.data());
+    benchmark::DoNotOptimize(B.data());
+    k = (k + 1) % c.plan.u.size();
+  }
+}
+
+void BM_StateConstraints(benchmark::State& st, bool gradient) {
+  ColdPlan c("gap");
+  const auto& safety = c.planner.safety();
+  std::vector<double> v(safety.num_state());
+  std::vector<State> g(safety.num_state());
+  std::size_t k = 0;
+  for (auto _ : st) {
+    safety.state_constraints(c.plan.x[k], v.data(), gradient ? g.data() : nullptr);
+    benchmark::DoNotOptimize(v.data());
+    benchmark::DoNotOptimize(g.data());
+    k = (k + 1) % c.plan.x.size();
+  }
+}
+
 }  // namespace
 
+BENCHMARK(BM_ModelStep)->Unit(benchmark::kNanosecond);
+BENCHMARK(BM_ModelStepJacobians)->Unit(benchmark::kNanosecond);
+BENCHMARK_CAPTURE(BM_StateConstraints, values, false)->Unit(benchmark::kNanosecond);
+BENCHMARK_CAPTURE(BM_StateConstraints, gradients, true)->Unit(benchmark::kNanosecond);
 BENCHMARK_CAPTURE(BM_PlannerCold, gap, std::string("gap"))->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_PlannerCold, zigzag, std::string("zigzag"))->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_PlannerCold, free, std::string("free"))->Unit(benchmark::kMillisecond);

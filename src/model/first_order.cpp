@@ -174,22 +174,37 @@ void SlungFirstOrder::step_jacobians(const State& x, const Input& u, double h, S
   dynamics_jacobians(x + h * k3, u, k4, A4, B4);
   next = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
   // dk_i/dx = A_i (I + c dk_{i-1}/dx) = A_i + c A_i dk_{i-1}/dx, dk_i/du = B_i + c A_i dk_{i-1}/du.
-  StateMatrix dk2, dk3, dk4, T;
+  // f does not depend on x_L, and d f / d v_L is the identity in the x_L rows, which A_i maps to
+  // zero: so every dk_i has zero x_L columns and the v_L columns of A_i. Only the 8 columns of
+  // q, w, roll~, pitch~ go through the chain (compact order q, w, roll~, pitch~).
+  using Cols = Eigen::Matrix<double, kNx, 8>;
+  auto gather = [](const StateMatrix& A, Cols& M) {
+    M.leftCols<3>() = A.middleCols<3>(Idx::q);
+    M.rightCols<5>() = A.middleCols<5>(Idx::w);
+  };
+  Cols a1, dk2, dk3, dk4, T;
   InputMatrix ek2, ek3, ek4, E;
-  apply_jacobian<kNx>(A2, A1, T);
-  dk2 = A2 + (0.5 * h) * T;
+  gather(A1, a1);
+  gather(A2, dk2);
+  apply_jacobian<8>(A2, a1, T);
+  dk2 += (0.5 * h) * T;
   apply_jacobian<kNu>(A2, B1, E);
   ek2 = B2 + (0.5 * h) * E;
-  apply_jacobian<kNx>(A3, dk2, T);
-  dk3 = A3 + (0.5 * h) * T;
+  gather(A3, dk3);
+  apply_jacobian<8>(A3, dk2, T);
+  dk3 += (0.5 * h) * T;
   apply_jacobian<kNu>(A3, ek2, E);
   ek3 = B3 + (0.5 * h) * E;
-  apply_jacobian<kNx>(A4, dk3, T);
-  dk4 = A4 + h * T;
+  gather(A4, dk4);
+  apply_jacobian<8>(A4, dk3, T);
+  dk4 += h * T;
   apply_jacobian<kNu>(A4, ek3, E);
   ek4 = B4 + h * E;
-  Ad = (h / 6.0) * (A1 + 2.0 * dk2 + 2.0 * dk3 + dk4);
-  Ad.diagonal().array() += 1.0;
+  T = (h / 6.0) * (a1 + 2.0 * dk2 + 2.0 * dk3 + dk4);
+  Ad.setIdentity();
+  Ad.block<3, 3>(Idx::xL, Idx::vL).diagonal().setConstant(h);
+  Ad.middleCols<3>(Idx::q) += T.leftCols<3>();
+  Ad.middleCols<5>(Idx::w) += T.rightCols<5>();
   Bd = (h / 6.0) * (B1 + 2.0 * ek2 + 2.0 * ek3 + ek4);
 }
 
