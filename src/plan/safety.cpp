@@ -1,6 +1,7 @@
 #include "slung/plan/safety.hpp"
 
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cmath>
 
 #include "slung/geometry/minkowski.hpp"
@@ -39,25 +40,36 @@ SafetyModel::SafetyModel(const Scenario& sc, const PlannerSettings& s)
     Eigen::SelfAdjointEigenSolver<Mat3> es(e.shape);
     oe.axes = es.eigenvectors();
     oe.eig = es.eigenvalues();
+    oe.sqrt_eig_max = std::sqrt(oe.eig.maxCoeff());
+    oe.eig_min = oe.eig.minCoeff();
     const double rs[3] = {r_vehicle_, r_cable_, r_load_}, hs[3] = {h_vehicle_, half_cable_, r_load_};
     for (int b = 0; b < 3; ++b) {
-      const double b_max = std::max(rs[b], hs[b]) * std::max(rs[b], hs[b]);
-      const double rho_tr = std::sqrt(e.shape.trace() / (2 * rs[b] * rs[b] + hs[b] * hs[b]));
-      // The directional member clamps rho to [rho_tr/4, 4 rho_tr] (geometry/minkowski.cpp).
-      const double rho_lo = method_ == MinkowskiMethod::TraceMin ? rho_tr : 0.25 * rho_tr;
-      const double rho_hi = method_ == MinkowskiMethod::TraceMin ? rho_tr : 4.0 * rho_tr;
-      oe.alpha[b] = (1.0 + rho_hi) * b_max * 1.0001;
-      oe.beta[b] = (1.0 + 1.0 / rho_lo) * 1.0001;
-      oe.inv_w[b] = (oe.alpha[b] + oe.beta[b] * oe.eig.array()).inverse().matrix();
+      s_max_[b] = std::max(rs[b], hs[b]);
+      s_min_[b] = std::min(rs[b], hs[b]);
+      oe.rho_tr[b] = std::sqrt(e.shape.trace() / (2 * rs[b] * rs[b] + hs[b] * hs[b]));
     }
-    if (obstacles_.size() < 64)
-      for (int b = 0; b < 3; ++b) inv_sqrt_wmin_[obstacles_.size()][b] = std::sqrt(oe.inv_w[b].maxCoeff());
+    set_global_bound(oe);
     obstacles_.push_back(oe);
   }
   if (!(f_max_ > f_min_)) {  // parser fills defaults; keep the model usable when built by hand
     f_min_ = 0.0;
     f_max_ = 2.0 * (sc.vehicle.mass + sc.load.mass) * sc.gravity;
   }
+}
+
+void SafetyModel::set_global_bound(ObstacleEllipsoid& oe) const {
+  for (int b = 0; b < 3; ++b) {
+    const bool dir = method_ == MinkowskiMethod::Directional;
+    const double rho_min = dir ? 0.25 * oe.rho_tr[b] : oe.rho_tr[b], rho_max = dir ? 4.0 * oe.rho_tr[b] : oe.rho_tr[b];
+    const double alpha = (1.0 + rho_max) * s_max_[b] * s_max_[b] * 1.0001, beta = (1.0 + 1.0 / rho_min) * 1.0001;
+    oe.inv_w[b] = (alpha + beta * oe.eig.array()).inverse().matrix();
+    oe.inv_sqrt_wmin[b] = 1.0 / std::sqrt(alpha + beta * oe.eig_min);
+  }
+}
+
+void SafetyModel::set_method(MinkowskiMethod m) {
+  method_ = m;
+  for (auto& oe : obstacles_) set_global_bound(oe);
 }
 
 void SafetyModel::state_constraints(const State& x, double* c, State* grad, const double* lambda,
@@ -91,9 +103,9 @@ void SafetyModel::state_constraints(const State& x, double* c, State* grad, cons
     const Vec3 p[3] = {pv - po, pc - po, xL - po};
     for (int b = 0; b < 3; ++b) {
       if (lambda && lambda[j + b] == 0.0) {
-        const Vec3 pt = ob.axes.transpose() * p[b];
-        const double lb = pt.cwiseAbs2().dot(ob.inv_w[b]) - 1.0;
-        if (lb > skip_above) {
+        double r;
+        if (far_field_clear(ob, b, ob.axes.transpose() * p[b], 0.0, skip_above, r)) {
+          const double lb = r * r - 1.0;
           c[j + b] = lb;  // a lower bound of the true value, > 0: the term is inactive
           if (grad) grad[j + b].setZero();
           continue;
@@ -166,11 +178,37 @@ void SafetyModel::input_constraints(const model::Input& u, double* c, model::Inp
 
 namespace slung::plan {
 
+double SafetyModel::far_field(const ObstacleEllipsoid& ob, int b, const Vec3& pt, double reach) const {
+  // Qhat(rho) = (1 + rho) Q1 + (1 + 1/rho) Qo with Q1 <= s_max^2 I, for every body axis. The
+  // trace-minimizing rho is rho_tr; the directional one is clamped to [rho_tr/4, 4 rho_tr]
+  // (geometry/minkowski.cpp).
+  double rho_min = ob.rho_tr[b], rho_max = ob.rho_tr[b];
+  if (method_ == MinkowskiMethod::Directional) {
+    const double rho_lo = 0.25 * ob.rho_tr[b], rho_hi = 4.0 * ob.rho_tr[b];
+    rho_min = rho_lo;
+    rho_max = rho_hi;
+    const double pn = pt.norm(), qn = std::sqrt(pt.cwiseAbs2().dot(ob.eig));  // |p|, ||p||_Qo
+    // rho = clamp(sqrt(p'Qo p / p'Q1 p)) with s_min^2 |p|^2 <= p'Q1 p <= s_max^2 |p|^2, over the
+    // ball: |p'| within pn -+ reach, ||p'||_Qo within qn -+ reach sqrt(o_max). When p'Q1 p or
+    // p'Qo p may be tiny, minkowski.cpp falls back to rho_tr: the whole range is kept.
+    const double pn_lo = pn - reach, qn_lo = qn - reach * ob.sqrt_eig_max;
+    if (pn_lo > 0.0 && qn_lo > 0.0 && s_min_[b] * pn_lo > 1e-6 && qn_lo > 1e-6) {
+      const double lo = qn_lo / (s_max_[b] * (pn + reach)), hi = (qn + reach * ob.sqrt_eig_max) / (s_min_[b] * pn_lo);
+      rho_min = std::clamp(lo, rho_lo, rho_hi);
+      rho_max = std::clamp(hi, rho_lo, rho_hi);
+    }
+  }
+  // Relative margin for the rounding of the bound (it is compared with exact values).
+  const double alpha = (1.0 + rho_max) * s_max_[b] * s_max_[b] * 1.0001, beta = (1.0 + 1.0 / rho_min) * 1.0001;
+  const Vec3 w = (alpha + beta * ob.eig.array()).inverse().matrix();
+  // ||p'||_W^-1 >= ||p||_W^-1 - reach / sqrt(min_i w_i) for every p' within reach of p.
+  return std::sqrt(pt.cwiseAbs2().dot(w)) - reach / std::sqrt(alpha + beta * ob.eig_min);
+}
+
 bool SafetyModel::certified_clear(const State& x, const model::Input& u, double T, double& c_lower) const {
-  if (obstacles_.size() > 64) return false;
   const Vec3 xL = x.segment<3>(Idx::xL), q = x.segment<3>(Idx::q), vL = x.segment<3>(Idx::vL);
   const Vec3 w = x.segment<3>(Idx::w);
-  const double f = std::max(std::abs(u(0)), f_max_), l = cable_length_;
+  const double f = std::abs(u(0)), l = cable_length_;
   // |w'| <= f / (m_M l); |q''| <= l |w'| + |w|^2 l; |a_L| <= (f + m_M |q''|) / m + g.
   const double wmax = w.norm() + f / (m_vehicle_ * l) * T;
   const double qdd = f / m_vehicle_ + wmax * wmax * l;
@@ -186,10 +224,8 @@ bool SafetyModel::certified_clear(const State& x, const model::Input& u, double 
     const auto& ob = obstacles_[i];
     const Vec3 p[3] = {pv - ob.ellipsoid.center, pc - ob.ellipsoid.center, xL - ob.ellipsoid.center};
     for (int b = 0; b < 3; ++b) {
-      const Vec3 pt = ob.axes.transpose() * p[b];
-      // ||p'||_W >= ||p||_W - D / sqrt(min w) for every p' within D of p.
-      const double r = std::sqrt(pt.cwiseAbs2().dot(ob.inv_w[b])) - D[b] * inv_sqrt_wmin_[i][b];
-      if (r <= 1.0) return false;
+      double r;
+      if (!far_field_clear(ob, b, ob.axes.transpose() * p[b], D[b], 0.0, r)) return false;
       lo = std::min(lo, r * r - 1.0);
     }
   }

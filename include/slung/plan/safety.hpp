@@ -2,6 +2,7 @@
 // Safety constraints of the single-vehicle planner: vehicle/cable/load safety ellipsoids against
 // obstacle ellipsoids (seed (2.16)-(2.22)), floor, thrust range and tilt limit. Every constraint
 // is written c >= 0. Conventions: docs/collision.md.
+#include <cmath>
 #include <vector>
 
 #include "slung/core/scenario.hpp"
@@ -13,12 +14,17 @@ namespace slung::plan {
 struct ObstacleEllipsoid {
   geometry::Ellipsoid ellipsoid;  // enclosing ellipsoid (+ margin)
   int source = 0;                 // index into Scenario::obstacles
-  // Far-field bound (vehicle, cable, load): Qhat <= alpha I + beta Qo for every rho the method can
-  // choose, so p' Qhat^-1 p >= sum_i (V'p)_i^2 / (alpha + beta o_i) with Qo = V diag(o) V'.
+  // Far-field bound (SafetyModel::far_field, docs/collision.md): for every rho in [rho_min, rho_max],
+  // Qhat(rho) <= alpha I + beta Qo with alpha = (1 + rho_max) s_max^2, beta = 1 + 1/rho_min, so
+  // p' Qhat^-1 p >= sum_i (V'p)_i^2 / (alpha + beta o_i) with Qo = V diag(o) V'.
   Mat3 axes = Mat3::Identity();   // V
   Vec3 eig = Vec3::Ones();        // o [m^2]
-  double alpha[3] = {0, 0, 0}, beta[3] = {0, 0, 0};
-  Vec3 inv_w[3] = {Vec3::Zero(), Vec3::Zero(), Vec3::Zero()};  // 1 / (alpha + beta o_i) per body
+  double sqrt_eig_max = 1.0, eig_min = 1.0;
+  double rho_tr[3] = {1, 1, 1};   // trace-minimizing rho per body (vehicle, cable, load)
+  // The bound for every admissible rho (no narrowing), per body: 1 / (alpha + beta o_i) and
+  // 1 / sqrt(min_i (alpha + beta o_i)). Cheap first test.
+  Vec3 inv_w[3] = {Vec3::Zero(), Vec3::Zero(), Vec3::Zero()};
+  double inv_sqrt_wmin[3] = {0, 0, 0};
 };
 
 class SafetyModel {
@@ -46,7 +52,7 @@ class SafetyModel {
   }
 
   /// True when every state constraint is certified positive for all states reachable from x within
-  /// `horizon` seconds under thrust <= max(u_f, thrust_max): the body centres move at most
+  /// `horizon` seconds under the constant input u (thrust u_f): the body centres move at most
   /// D = 1.5 (|v| T + a_max T^2 / 2) (a_max from the model: |w'| <= f / (m_M l) and the pendulum
   /// terms), and the far-field ellipsoidal bound still holds at distance D. The planner then skips
   /// the inter-node constraint states of that stage (their augmented terms are exactly zero when
@@ -56,7 +62,7 @@ class SafetyModel {
 
   const std::vector<ObstacleEllipsoid>& obstacles() const { return obstacles_; }
   MinkowskiMethod method() const { return method_; }
-  void set_method(MinkowskiMethod m) { method_ = m; }
+  void set_method(MinkowskiMethod m);
 
  private:
   std::vector<ObstacleEllipsoid> obstacles_;
@@ -64,7 +70,25 @@ class SafetyModel {
   double r_vehicle_, h_vehicle_, r_cable_, half_cable_, r_load_, floor_;
   double f_min_, f_max_, tilt_input_;
   double m_vehicle_ = 2.473, m_total_ = 2.625, cable_length_ = 1.2, gravity_ = 9.81;
-  double inv_sqrt_wmin_[64][3];  // per obstacle and body: 1 / sqrt(min_i (alpha + beta o_i)) [1/m]
+  // Semi-axes of the body spheroids (vehicle, cable, load): largest and smallest.
+  double s_max_[3] = {0, 0, 0}, s_min_[3] = {0, 0, 0};
+  /// Lower bound of ||p'||_{Qhat^-1} over every p' within `reach` of p (pt = V'p) and every body
+  /// axis, for body b against `ob`, with rho narrowed from p (directional method); when it is
+  /// <= 0 the bound says nothing. `far_field_global`: the same without narrowing (cheaper, looser).
+  double far_field(const ObstacleEllipsoid& ob, int b, const Vec3& pt, double reach) const;
+  void set_global_bound(ObstacleEllipsoid& oe) const;
+  static double far_field_global(const ObstacleEllipsoid& ob, int b, const Vec3& pt, double reach) {
+    return std::sqrt(pt.cwiseAbs2().dot(ob.inv_w[b])) - reach * ob.inv_sqrt_wmin[b];
+  }
+  /// Whether c > threshold is certified for every p' within reach of p: the global bound first.
+  bool far_field_clear(const ObstacleEllipsoid& ob, int b, const Vec3& pt, double reach, double threshold,
+                       double& r) const {
+    const double lim = std::sqrt(1.0 + threshold);
+    r = far_field_global(ob, b, pt, reach);
+    if (r > lim) return true;
+    r = far_field(ob, b, pt, reach);
+    return r > lim;
+  }
 };
 
 }  // namespace slung::plan

@@ -188,23 +188,36 @@ TEST(SafetyModel, StateConstraintGradientsMatchFiniteDifferences) {
   }
 }
 
-// The far-field skip returns a lower bound that is positive only where the exact value is positive.
+// The far-field skip returns a lower bound that is positive only where the exact value is positive,
+// for both Minkowski methods, random attitudes and cable directions, near and far from obstacles.
 TEST(SafetyModel, FarFieldSkipIsALowerBound) {
-  const Scenario sc = load_example("zigzag.yaml");
-  SafetyModel safety(sc, sc.planner);
-  model::SlungFirstOrder m{model::FirstOrderParams::from(sc)};
-  const int n = safety.num_state();
-  std::vector<double> exact(n), skipped(n), zeros(n, 0.0);
-  std::srand(3);
-  for (int trial = 0; trial < 500; ++trial) {
-    const Vec3 p = Vec3(3.5, 0, 1.5) + 3.0 * Vec3::Random();
-    model::State x = m.rest_state(p);
-    x.segment<3>(Idx::q) = (Vec3(0, 0, 1) + 0.5 * Vec3::Random()).normalized() * 1.2;
-    safety.state_constraints(x, exact.data(), nullptr);
-    safety.state_constraints(x, skipped.data(), nullptr, zeros.data());
-    for (int j = 0; j < n; ++j) {
-      EXPECT_LE(skipped[j], exact[j] + 1e-9);
-      if (skipped[j] != exact[j]) EXPECT_GT(skipped[j], 0.0);
+  for (const char* example : {"zigzag.yaml", "gap.yaml"}) {
+    for (const auto method : {MinkowskiMethod::Directional, MinkowskiMethod::TraceMin}) {
+      const Scenario sc = load_example(example);
+      SafetyModel safety(sc, sc.planner);
+      safety.set_method(method);
+      model::SlungFirstOrder m{model::FirstOrderParams::from(sc)};
+      const int n = safety.num_state();
+      std::vector<double> exact(n), skipped(n), zeros(n, 0.0);
+      std::srand(3);
+      int skips = 0;
+      for (int trial = 0; trial < 2000; ++trial) {
+        const Vec3 p = Vec3(3.0, 0, 1.5) + Vec3(3.0, 1.5, 1.2).cwiseProduct(Vec3::Random());
+        model::State x = m.rest_state(p);
+        x.segment<3>(Idx::q) = (Vec3(0, 0, 1) + 0.5 * Vec3::Random()).normalized() * 1.2;
+        x(Idx::roll) = 0.8 * (std::rand() / double(RAND_MAX) - 0.5);
+        x(Idx::pitch) = 0.8 * (std::rand() / double(RAND_MAX) - 0.5);
+        safety.state_constraints(x, exact.data(), nullptr);
+        safety.state_constraints(x, skipped.data(), nullptr, zeros.data(), trial % 2 ? 0.01 : 0.0);
+        for (int j = 0; j < n; ++j) {
+          EXPECT_LE(skipped[j], exact[j] + 1e-9) << example << " trial " << trial << " constraint " << j;
+          if (skipped[j] != exact[j]) {
+            EXPECT_GT(skipped[j], trial % 2 ? 0.01 : 0.0);
+            ++skips;
+          }
+        }
+      }
+      EXPECT_GT(skips, 1000) << example << ": the bound should skip pairs away from the obstacles";
     }
   }
 }
