@@ -34,37 +34,55 @@ double Ilqr::rollout(const State& x0, int N, double dt, const TrajectoryCost& co
   return J + cost.terminal(x_[N]);
 }
 
+namespace {
+// The Riccati products are done on matrices padded from 14 to a multiple of the SIMD width
+// (zeros in the extra rows and columns, which stay zero): Eigen vectorizes a fixed-size 14-row
+// product 2 doubles wide only, a 16-row one 4 (AVX) or 8 (AVX-512) wide.
+#if defined(EIGEN_VECTORIZE_AVX)
+constexpr int kPad = 16;
+#else
+constexpr int kPad = model::kNx;
+#endif
+using PadMatrix = Eigen::Matrix<double, kPad, kPad>;
+using PadInput = Eigen::Matrix<double, kPad, model::kNu>;
+using PadVector = Eigen::Matrix<double, kPad, 1>;
+}  // namespace
+
 bool Ilqr::backward_pass(int N, const TrajectoryCost& cost, double reg, double& dv1, double& dv2) {
-  State vx;
-  StateMatrix vxx;
-  cost.terminal_expansion(x_[N], vx, vxx);
+  State vx0;
+  StateMatrix vxx0;
+  cost.terminal_expansion(x_[N], vx0, vxx0);
   dv1 = dv2 = 0.0;
+  // Value function and Jacobians in padded form.
+  PadVector vx = PadVector::Zero();
+  PadMatrix vxx = PadMatrix::Zero(), A = PadMatrix::Zero(), At, VA, AVA;
+  PadInput B = PadInput::Zero(), VB, AVB, Kt = PadInput::Zero(), Mt = PadInput::Zero(), quxt = PadInput::Zero();
+  vx.head<model::kNx>() = vx0;
+  vxx.topLeftCorner<model::kNx, model::kNx>() = vxx0;
   State qx;
   Input qu;
   StateMatrix qxx;
   InputSquare quu;
   InputStateMatrix qux;
-  StateMatrix VA;
-  InputMatrix VB;
   for (int k = N - 1; k >= 0; --k) {
     cost.stage_expansion(k, x_[k], u_[k], e_);
-    const StateMatrix& A = A_[k];
-    const InputMatrix& B = B_[k];
+    A.topLeftCorner<model::kNx, model::kNx>() = A_[k];
+    B.topRows<model::kNx>() = B_[k];
+    At = A.transpose();
+    // Q_x = l_x + A' V_x, Q_u = l_u + B' V_x.
     qx = e_.lx;
-    qx.noalias() += A.transpose() * vx;
+    qx.noalias() += (At * vx).head<model::kNx>();
     qu = e_.lu;
     qu.noalias() += B.transpose() * vx;
-    // Q_xx = l_xx + A' V A is symmetric: only its upper triangle is computed (V symmetric).
+    // Q_xx = l_xx + A' V A, Q_uu = l_uu + B' V B, Q_ux = l_ux + B' V A = l_ux + (A' V B)'.
     VA.noalias() = vxx.lazyProduct(A);
     VB.noalias() = vxx.lazyProduct(B);
-    qxx = e_.lxx;
-    for (int j = 0; j < model::kNx; ++j)
-      for (int i = 0; i <= j; ++i) qxx(i, j) += A.col(i).dot(VA.col(j));
-    qxx.triangularView<Eigen::StrictlyLower>() = qxx.transpose();
+    AVA.noalias() = At.lazyProduct(VA);
+    AVB.noalias() = At.lazyProduct(VB);
+    qxx = e_.lxx + AVA.topLeftCorner<model::kNx, model::kNx>();
     quu = e_.luu;
     quu.noalias() += B.transpose().lazyProduct(VB);
-    qux = e_.lux;
-    qux.noalias() += VB.transpose().lazyProduct(A);
+    qux = e_.lux + AVB.topRows<model::kNx>().transpose();
     InputSquare quu_reg = quu;
     quu_reg.diagonal().array() += reg;
     // Positive definiteness by Cholesky; the solves use the explicit 3 x 3 inverse (cofactors):
@@ -80,14 +98,17 @@ bool Ilqr::backward_pass(int N, const TrajectoryCost& cost, double reg, double& 
     dv1 += d.dot(qu);
     dv2 += 0.5 * d.dot(quud);
     // V_x = Q_x + K'(Q_uu d + Q_u) + Q_ux' d,  V_xx = Q_xx + K'(Q_uu K + Q_ux) + Q_ux' K.
-    vx = qx;
-    vx.noalias() += K.transpose() * (quud + qu);
-    vx.noalias() += qux.transpose() * d;
+    vx.head<model::kNx>() = qx;
+    vx.head<model::kNx>().noalias() += K.transpose() * (quud + qu);
+    vx.head<model::kNx>().noalias() += qux.transpose() * d;
     InputStateMatrix M = qux;
     M.noalias() += quu.lazyProduct(K);
-    vxx = qxx;
-    vxx.noalias() += K.transpose().lazyProduct(M);
-    vxx.noalias() += qux.transpose().lazyProduct(K);
+    Kt.topRows<model::kNx>() = K.transpose();
+    Mt.topRows<model::kNx>() = M.transpose();
+    quxt.topRows<model::kNx>() = qux.transpose();
+    vxx.topLeftCorner<model::kNx, model::kNx>() = qxx;
+    vxx.noalias() += Kt.lazyProduct(Mt.transpose());
+    vxx.noalias() += quxt.lazyProduct(Kt.transpose());
     vxx = 0.5 * (vxx + vxx.transpose()).eval();
   }
   return true;
