@@ -72,8 +72,17 @@ void SlungFirstOrder::dynamics(const State& x, const Input& u, State& xdot) cons
   xdot(Idx::pitch) = p_.a * x(Idx::pitch) + p_.b * u(UIdx::pitch);
 }
 
-void SlungFirstOrder::dynamics_jacobians(const State& x, const Input& u, State& xdot, StateMatrix& A,
-                                         InputMatrix& B) const {
+namespace {
+// The nonzero blocks of the continuous Jacobians (sparsity in dynamics_jacobians()).
+struct JacobianBlocks {
+  Mat3 qq, qw, vq, vw, wq;                // d q'/dq, d q'/dw, d v_L'/dq, d v_L'/dw, d w'/dq
+  Eigen::Matrix<double, 3, 2> vr, wr;     // d v_L'/d(roll~, pitch~), d w'/d(roll~, pitch~)
+  Vec3 vf, wf;                            // d v_L'/df, d w'/df
+};
+}  // namespace
+
+// xdot and the Jacobian blocks at (x, u).
+static void jacobian_blocks(const FirstOrderParams& p, const State& x, const Input& u, State& xdot, JacobianBlocks& J) {
   const Vec3 q = x.segment<3>(Idx::q), w = x.segment<3>(Idx::w);
   const double roll = x(Idx::roll), pitch = x(Idx::pitch), f = u(UIdx::f);
   const double cr = std::cos(roll), sr = std::sin(roll), cp = std::cos(pitch), sp = std::sin(pitch);
@@ -81,46 +90,71 @@ void SlungFirstOrder::dynamics_jacobians(const State& x, const Input& u, State& 
   const Vec3 dn_droll(-sp * sr, -cr, -cp * sr);
   const Vec3 dn_dpitch(cp * cr, 0.0, -sp * cr);
   const Vec3 F = f * n;
-  const double mM = p_.mass_vehicle, m = p_.mass_vehicle + p_.mass_load;
-  const double inv_ml2 = 1.0 / (mM * p_.cable_length * p_.cable_length);
+  const double mM = p.mass_vehicle, m = p.mass_vehicle + p.mass_load;
+  const double inv_ml2 = 1.0 / (mM * p.cable_length * p.cable_length);
   const Vec3 wdot = q.cross(F) * inv_ml2;
   const Vec3 wxq = w.cross(q);
   const Vec3 qdd = wdot.cross(q) + w.cross(wxq);
 
   xdot.segment<3>(Idx::xL) = x.segment<3>(Idx::vL);
   xdot.segment<3>(Idx::q) = wxq;
-  xdot.segment<3>(Idx::vL) = (F - mM * qdd) / m - Vec3(0, 0, p_.gravity);
+  xdot.segment<3>(Idx::vL) = (F - mM * qdd) / m - Vec3(0, 0, p.gravity);
   xdot.segment<3>(Idx::w) = wdot;
-  xdot(Idx::roll) = p_.a * roll + p_.b * u(UIdx::roll);
-  xdot(Idx::pitch) = p_.a * pitch + p_.b * u(UIdx::pitch);
+  xdot(Idx::roll) = p.a * roll + p.b * u(UIdx::roll);
+  xdot(Idx::pitch) = p.a * pitch + p.b * u(UIdx::pitch);
 
-  const Mat3 Sq = skew(q), Sw = skew(w);
-  // Partial derivatives of wdot.
-  const Mat3 dwdot_dq = -skew(F) * inv_ml2;
-  const Mat3 dwdot_dF = Sq * inv_ml2;
-  // qdd = -[q]x wdot + w x (w x q)
-  const Mat3 dqdd_dq = skew(wdot) - Sq * dwdot_dq + Sw * Sw;
-  const Mat3 dqdd_dw = w.dot(q) * Mat3::Identity() + w * q.transpose() - 2.0 * q * w.transpose();
-  const Mat3 dqdd_dF = -Sq * dwdot_dF;
-  const Mat3 dvdot_dF = (Mat3::Identity() - mM * dqdd_dF) / m;
+  // With [a]x [b]x = b a' - (a.b) I no 3 x 3 products are needed:
+  //   d wdot/dq = -[F]x / (m_M l^2),  d wdot/dF = [q]x / (m_M l^2),
+  //   qdd = -[q]x wdot + w x (w x q):
+  //   d qdd/dq = [wdot]x + (F q' - (q.F) I) / (m_M l^2) + w w' - |w|^2 I,
+  //   d qdd/dw = (w.q) I + w q' - 2 q w',  d qdd/dF = -(q q' - |q|^2 I) / (m_M l^2),
+  //   d v_L'/dF = (I - m_M d qdd/dF) / m,  d v_L'/dx = -(m_M / m) d qdd/dx otherwise.
+  const double qF = q.dot(F), ww = w.squaredNorm(), wq = w.dot(q), qq = q.squaredNorm();
+  const double cm = -mM / m;
+  Mat3 dqdd_dq = inv_ml2 * F * q.transpose() + w * w.transpose();
+  dqdd_dq.diagonal().array() -= inv_ml2 * qF + ww;
+  dqdd_dq(0, 1) -= wdot.z();
+  dqdd_dq(0, 2) += wdot.y();
+  dqdd_dq(1, 0) += wdot.z();
+  dqdd_dq(1, 2) -= wdot.x();
+  dqdd_dq(2, 0) -= wdot.y();
+  dqdd_dq(2, 1) += wdot.x();
+  J.vq = cm * dqdd_dq;
+  J.vw = cm * (w * q.transpose() - 2.0 * q * w.transpose());
+  J.vw.diagonal().array() += cm * wq;
+  J.qq = skew(w);
+  J.qw = -skew(q);
+  J.wq = -inv_ml2 * skew(F);
+  // d v_L'/dF v = (v + m_M / (m_M l^2) (q (q.v) - |q|^2 v)) / m,  d wdot/dF v = q x v / (m_M l^2).
+  auto dv_dF = [&](const Vec3& v) -> Vec3 { return (v + (mM * inv_ml2) * (q * q.dot(v) - qq * v)) / m; };
+  auto dw_dF = [&](const Vec3& v) -> Vec3 { return inv_ml2 * q.cross(v); };
+  J.vr.col(0) = dv_dF(f * dn_droll);
+  J.vr.col(1) = dv_dF(f * dn_dpitch);
+  J.wr.col(0) = dw_dF(f * dn_droll);
+  J.wr.col(1) = dw_dF(f * dn_dpitch);
+  J.vf = dv_dF(n);
+  J.wf = dw_dF(n);
+}
 
+void SlungFirstOrder::dynamics_jacobians(const State& x, const Input& u, State& xdot, StateMatrix& A,
+                                         InputMatrix& B) const {
+  JacobianBlocks J;
+  jacobian_blocks(p_, x, u, xdot, J);
   A.setZero();
   A.block<3, 3>(Idx::xL, Idx::vL).setIdentity();
-  A.block<3, 3>(Idx::q, Idx::q) = Sw;
-  A.block<3, 3>(Idx::q, Idx::w) = -Sq;
-  A.block<3, 3>(Idx::vL, Idx::q) = -mM * dqdd_dq / m;
-  A.block<3, 3>(Idx::vL, Idx::w) = -mM * dqdd_dw / m;
-  A.block<3, 1>(Idx::vL, Idx::roll) = dvdot_dF * (f * dn_droll);
-  A.block<3, 1>(Idx::vL, Idx::pitch) = dvdot_dF * (f * dn_dpitch);
-  A.block<3, 3>(Idx::w, Idx::q) = dwdot_dq;
-  A.block<3, 1>(Idx::w, Idx::roll) = dwdot_dF * (f * dn_droll);
-  A.block<3, 1>(Idx::w, Idx::pitch) = dwdot_dF * (f * dn_dpitch);
+  A.block<3, 3>(Idx::q, Idx::q) = J.qq;
+  A.block<3, 3>(Idx::q, Idx::w) = J.qw;
+  A.block<3, 3>(Idx::vL, Idx::q) = J.vq;
+  A.block<3, 3>(Idx::vL, Idx::w) = J.vw;
+  A.block<3, 2>(Idx::vL, Idx::roll) = J.vr;
+  A.block<3, 3>(Idx::w, Idx::q) = J.wq;
+  A.block<3, 2>(Idx::w, Idx::roll) = J.wr;
   A(Idx::roll, Idx::roll) = p_.a;
   A(Idx::pitch, Idx::pitch) = p_.a;
 
   B.setZero();
-  B.block<3, 1>(Idx::vL, UIdx::f) = dvdot_dF * n;
-  B.block<3, 1>(Idx::w, UIdx::f) = dwdot_dF * n;
+  B.block<3, 1>(Idx::vL, UIdx::f) = J.vf;
+  B.block<3, 1>(Idx::w, UIdx::f) = J.wf;
   B(Idx::roll, UIdx::roll) = p_.b;
   B(Idx::pitch, UIdx::pitch) = p_.b;
 }
@@ -135,77 +169,71 @@ void SlungFirstOrder::step(const State& x, const Input& u, double h, State& next
 }
 
 namespace {
-// R = A M for a continuous-time Jacobian A with the sparsity of dynamics_jacobians():
-//   rows x_L: [0 0 I 0 0 0], rows q: [0 Sw 0 -Sq 0 0], rows v_L: [0 * 0 * * *], rows w: [0 * 0 0 * *],
-//   roll~, pitch~: a on the diagonal.
-// About 1/3 of the multiplications of the dense 14 x 14 product.
-template <int C>
-void apply_jacobian(const StateMatrix& A, const Eigen::Matrix<double, kNx, C>& M, Eigen::Matrix<double, kNx, C>& R) {
-  R.template middleRows<3>(Idx::xL) = M.template middleRows<3>(Idx::vL);
-  R.template middleRows<3>(Idx::q).noalias() =
-      A.template block<3, 3>(Idx::q, Idx::q).lazyProduct(M.template middleRows<3>(Idx::q));
-  R.template middleRows<3>(Idx::q).noalias() +=
-      A.template block<3, 3>(Idx::q, Idx::w).lazyProduct(M.template middleRows<3>(Idx::w));
-  R.template middleRows<3>(Idx::vL).noalias() =
-      A.template block<3, 3>(Idx::vL, Idx::q).lazyProduct(M.template middleRows<3>(Idx::q));
-  R.template middleRows<3>(Idx::vL).noalias() +=
-      A.template block<3, 3>(Idx::vL, Idx::w).lazyProduct(M.template middleRows<3>(Idx::w));
-  R.template middleRows<3>(Idx::vL).noalias() +=
-      A.template block<3, 2>(Idx::vL, Idx::roll).lazyProduct(M.template middleRows<2>(Idx::roll));
-  R.template middleRows<3>(Idx::w).noalias() =
-      A.template block<3, 3>(Idx::w, Idx::q).lazyProduct(M.template middleRows<3>(Idx::q));
-  R.template middleRows<3>(Idx::w).noalias() +=
-      A.template block<3, 2>(Idx::w, Idx::roll).lazyProduct(M.template middleRows<2>(Idx::roll));
-  R.row(Idx::roll) = A(Idx::roll, Idx::roll) * M.row(Idx::roll);
-  R.row(Idx::pitch) = A(Idx::pitch, Idx::pitch) * M.row(Idx::pitch);
+// The RK4 chain works on the transposes of the 8 general state columns of dk_i/dx (those of q, w,
+// roll~, pitch~, rows 0-7) and of dk_i/du (rows 8-10), padded to 16 rows: the products R' = M' A'
+// with a continuous Jacobian A are then 16-wide column operations (vectorized 4 or 8 wide).
+// f does not depend on x_L, and d f / d v_L is the identity in the x_L rows, which every A_i maps to
+// zero: so every dk_i has zero x_L columns and the v_L columns of A_i (identity in the x_L rows).
+using Chain = Eigen::Matrix<double, 16, kNx>;
+
+// J' for one stage: rows 0-7 the 8 general columns of A, rows 8-10 the columns of B.
+void chain_start(const JacobianBlocks& J, double a, double b, Chain& C) {
+  C.setZero();
+  C.block<3, 3>(0, Idx::q) = J.qq.transpose();
+  C.block<3, 3>(0, Idx::vL) = J.vq.transpose();
+  C.block<3, 3>(0, Idx::w) = J.wq.transpose();
+  C.block<3, 3>(3, Idx::q) = J.qw.transpose();
+  C.block<3, 3>(3, Idx::vL) = J.vw.transpose();
+  C.block<2, 3>(6, Idx::vL) = J.vr.transpose();
+  C.block<2, 3>(6, Idx::w) = J.wr.transpose();
+  C(6, Idx::roll) = a;
+  C(7, Idx::pitch) = a;
+  C.block<1, 3>(8, Idx::vL) = J.vf.transpose();
+  C.block<1, 3>(8, Idx::w) = J.wf.transpose();
+  C(9, Idx::roll) = b;
+  C(10, Idx::pitch) = b;
+}
+
+// R += c M A' (R' = (A M)' for the stacked columns M of dk/dx and dk/du), by the blocks of A.
+void chain_apply(const JacobianBlocks& J, double a, const Chain& M, double c, Chain& R) {
+  const Mat3 qq = c * J.qq.transpose(), qw = c * J.qw.transpose(), vq = c * J.vq.transpose(),
+             vw = c * J.vw.transpose(), wq = c * J.wq.transpose();
+  const Eigen::Matrix<double, 2, 3> vr = c * J.vr.transpose(), wr = c * J.wr.transpose();
+  R.middleCols<3>(Idx::xL) += c * M.middleCols<3>(Idx::vL);
+  R.middleCols<3>(Idx::q).noalias() += M.middleCols<3>(Idx::q).lazyProduct(qq) + M.middleCols<3>(Idx::w).lazyProduct(qw);
+  R.middleCols<3>(Idx::vL).noalias() += M.middleCols<3>(Idx::q).lazyProduct(vq) +
+                                        M.middleCols<3>(Idx::w).lazyProduct(vw) +
+                                        M.middleCols<2>(Idx::roll).lazyProduct(vr);
+  R.middleCols<3>(Idx::w).noalias() += M.middleCols<3>(Idx::q).lazyProduct(wq) + M.middleCols<2>(Idx::roll).lazyProduct(wr);
+  R.middleCols<2>(Idx::roll) += (c * a) * M.middleCols<2>(Idx::roll);
 }
 }  // namespace
 
-// Exact Jacobians of the RK4 map (chain rule through the four stages, u held constant).
-// The products with the stage Jacobians use their sparsity (apply_jacobian).
+// Exact Jacobians of the RK4 map (chain rule through the four stages, u held constant):
+// dk_i/dx = A_i (I + c dk_{i-1}/dx) = A_i + c A_i dk_{i-1}/dx, dk_i/du = B_i + c A_i dk_{i-1}/du.
 void SlungFirstOrder::step_jacobians(const State& x, const Input& u, double h, State& next, StateMatrix& Ad,
                                      InputMatrix& Bd) const {
   State k1, k2, k3, k4;
-  StateMatrix A1, A2, A3, A4;
-  InputMatrix B1, B2, B3, B4;
-  dynamics_jacobians(x, u, k1, A1, B1);
-  dynamics_jacobians(x + 0.5 * h * k1, u, k2, A2, B2);
-  dynamics_jacobians(x + 0.5 * h * k2, u, k3, A3, B3);
-  dynamics_jacobians(x + h * k3, u, k4, A4, B4);
+  JacobianBlocks J1, J2, J3, J4;
+  jacobian_blocks(p_, x, u, k1, J1);
+  jacobian_blocks(p_, x + 0.5 * h * k1, u, k2, J2);
+  jacobian_blocks(p_, x + 0.5 * h * k2, u, k3, J3);
+  jacobian_blocks(p_, x + h * k3, u, k4, J4);
   next = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
-  // dk_i/dx = A_i (I + c dk_{i-1}/dx) = A_i + c A_i dk_{i-1}/dx, dk_i/du = B_i + c A_i dk_{i-1}/du.
-  // f does not depend on x_L, and d f / d v_L is the identity in the x_L rows, which A_i maps to
-  // zero: so every dk_i has zero x_L columns and the v_L columns of A_i. Only the 8 columns of
-  // q, w, roll~, pitch~ go through the chain (compact order q, w, roll~, pitch~).
-  using Cols = Eigen::Matrix<double, kNx, 8>;
-  auto gather = [](const StateMatrix& A, Cols& M) {
-    M.leftCols<3>() = A.middleCols<3>(Idx::q);
-    M.rightCols<5>() = A.middleCols<5>(Idx::w);
-  };
-  Cols a1, dk2, dk3, dk4, T;
-  InputMatrix ek2, ek3, ek4, E;
-  gather(A1, a1);
-  gather(A2, dk2);
-  apply_jacobian<8>(A2, a1, T);
-  dk2 += (0.5 * h) * T;
-  apply_jacobian<kNu>(A2, B1, E);
-  ek2 = B2 + (0.5 * h) * E;
-  gather(A3, dk3);
-  apply_jacobian<8>(A3, dk2, T);
-  dk3 += (0.5 * h) * T;
-  apply_jacobian<kNu>(A3, ek2, E);
-  ek3 = B3 + (0.5 * h) * E;
-  gather(A4, dk4);
-  apply_jacobian<8>(A4, dk3, T);
-  dk4 += h * T;
-  apply_jacobian<kNu>(A4, ek3, E);
-  ek4 = B4 + h * E;
-  T = (h / 6.0) * (a1 + 2.0 * dk2 + 2.0 * dk3 + dk4);
+  Chain d1, d2, d3, d4;
+  chain_start(J1, p_.a, p_.b, d1);
+  chain_start(J2, p_.a, p_.b, d2);
+  chain_apply(J2, p_.a, d1, 0.5 * h, d2);
+  chain_start(J3, p_.a, p_.b, d3);
+  chain_apply(J3, p_.a, d2, 0.5 * h, d3);
+  chain_start(J4, p_.a, p_.b, d4);
+  chain_apply(J4, p_.a, d3, h, d4);
+  const Chain S = (h / 6.0) * (d1 + 2.0 * d2 + 2.0 * d3 + d4);
   Ad.setIdentity();
   Ad.block<3, 3>(Idx::xL, Idx::vL).diagonal().setConstant(h);
-  Ad.middleCols<3>(Idx::q) += T.leftCols<3>();
-  Ad.middleCols<5>(Idx::w) += T.rightCols<5>();
-  Bd = (h / 6.0) * (B1 + 2.0 * ek2 + 2.0 * ek3 + ek4);
+  Ad.middleCols<3>(Idx::q) += S.topRows<3>().transpose();
+  Ad.middleCols<5>(Idx::w) += S.middleRows<5>(3).transpose();
+  Bd = S.middleRows<3>(8).transpose();
 }
 
 double SlungFirstOrder::tension(const State& x, const Input& u) const {
