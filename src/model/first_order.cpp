@@ -209,10 +209,45 @@ void chain_apply(const JacobianBlocks& J, double a, const Chain& M, double c, Ch
 }
 }  // namespace
 
+void dense_weights(double theta, double b[4]) {
+  const double t2 = theta * theta, t3 = t2 * theta;
+  b[0] = theta - 1.5 * t2 + (2.0 / 3.0) * t3;
+  b[1] = b[2] = t2 - (2.0 / 3.0) * t3;
+  b[3] = -0.5 * t2 + (2.0 / 3.0) * t3;
+}
+
+void SlungFirstOrder::step_dense(const State& x, const Input& u, double h, int n, const double* theta, State& next,
+                                 State* out) const {
+  State k1, k2, k3, k4;
+  dynamics(x, u, k1);
+  dynamics(x + 0.5 * h * k1, u, k2);
+  dynamics(x + 0.5 * h * k2, u, k3);
+  dynamics(x + h * k3, u, k4);
+  next = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+  for (int j = 0; j < n; ++j) {
+    double b[4];
+    dense_weights(theta[j], b);
+    out[j] = x + h * (b[0] * k1 + b[1] * k2 + b[2] * k3 + b[3] * k4);
+  }
+}
+
+namespace {
+// Ad, Bd of x + h sum_i b_i k_i from the chain's stacked transposed columns S = h sum_i b_i dk_i'
+// and sum_i b_i (= theta; 1 for the full step).
+void assemble(const Eigen::Matrix<double, 16, kNx>& S, double h_theta, StateMatrix& Ad, InputMatrix& Bd) {
+  Ad.setIdentity();
+  Ad.block<3, 3>(Idx::xL, Idx::vL).diagonal().setConstant(h_theta);
+  Ad.middleCols<3>(Idx::q) += S.topRows<3>().transpose();
+  Ad.middleCols<5>(Idx::w) += S.middleRows<5>(3).transpose();
+  Bd = S.middleRows<3>(8).transpose();
+}
+}  // namespace
+
 // Exact Jacobians of the RK4 map (chain rule through the four stages, u held constant):
 // dk_i/dx = A_i (I + c dk_{i-1}/dx) = A_i + c A_i dk_{i-1}/dx, dk_i/du = B_i + c A_i dk_{i-1}/du.
-void SlungFirstOrder::step_jacobians(const State& x, const Input& u, double h, State& next, StateMatrix& Ad,
-                                     InputMatrix& Bd) const {
+void SlungFirstOrder::step_dense_jacobians(const State& x, const Input& u, double h, int n, const double* theta,
+                                           State& next, StateMatrix& Ad, InputMatrix& Bd, State* out,
+                                           StateMatrix* Aj, InputMatrix* Bj) const {
   State k1, k2, k3, k4;
   JacobianBlocks J1, J2, J3, J4;
   jacobian_blocks(p_, x, u, k1, J1);
@@ -228,12 +263,18 @@ void SlungFirstOrder::step_jacobians(const State& x, const Input& u, double h, S
   chain_apply(J3, p_.a, d2, 0.5 * h, d3);
   chain_start(J4, p_.a, p_.b, d4);
   chain_apply(J4, p_.a, d3, h, d4);
-  const Chain S = (h / 6.0) * (d1 + 2.0 * d2 + 2.0 * d3 + d4);
-  Ad.setIdentity();
-  Ad.block<3, 3>(Idx::xL, Idx::vL).diagonal().setConstant(h);
-  Ad.middleCols<3>(Idx::q) += S.topRows<3>().transpose();
-  Ad.middleCols<5>(Idx::w) += S.middleRows<5>(3).transpose();
-  Bd = S.middleRows<3>(8).transpose();
+  assemble((h / 6.0) * (d1 + 2.0 * d2 + 2.0 * d3 + d4), h, Ad, Bd);
+  for (int j = 0; j < n; ++j) {
+    double b[4];
+    dense_weights(theta[j], b);
+    out[j] = x + h * (b[0] * k1 + b[1] * k2 + b[2] * k3 + b[3] * k4);
+    assemble(h * (b[0] * d1 + b[1] * d2 + b[2] * d3 + b[3] * d4), h * theta[j], Aj[j], Bj[j]);
+  }
+}
+
+void SlungFirstOrder::step_jacobians(const State& x, const Input& u, double h, State& next, StateMatrix& Ad,
+                                     InputMatrix& Bd) const {
+  step_dense_jacobians(x, u, h, 0, nullptr, next, Ad, Bd, nullptr, nullptr, nullptr);
 }
 
 double SlungFirstOrder::tension(const State& x, const Input& u) const {

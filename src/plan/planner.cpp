@@ -36,8 +36,8 @@ double ms_since(Clock::time_point t) {
 // The seed imposes the collision constraints at the nodes only (every dt = 0.05 s); at 5 m/s the
 // load moves 25 cm between nodes and can cut through a thin obstacle. Here the state constraints
 // are also imposed at the intermediate times t_k + j dt/S, j = 1..S-1 (S = dt / 0.01 s), on the
-// state reached from (x_k, u_k) by one RK4 step of length j dt/S. That state depends only on the
-// stage variables, so the stage-wise structure of iLQR is kept (docs/planner.md).
+// continuous extension of the RK4 step from (x_k, u_k). That state depends only on the stage
+// variables, so the stage-wise structure of iLQR is kept (docs/planner.md).
 class Planner::AlCost final : public TrajectoryCost {
  public:
   AlCost(const model::SlungFirstOrder& m, const SafetyModel& safety, const PlannerSettings& s, int N)
@@ -60,6 +60,16 @@ class Planner::AlCost final : public TrajectoryCost {
     sub_u_.resize(N);
     sub_valid_.assign(N, 0);
     cache_.resize(N + 1);
+    theta_.resize(S_);
+    for (int b = 0; b < S_; ++b) theta_[b] = static_cast<double>(b) / S_;
+    sel_theta_.resize(S_);
+    sel_n_.resize(S_);
+    sg_.resize(S_);
+    sx_.resize(S_);
+    sA_.resize(S_);
+    sB_.resize(S_);
+    tw_.resize(static_cast<std::size_t>(S_) * std::max(ns_, 1));
+    tg_.resize(static_cast<std::size_t>(S_) * std::max(ns_, 1));
     cval_.assign(n, 0.0);
     suffix_lb_.assign(N + 2, 0.0);
     gx_buf_.resize(ns_);
@@ -97,28 +107,19 @@ class Planner::AlCost final : public TrajectoryCost {
     const State dx = x - xf_;
     return 0.5 * dx.dot(L_.cwiseProduct(dx));
   }
-  double tau(int b) const { return dt_ * b / S_; }
   std::size_t off(int k, int b) const { return static_cast<std::size_t>(k * stride_ + b * ns_); }
   std::size_t off_input(int k) const { return static_cast<std::size_t>(k * stride_ + S_ * ns_); }
 
-  // States reached from (x_k, u_k) by one RK4 step of each substep length tau(b), b = 1..S-1,
-  // returned as sub[b]. Same arithmetic as model_.step(x, u, tau(b), .) (bitwise), with the first
-  // RK4 stage f(x, u), which does not depend on the step length, evaluated once. Cached per stage:
-  // the accepted line-search rollout, the next expansion and the multiplier update all visit the
-  // same (x_k, u_k), so the substeps are integrated once for the three.
+  // The inter-node states of stage k: the continuous extension of the RK4 step from (x_k, u_k) at
+  // t_k + b dt/S, b = 1..S-1 (SlungFirstOrder::step_dense; no extra evaluation of f), returned as
+  // sub[b]. Cached per stage: the accepted line-search rollout, the next expansion and the
+  // multiplier update all visit the same (x_k, u_k).
   const State* substeps(int k, const State& x, const Input& u) const {
     State* sub = &sub_[static_cast<std::size_t>(k) * S_];
     if (S_ <= 1) return sub;
     if (sub_valid_[k] && sub_x_[k] == x && sub_u_[k] == u) return sub;
-    State k1, k2, k3, k4;
-    model_.dynamics(x, u, k1);
-    for (int b = 1; b < S_; ++b) {
-      const double h = tau(b);
-      model_.dynamics(x + 0.5 * h * k1, u, k2);
-      model_.dynamics(x + 0.5 * h * k2, u, k3);
-      model_.dynamics(x + h * k3, u, k4);
-      sub[b] = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
-    }
+    State next;
+    model_.step_dense(x, u, dt_, S_ - 1, theta_.data() + 1, next, sub + 1);
     sub_x_[k] = x;
     sub_u_[k] = u;
     sub_valid_[k] = 1;
@@ -222,26 +223,30 @@ class Planner::AlCost final : public TrajectoryCost {
     }
   }
 
-  // Gauss-Newton terms of the active constraints of one state block, as gradients in that state.
-  // Returns false when no constraint is active.
-  bool block_terms(std::size_t o, const State& xs, State& gx, StateMatrix& hxx) const {
+  // Gauss-Newton terms of the active and near-active constraints of one state block, in that
+  // state: the gradient gx of its augmented terms and the rank-one curvatures w[i] G[i] G[i]'
+  // (i < returned count; 0 when no constraint is active or near-active).
+  int block_terms(std::size_t o, const State& xs, State& gx, double* w, State* G) const {
     safety_.state_constraints(xs, c_buf_.data(), gx_buf_.data(), &lambda_[o], near_);
-    bool any = false;
+    int n = 0;
     for (int j = 0; j < ns_; ++j) {
       const double a = lambda_[o + j] - mu_[o + j] * c_buf_[j];
       const bool active = a > 0.0;
       // Near-active (0 <= c < near_): no gradient, but the curvature mu g g' of the term the step
       // would switch on (see docs/planner.md).
       if (!active && !(near_ > 0.0 && c_buf_[j] < near_)) continue;
-      if (!any) {
-        gx.setZero();
-        hxx.setZero();
-        any = true;
-      }
+      if (n == 0) gx.setZero();
       if (active) gx.noalias() -= a * gx_buf_[j];
-      hxx.noalias() += mu_[o + j] * gx_buf_[j] * gx_buf_[j].transpose();
+      w[n] = mu_[o + j];
+      G[n] = gx_buf_[j];
+      ++n;
     }
-    return any;
+    return n;
+  }
+  // e.lx += g, e.lxx += sum_i w_i G_i G_i' (a node block).
+  static void add_node_terms(StageExpansion& e, const State& g, int n, const double* w, const State* G) {
+    e.lx += g;
+    for (int i = 0; i < n; ++i) e.lxx.noalias() += (w[i] * G[i]) * G[i].transpose();
   }
 
   void stage_expansion(int k, const State& x, const Input& u, StageExpansion& e) const override {
@@ -252,27 +257,44 @@ class Planner::AlCost final : public TrajectoryCost {
     e.luu = (dt_ * R_).asDiagonal();
     e.lux.setZero();
     State g;
-    StateMatrix H;
     const StageCache& s = values(k, x, u);
     // Blocks without an active or near-active constraint (cached values) contribute nothing.
-    if (k > 0 && block_needed(off(k, 0)) && block_terms(off(k, 0), x, g, H)) {
-      e.lx += g;
-      e.lxx += H;
+    if (k > 0 && block_needed(off(k, 0))) {
+      const int n = block_terms(off(k, 0), x, g, tw_.data(), tg_.data());
+      if (n > 0) add_node_terms(e, g, n, tw_.data(), tg_.data());
     }
-    State xs;
-    StateMatrix As;
-    InputMatrix Bs;
+    // Inter-node blocks: their terms first, then the Jacobians of those states (one call), chained
+    // rank one at a time: A' (w G G') A = w (A'G)(A'G)'.
     const State* sub = substeps_inactive(k, s) ? nullptr : inter_node(k);
+    int nb = 0;
     for (int b = 1; sub && b < S_; ++b) {
-      if (!block_needed(off(k, b)) || !block_terms(off(k, b), sub[b], g, H)) continue;
-      model_.step_jacobians(x, u, tau(b), xs, As, Bs);
-      e.lx.noalias() += As.transpose() * g;
-      e.lu.noalias() += Bs.transpose() * g;
-      const StateMatrix HA = H.lazyProduct(As);
-      e.lxx.noalias() += As.transpose().lazyProduct(HA);
-      e.lux.noalias() += Bs.transpose().lazyProduct(HA);
-      const InputMatrix HB = H.lazyProduct(Bs);
-      e.luu.noalias() += Bs.transpose().lazyProduct(HB);
+      if (!block_needed(off(k, b))) continue;
+      const int n = block_terms(off(k, b), sub[b], sg_[nb], &tw_[nb * ns_], &tg_[nb * ns_]);
+      if (n == 0) continue;
+      sel_theta_[nb] = theta_[b];
+      sel_n_[nb] = n;
+      ++nb;
+    }
+    if (nb > 0) {
+      State next;
+      StateMatrix Ad;
+      InputMatrix Bd;
+      model_.step_dense_jacobians(x, u, dt_, nb, sel_theta_.data(), next, Ad, Bd, sx_.data(), sA_.data(), sB_.data());
+      for (int i = 0; i < nb; ++i) {
+        const StateMatrix& As = sA_[i];
+        const InputMatrix& Bs = sB_[i];
+        e.lx.noalias() += As.transpose() * sg_[i];
+        e.lu.noalias() += Bs.transpose() * sg_[i];
+        for (int t = 0; t < sel_n_[i]; ++t) {
+          const State& G = tg_[i * ns_ + t];
+          const State v = As.transpose() * G;
+          const Input r = Bs.transpose() * G;
+          const double w = tw_[i * ns_ + t];
+          e.lxx.noalias() += (w * v) * v.transpose();
+          e.lux.noalias() += (w * r) * v.transpose();
+          e.luu.noalias() += (w * r) * r.transpose();
+        }
+      }
     }
     Input gu[3];
     double cu[3];
@@ -296,13 +318,13 @@ class Planner::AlCost final : public TrajectoryCost {
   void terminal_expansion(const State& x, State& vx, StateMatrix& vxx) const override {
     vx = L_.cwiseProduct(x - xf_);
     vxx = L_.asDiagonal();
-    State g;
-    StateMatrix H;
     values(N_, x, Input::Zero());
-    if (block_needed(off(N_, 0)) && block_terms(off(N_, 0), x, g, H)) {
-      vx += g;
-      vxx += H;
-    }
+    if (!block_needed(off(N_, 0))) return;
+    State g;
+    const int n = block_terms(off(N_, 0), x, g, tw_.data(), tg_.data());
+    if (n == 0) return;
+    vx += g;
+    for (int i = 0; i < n; ++i) vxx.noalias() += (tw_[i] * tg_[i]) * tg_[i].transpose();
   }
 
   // Visits every constraint value with its multiplier slot: f(c, offset).
@@ -369,6 +391,14 @@ class Planner::AlCost final : public TrajectoryCost {
   mutable std::vector<State> sub_, sub_x_;
   mutable std::vector<Input> sub_u_;
   mutable std::vector<char> sub_valid_;
+  std::vector<double> theta_;  // b / S, b = 0..S-1: the inter-node fractions of a step
+  // Expansion scratch: per selected inter-node block i its fraction, term count, gradient, state
+  // and Jacobians; per term its weight and gradient (ns_ slots per block).
+  mutable std::vector<double> sel_theta_, tw_;
+  mutable std::vector<int> sel_n_;
+  mutable std::vector<State> sg_, sx_, tg_;
+  mutable std::vector<StateMatrix> sA_;
+  mutable std::vector<InputMatrix> sB_;
   mutable std::vector<StageCache> cache_;  // per stage k = 0..N, see values()
   mutable std::vector<double> cval_;       // constraint values, multiplier layout
   std::vector<double> suffix_lb_;  // suffix_lower_bound(k), refreshed by refresh_bounds()

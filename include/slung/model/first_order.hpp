@@ -41,6 +41,11 @@ Vec3 thrust_direction(double roll, double pitch);
 /// Inverse of thrust_direction for a unit vector n (n_z > 0).
 void roll_pitch_from_direction(const Vec3& n, double& roll, double& pitch);
 
+/// Weights b_i(theta) of the order-3 continuous extension of the classical RK4 step,
+/// x(t + theta h) ~ x + h sum_i b_i(theta) k_i: b_1 = theta - 3 theta^2/2 + 2 theta^3/3,
+/// b_2 = b_3 = theta^2 - 2 theta^3/3, b_4 = -theta^2/2 + 2 theta^3/3 (b(1) = RK4's 1/6, 1/3, 1/3, 1/6).
+void dense_weights(double theta, double b[4]);
+
 /// Continuous dynamics xdot = f(x, u) and its analytic Jacobians. Immutable, shareable; no allocation.
 class SlungFirstOrder {
  public:
@@ -53,6 +58,15 @@ class SlungFirstOrder {
   /// One RK4 step of length h (zero-order hold on u), and its exact Jacobians.
   void step(const State& x, const Input& u, double h, State& next) const;
   void step_jacobians(const State& x, const Input& u, double h, State& next, StateMatrix& Ad, InputMatrix& Bd) const;
+  /// One RK4 step (next, bitwise as step()) and its continuous extension of order 3 at the
+  /// fractions theta[0..n) of the step: out[j] = x + h sum_i b_i(theta_j) k_i with the stages k_i
+  /// of the step (dense_weights), so the states between the nodes cost no extra evaluation of f.
+  void step_dense(const State& x, const Input& u, double h, int n, const double* theta, State& next,
+                  State* out) const;
+  /// step_dense() with the exact Jacobians of next (Ad, Bd, as step_jacobians()) and of every
+  /// out[j] with respect to (x, u) (Aj[j], Bj[j]).
+  void step_dense_jacobians(const State& x, const Input& u, double h, int n, const double* theta, State& next,
+                            StateMatrix& Ad, InputMatrix& Bd, State* out, StateMatrix* Aj, InputMatrix* Bj) const;
 
   /// Hover input (m_M + m_L) g, 0, 0 = u_des of (2.14).
   Input hover_input() const;

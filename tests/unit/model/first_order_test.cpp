@@ -164,3 +164,76 @@ TEST(FirstOrderModel, ThrustDirectionRoundTrip) {
       EXPECT_NEAR(pch, p2, 1e-12);
     }
 }
+
+// The continuous extension of the RK4 step: exact at both ends, within the order-3 error of a
+// fine integration in between, and its Jacobians match finite differences.
+TEST(FirstOrderModel, DenseOutputOfTheStep) {
+  SlungFirstOrder m{FirstOrderParams{}};
+  std::mt19937 rng(17);
+  const double dt = 0.05;
+  const double theta[4] = {0.2, 0.4, 0.6, 0.8};
+  double worst = 0.0, worst_pos = 0.0;
+  for (int trial = 0; trial < 10; ++trial) {
+    const State x = random_state(rng, 1.2);
+    const Input u = random_input(rng);
+    State next, ns, out[4];
+    m.step_dense(x, u, dt, 4, theta, next, out);
+    m.step(x, u, dt, ns);
+    EXPECT_EQ((next - ns).norm(), 0.0);
+    for (int j = 0; j < 4; ++j) {
+      // Reference: 100 RK4 steps of dt theta / 100.
+      State r = x, rn;
+      for (int i = 0; i < 100; ++i) {
+        m.step(r, u, dt * theta[j] / 100.0, rn);
+        r = rn;
+      }
+      worst = std::max(worst, (out[j] - r).lpNorm<Eigen::Infinity>());
+      worst_pos = std::max(worst_pos, (out[j] - r).head<6>().lpNorm<Eigen::Infinity>());
+    }
+    StateMatrix Ad, Aj[4];
+    InputMatrix Bd, Bj[4];
+    State nj, oj[4];
+    m.step_dense_jacobians(x, u, dt, 4, theta, nj, Ad, Bd, oj, Aj, Bj);
+    for (int j = 0; j < 4; ++j) EXPECT_LT((oj[j] - out[j]).norm(), 1e-12);
+    const double h = 1e-6;
+    for (int c = 0; c < kNx + kNu; ++c) {
+      State xp = x, xm = x;
+      Input up = u, um = u;
+      if (c < kNx) {
+        xp(c) += h;
+        xm(c) -= h;
+      } else {
+        up(c - kNx) += h;
+        um(c - kNx) -= h;
+      }
+      State np, nm, op[4], om[4];
+      m.step_dense(xp, up, dt, 4, theta, np, op);
+      m.step_dense(xm, um, dt, 4, theta, nm, om);
+      for (int j = 0; j < 4; ++j) {
+        const State col = (op[j] - om[j]) / (2 * h);
+        const State an = c < kNx ? State(Aj[j].col(c)) : State(Bj[j].col(c - kNx));
+        EXPECT_LT((col - an).norm(), 1e-6 * (1.0 + col.norm())) << "theta " << theta[j] << " column " << c;
+      }
+    }
+  }
+  // Order 3 over 0.05 s with these (large, random) rates: positions x_L, q within 0.1 mm (measured
+  // 5e-5 m; the RK4 substep from x, the previous inter-node state, 8e-5 over all components),
+  // every component within 1e-3 (measured 4e-4).
+  EXPECT_LT(worst_pos, 1e-4);
+  EXPECT_LT(worst, 1e-3);
+  EXPECT_GT(worst, 0.0);
+}
+
+TEST(FirstOrderModel, DenseWeightsAreRK4AtTheEnd) {
+  double b[4];
+  dense_weights(1.0, b);
+  EXPECT_NEAR(b[0], 1.0 / 6.0, 1e-15);
+  EXPECT_NEAR(b[1], 1.0 / 3.0, 1e-15);
+  EXPECT_NEAR(b[2], 1.0 / 3.0, 1e-15);
+  EXPECT_NEAR(b[3], 1.0 / 6.0, 1e-15);
+  dense_weights(0.0, b);
+  for (double v : b) EXPECT_EQ(v, 0.0);
+  // Consistency: sum_i b_i(theta) = theta (exact for constant f).
+  dense_weights(0.37, b);
+  EXPECT_NEAR(b[0] + b[1] + b[2] + b[3], 0.37, 1e-15);
+}

@@ -223,7 +223,8 @@ TEST(SafetyModel, FarFieldSkipIsALowerBound) {
 }
 
 // The interval certificate is sound: whenever it says clear, every constraint of every state
-// reached within the interval (RK4 substeps, as the planner integrates them) is positive.
+// reached within the interval (RK4 substeps, and the step's continuous extension the planner
+// constrains) is positive.
 TEST(SafetyModel, IntervalCertificateIsSound) {
   const Scenario sc = load_example("gap.yaml");
   SafetyModel safety(sc, sc.planner);
@@ -247,11 +248,17 @@ TEST(SafetyModel, IntervalCertificateIsSound) {
     if (!safety.certified_clear(x, u, sc.planner.dt, lower)) continue;
     ++certified;
     EXPECT_GT(lower, 0.0);
+    double theta[10];
+    model::State dense[10], next;
+    for (int s = 1; s <= 10; ++s) theta[s - 1] = s / 10.0;
+    m.step_dense(x, u, sc.planner.dt, 10, theta, next, dense);
     for (int s = 1; s <= 10; ++s) {
       model::State xs;
       m.step(x, u, sc.planner.dt * s / 10.0, xs);
       safety.state_constraints(xs, c.data(), nullptr);
       for (int j = 0; j < n; ++j) ASSERT_GT(c[j], 0.0) << "trial " << trial << " substep " << s << " constraint " << j;
+      safety.state_constraints(dense[s - 1], c.data(), nullptr);
+      for (int j = 0; j < n; ++j) ASSERT_GT(c[j], 0.0) << "trial " << trial << " dense " << s << " constraint " << j;
     }
   }
   EXPECT_GT(certified, 100) << "the certificate should apply to states away from the obstacles";
