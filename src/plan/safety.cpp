@@ -103,9 +103,11 @@ void SafetyModel::state_constraints(const State& x, double* c, State* grad, cons
     const Vec3 p[3] = {pv - po, pc - po, xL - po};
     for (int b = 0; b < 3; ++b) {
       if (lambda && lambda[j + b] == 0.0) {
-        double r;
-        if (far_field_clear(ob, b, ob.axes.transpose() * p[b], 0.0, skip_above, r)) {
-          const double lb = r * r - 1.0;
+        // Far-field lower bound: the global one, then the narrowed one (docs/collision.md).
+        const Vec3 pt = ob.axes.transpose() * p[b];
+        double lb = pt.cwiseAbs2().dot(ob.inv_w[b]) - 1.0;
+        if (!(lb > skip_above)) lb = std::max(lb, far_field_sq(ob, b, pt) - 1.0);
+        if (lb > skip_above) {
           c[j + b] = lb;  // a lower bound of the true value, > 0: the term is inactive
           if (grad) grad[j + b].setZero();
           continue;
@@ -178,6 +180,25 @@ void SafetyModel::input_constraints(const model::Input& u, double* c, model::Inp
 
 namespace slung::plan {
 
+double SafetyModel::far_field_sq(const ObstacleEllipsoid& ob, int b, const Vec3& pt) const {
+  // far_field() at reach 0 without its square roots but one: rho in [t / s_max, t / s_min] with
+  // t = ||p||_Qo / |p|.
+  const double rho_tr = ob.rho_tr[b];
+  double rho_min = rho_tr, rho_max = rho_tr;
+  if (method_ == MinkowskiMethod::Directional) {
+    rho_min = 0.25 * rho_tr;
+    rho_max = 4.0 * rho_tr;
+    const double p2 = pt.squaredNorm(), q2 = pt.cwiseAbs2().dot(ob.eig);
+    if (s_min_[b] * s_min_[b] * p2 > 1e-12 && q2 > 1e-12) {
+      const double t = std::sqrt(q2 / p2);
+      rho_min = std::clamp(t / s_max_[b], 0.25 * rho_tr, 4.0 * rho_tr);
+      rho_max = std::clamp(t / s_min_[b], 0.25 * rho_tr, 4.0 * rho_tr);
+    }
+  }
+  const double alpha = (1.0 + rho_max) * s_max_[b] * s_max_[b] * 1.0001, beta = (1.0 + 1.0 / rho_min) * 1.0001;
+  return pt.cwiseAbs2().dot((alpha + beta * ob.eig.array()).inverse().matrix());
+}
+
 double SafetyModel::far_field(const ObstacleEllipsoid& ob, int b, const Vec3& pt, double reach) const {
   // Qhat(rho) = (1 + rho) Q1 + (1 + 1/rho) Qo with Q1 <= s_max^2 I, for every body axis. The
   // trace-minimizing rho is rho_tr; the directional one is clamped to [rho_tr/4, 4 rho_tr]
@@ -224,8 +245,10 @@ bool SafetyModel::certified_clear(const State& x, const model::Input& u, double 
     const auto& ob = obstacles_[i];
     const Vec3 p[3] = {pv - ob.ellipsoid.center, pc - ob.ellipsoid.center, xL - ob.ellipsoid.center};
     for (int b = 0; b < 3; ++b) {
-      double r;
-      if (!far_field_clear(ob, b, ob.axes.transpose() * p[b], D[b], 0.0, r)) return false;
+      const Vec3 pt = ob.axes.transpose() * p[b];
+      double r = std::sqrt(pt.cwiseAbs2().dot(ob.inv_w[b])) - D[b] * ob.inv_sqrt_wmin[b];
+      if (!(r > 1.0)) r = std::max(r, far_field(ob, b, pt, D[b]));
+      if (!(r > 1.0)) return false;
       lo = std::min(lo, r * r - 1.0);
     }
   }

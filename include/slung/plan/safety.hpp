@@ -74,21 +74,11 @@ class SafetyModel {
   double s_max_[3] = {0, 0, 0}, s_min_[3] = {0, 0, 0};
   /// Lower bound of ||p'||_{Qhat^-1} over every p' within `reach` of p (pt = V'p) and every body
   /// axis, for body b against `ob`, with rho narrowed from p (directional method); when it is
-  /// <= 0 the bound says nothing. `far_field_global`: the same without narrowing (cheaper, looser).
+  /// <= 0 the bound says nothing.
   double far_field(const ObstacleEllipsoid& ob, int b, const Vec3& pt, double reach) const;
+  /// The same at p itself (reach 0), squared: a lower bound of p' Qhat^-1 p.
+  double far_field_sq(const ObstacleEllipsoid& ob, int b, const Vec3& pt) const;
   void set_global_bound(ObstacleEllipsoid& oe) const;
-  static double far_field_global(const ObstacleEllipsoid& ob, int b, const Vec3& pt, double reach) {
-    return std::sqrt(pt.cwiseAbs2().dot(ob.inv_w[b])) - reach * ob.inv_sqrt_wmin[b];
-  }
-  /// Whether c > threshold is certified for every p' within reach of p: the global bound first.
-  bool far_field_clear(const ObstacleEllipsoid& ob, int b, const Vec3& pt, double reach, double threshold,
-                       double& r) const {
-    const double lim = std::sqrt(1.0 + threshold);
-    r = far_field_global(ob, b, pt, reach);
-    if (r > lim) return true;
-    r = far_field(ob, b, pt, reach);
-    return r > lim;
-  }
 };
 
 }  // namespace slung::plan
