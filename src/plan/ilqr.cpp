@@ -29,7 +29,7 @@ double Ilqr::rollout(const State& x0, int N, double dt, const TrajectoryCost& co
   double J = 0.0;
   for (int k = 0; k < N; ++k) {
     J += cost.stage(k, x_[k], u_[k]);
-    model_.step(x_[k], u_[k], dt, x_[k + 1]);
+    if (!cost.known_step(k, x_[k], u_[k], x_[k + 1])) model_.step(x_[k], u_[k], dt, x_[k + 1]);
   }
   return J + cost.terminal(x_[N]);
 }
@@ -165,7 +165,7 @@ IlqrInfo Ilqr::solve(const State& x0, int N, double dt, const TrajectoryCost& co
           pruned = true;
           break;
         }
-        model_.step(xn_[k], un_[k], dt, xn_[k + 1]);
+        if (!cost.known_step(k, xn_[k], un_[k], xn_[k + 1])) model_.step(xn_[k], un_[k], dt, xn_[k + 1]);
       }
       if (pruned) continue;
       Jt += cost.terminal(xn_[N]);

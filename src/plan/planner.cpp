@@ -57,6 +57,7 @@ class Planner::AlCost final : public TrajectoryCost {
     c_buf_.resize(std::max(ns_, nu_));
     sub_.resize(static_cast<std::size_t>(N) * S_);
     sub_x_.resize(N);
+    sub_next_.resize(N);
     sub_u_.resize(N);
     sub_valid_.assign(N, 0);
     cache_.resize(N + 1);
@@ -118,8 +119,7 @@ class Planner::AlCost final : public TrajectoryCost {
     State* sub = &sub_[static_cast<std::size_t>(k) * S_];
     if (S_ <= 1) return sub;
     if (sub_valid_[k] && sub_x_[k] == x && sub_u_[k] == u) return sub;
-    State next;
-    model_.step_dense(x, u, dt_, S_ - 1, theta_.data() + 1, next, sub + 1);
+    model_.step_dense(x, u, dt_, S_ - 1, theta_.data() + 1, sub_next_[k], sub + 1);
     sub_x_[k] = x;
     sub_u_[k] = u;
     sub_valid_[k] = 1;
@@ -190,6 +190,13 @@ class Planner::AlCost final : public TrajectoryCost {
       if (lambda_[o + j] - mu_[o + j] * c > 0.0 || (near_ > 0.0 && c < near_)) return true;
     }
     return false;
+  }
+
+  // The step integrated with the inter-node states of stage k (step_dense: bitwise model.step).
+  bool known_step(int k, const State& x, const Input& u, State& next) const override {
+    if (S_ <= 1 || !(sub_valid_[k] && sub_x_[k] == x && sub_u_[k] == u)) return false;
+    next = sub_next_[k];
+    return true;
   }
 
   double stage(int k, const State& x, const Input& u) const override {
@@ -388,7 +395,7 @@ class Planner::AlCost final : public TrajectoryCost {
   mutable std::vector<double> c_buf_;
   mutable std::vector<State> gx_buf_;
   // Substep states of stage k (S per stage) and the (x_k, u_k) they were integrated from.
-  mutable std::vector<State> sub_, sub_x_;
+  mutable std::vector<State> sub_, sub_x_, sub_next_;
   mutable std::vector<Input> sub_u_;
   mutable std::vector<char> sub_valid_;
   std::vector<double> theta_;  // b / S, b = 0..S-1: the inter-node fractions of a step

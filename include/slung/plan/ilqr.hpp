@@ -42,6 +42,9 @@ class TrajectoryCost {
   /// search stops a trial rollout as soon as its partial cost plus this bound cannot beat the
   /// current cost (the same trials are rejected, only earlier). Default: no bound.
   virtual double suffix_lower_bound(int k) const { return -std::numeric_limits<double>::infinity(); }
+  /// The model's RK4 step from (x, u) if the cost has already computed it for stage k (bitwise
+  /// the same as SlungFirstOrder::step), to save the rollout that work. Default: never.
+  virtual bool known_step(int k, const State& x, const Input& u, State& next) const { return false; }
 };
 
 struct IlqrOptions {
