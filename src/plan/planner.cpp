@@ -433,6 +433,7 @@ Planner::Planner(const Scenario& sc)
 Planner::~Planner() = default;
 
 double Planner::max_violation(const std::vector<State>& x, const std::vector<Input>& u) const {
+  cost_->reset_cache();  // the safety model may have changed since the values were cached
   return cost_->violation(x, u);
 }
 
