@@ -417,6 +417,9 @@ PlannerSettings checked(const PlannerSettings& s) {
   if (!(s.dt > 0.0)) throw InvalidInput("planner.dt", fmt::format("must be > 0, got {}", s.dt));
   if (!(s.near_active >= 0.0))
     throw InvalidInput("planner.near_active", fmt::format("must be >= 0, got {}", s.near_active));
+  if (!(s.constraint_substep > 0.0) || s.constraint_substep > s.dt)
+    throw InvalidInput("planner.constraint_substep",
+                       fmt::format("must be > 0 and <= planner.dt ({} s), got {}", s.dt, s.constraint_substep));
   if (!(s.input_penalty_init > 0.0))
     throw InvalidInput("planner.input_penalty_init", fmt::format("must be > 0, got {}", s.input_penalty_init));
   return s;
@@ -463,6 +466,8 @@ Plan Planner::plan(const State& x0, const Vec3& goal_load, double t0, const Plan
           mu[k * stride + j] = warm->penalties[src * stride + j];
         }
       }
+      // The node constraints of x_0 (fixed) are never evaluated: no multiplier there.
+      for (int j = 0; j < safety_.num_state(); ++j) lam[j] = 0.0;
     } else {
       cost_->reset_multipliers(settings_);
     }

@@ -106,7 +106,8 @@ void SafetyModel::state_constraints(const State& x, double* c, State* grad, cons
         // Far-field lower bound: the global one, then the narrowed one (docs/collision.md).
         const Vec3 pt = ob.axes.transpose() * p[b];
         double lb = pt.cwiseAbs2().dot(ob.inv_w[b]) - 1.0;
-        if (!(lb > skip_above)) lb = std::max(lb, far_field_sq(ob, b, pt) - 1.0);
+        if (!(lb > skip_above) && method_ == MinkowskiMethod::Directional)
+          lb = std::max(lb, far_field_sq(ob, b, pt) - 1.0);
         if (lb > skip_above) {
           c[j + b] = lb;  // a lower bound of the true value, > 0: the term is inactive
           if (grad) grad[j + b].setZero();
@@ -230,9 +231,13 @@ bool SafetyModel::certified_clear(const State& x, const model::Input& u, double 
   const Vec3 xL = x.segment<3>(Idx::xL), q = x.segment<3>(Idx::q), vL = x.segment<3>(Idx::vL);
   const Vec3 w = x.segment<3>(Idx::w);
   const double f = std::abs(u(0)), l = cable_length_;
-  // |w'| <= f / (m_M l); |q''| <= l |w'| + |w|^2 l; |a_L| <= (f + m_M |q''|) / m + g.
-  const double wmax = w.norm() + f / (m_vehicle_ * l) * T;
-  const double qdd = f / m_vehicle_ + wmax * wmax * l;
+  // |q| is constant along the flow (q' = w x q), and equals l only for a consistent state, so it
+  // is used as is: |w'| <= |q| f / (m_M l^2); |q''| <= |q| |w'| + |w|^2 |q|;
+  // |a_L| <= (f + m_M |q''|) / m + g.
+  const double ql = q.norm();
+  const double wdot = ql * f / (m_vehicle_ * l * l);
+  const double wmax = w.norm() + wdot * T;
+  const double qdd = ql * wdot + wmax * wmax * ql;
   const double aL = (f + m_vehicle_ * qdd) / m_total_ + gravity_;
   const double aV = aL + qdd;
   const Vec3 vV = vL + w.cross(q);
@@ -247,7 +252,7 @@ bool SafetyModel::certified_clear(const State& x, const model::Input& u, double 
     for (int b = 0; b < 3; ++b) {
       const Vec3 pt = ob.axes.transpose() * p[b];
       double r = std::sqrt(pt.cwiseAbs2().dot(ob.inv_w[b])) - D[b] * ob.inv_sqrt_wmin[b];
-      if (!(r > 1.0)) r = std::max(r, far_field(ob, b, pt, D[b]));
+      if (!(r > 1.0) && method_ == MinkowskiMethod::Directional) r = std::max(r, far_field(ob, b, pt, D[b]));
       if (!(r > 1.0)) return false;
       lo = std::min(lo, r * r - 1.0);
     }

@@ -55,7 +55,8 @@ class Planner {
   /// Overrides the wall-time budget [s] (<= 0: none; the simulator uses iteration budgets only so
   /// that runs are reproducible whatever the machine load).
   void set_time_budget(double seconds) { settings_.time_budget_s = seconds; }
-  /// Max violation max(0, -c) of every planner constraint along a trajectory.
+  /// Max violation max(0, -c) of every planner constraint along a trajectory. Like plan(), it uses
+  /// the planner's buffers: one planner per thread.
   double max_violation(const std::vector<State>& x, const std::vector<Input>& u) const;
 
  private:

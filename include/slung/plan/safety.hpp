@@ -53,7 +53,7 @@ class SafetyModel {
 
   /// True when every state constraint is certified positive for all states reachable from x within
   /// `horizon` seconds under the constant input u (thrust u_f): the body centres move at most
-  /// D = 1.5 (|v| T + a_max T^2 / 2) (a_max from the model: |w'| <= f / (m_M l) and the pendulum
+  /// D = 1.5 (|v| T + a_max T^2 / 2) (a_max from the model: |w'| <= |q| f / (m_M l^2) and the pendulum
   /// terms), and the far-field ellipsoidal bound still holds at distance D. The planner then skips
   /// the inter-node constraint states of that stage (their augmented terms are exactly zero when
   /// their multipliers are zero). `c_lower` receives a positive lower bound of those constraints.

@@ -5,6 +5,7 @@
 #include <Eigen/Cholesky>
 
 #include "slung/control/reference.hpp"
+#include "slung/core/error.hpp"
 #include "slung/geometry/minkowski.hpp"
 #include "slung/io/scenario_io.hpp"
 #include "slung/sim/single.hpp"
@@ -188,6 +189,20 @@ TEST(SafetyModel, StateConstraintGradientsMatchFiniteDifferences) {
   }
 }
 
+// A planner built in code (not parsed) still rejects impossible settings, naming the key.
+TEST(Planner, RejectsBadSettingsBuiltInCode) {
+  Scenario sc = load_example("gap.yaml");
+  for (const double substep : {0.0, -0.01, 0.2, std::nan("")}) {
+    sc.planner.constraint_substep = substep;
+    try {
+      Planner p(sc);
+      ADD_FAILURE() << "constraint_substep " << substep << " accepted";
+    } catch (const InvalidInput& e) {
+      EXPECT_NE(std::string(e.what()).find("planner.constraint_substep"), std::string::npos) << e.what();
+    }
+  }
+}
+
 // The far-field skip returns a lower bound that is positive only where the exact value is positive,
 // for both Minkowski methods, random attitudes and cable directions, near and far from obstacles.
 TEST(SafetyModel, FarFieldSkipIsALowerBound) {
@@ -235,11 +250,15 @@ TEST(SafetyModel, IntervalCertificateIsSound) {
   int certified = 0;
   for (int trial = 0; trial < 3000; ++trial) {
     model::State x = m.rest_state(Vec3(3, 0, 1.6) + Vec3(3.0, 1.0, 0.8).cwiseProduct(Vec3::Random()));
-    x.segment<3>(Idx::q) = (Vec3(0, 0, 1) + 0.6 * Vec3::Random()).normalized() * sc.cable.length;
+    // Every third state is inconsistent, as an estimate can be: |q| 5 % off the cable length and w
+    // not perpendicular to q (the bound uses |q| as it is).
+    const bool inconsistent = trial % 3 == 0;
+    x.segment<3>(Idx::q) = (Vec3(0, 0, 1) + 0.6 * Vec3::Random()).normalized() * sc.cable.length *
+                           (inconsistent ? (trial % 2 ? 1.05 : 0.95) : 1.0);
     x.segment<3>(Idx::vL) = 4.0 * Vec3::Random();
     Vec3 w = 2.0 * Vec3::Random();
     const Vec3 qn = x.segment<3>(Idx::q).normalized();
-    x.segment<3>(Idx::w) = w - w.dot(qn) * qn;
+    x.segment<3>(Idx::w) = inconsistent ? w : Vec3(w - w.dot(qn) * qn);
     x(Idx::roll) = 0.5 * (std::rand() / double(RAND_MAX) - 0.5);
     x(Idx::pitch) = 0.5 * (std::rand() / double(RAND_MAX) - 0.5);
     const model::Input u(sc.vehicle.thrust_max * std::rand() / double(RAND_MAX), 0.6 * (std::rand() / double(RAND_MAX) - 0.5),
