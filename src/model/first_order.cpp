@@ -160,12 +160,7 @@ void SlungFirstOrder::dynamics_jacobians(const State& x, const Input& u, State& 
 }
 
 void SlungFirstOrder::step(const State& x, const Input& u, double h, State& next) const {
-  State k1, k2, k3, k4;
-  dynamics(x, u, k1);
-  dynamics(x + 0.5 * h * k1, u, k2);
-  dynamics(x + 0.5 * h * k2, u, k3);
-  dynamics(x + h * k3, u, k4);
-  next = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+  step_dense(x, u, h, 0, nullptr, next, nullptr);
 }
 
 namespace {

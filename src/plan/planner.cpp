@@ -56,10 +56,7 @@ class Planner::AlCost final : public TrajectoryCost {
     reset_multipliers(s);
     c_buf_.resize(std::max(ns_, nu_));
     sub_.resize(static_cast<std::size_t>(N) * S_);
-    sub_x_.resize(N);
     sub_next_.resize(N);
-    sub_u_.resize(N);
-    sub_valid_.assign(N, 0);
     cache_.resize(N + 1);
     theta_.resize(S_);
     for (int b = 0; b < S_; ++b) theta_[b] = static_cast<double>(b) / S_;
@@ -111,21 +108,6 @@ class Planner::AlCost final : public TrajectoryCost {
   std::size_t off(int k, int b) const { return static_cast<std::size_t>(k * stride_ + b * ns_); }
   std::size_t off_input(int k) const { return static_cast<std::size_t>(k * stride_ + S_ * ns_); }
 
-  // The inter-node states of stage k: the continuous extension of the RK4 step from (x_k, u_k) at
-  // t_k + b dt/S, b = 1..S-1 (SlungFirstOrder::step_dense; no extra evaluation of f), returned as
-  // sub[b]. Cached per stage: the accepted line-search rollout, the next expansion and the
-  // multiplier update all visit the same (x_k, u_k).
-  const State* substeps(int k, const State& x, const Input& u) const {
-    State* sub = &sub_[static_cast<std::size_t>(k) * S_];
-    if (S_ <= 1) return sub;
-    if (sub_valid_[k] && sub_x_[k] == x && sub_u_[k] == u) return sub;
-    model_.step_dense(x, u, dt_, S_ - 1, theta_.data() + 1, sub_next_[k], sub + 1);
-    sub_x_[k] = x;
-    sub_u_[k] = u;
-    sub_valid_[k] = 1;
-    return sub;
-  }
-
   // Constraint values at (x_k, u_k) of the node block, the inputs and, on first use, the
   // inter-node states, cached per stage. The accepted line-search rollout, the next expansion,
   // the violation and multiplier update and the rollout that opens the next inner solve all visit
@@ -138,6 +120,7 @@ class Planner::AlCost final : public TrajectoryCost {
     State x;
     Input u;
     bool valid = false;       // x, u set; node and input values computed, certificate taken
+    bool sub_states = false;  // inter-node states (and the step's end) integrated
     bool sub_values = false;  // inter-node values computed
     bool clear = false;       // SafetyModel::certified_clear over the interval
     double c_lower = 0.0;     // its lower bound of the inter-node constraints
@@ -148,6 +131,7 @@ class Planner::AlCost final : public TrajectoryCost {
     s.x = x;
     s.u = u;
     s.valid = true;
+    s.sub_states = false;
     s.sub_values = false;
     // The state at k = 0 is fixed, so its own constraints cannot be influenced: never evaluated.
     if (k > 0) safety_.state_constraints(x, &cval_[off(k, 0)], nullptr, &lambda_[off(k, 0)], near_);
@@ -167,10 +151,17 @@ class Planner::AlCost final : public TrajectoryCost {
       if (lambda_[o] != 0.0) return false;
     return true;
   }
-  // The inter-node states of stage k with their constraint values in cval_ (after values()).
+  // The inter-node states of stage k (after values()), sub[b] for b = 1..S-1, with their
+  // constraint values in cval_: the continuous extension of the RK4 step from (x_k, u_k) at
+  // t_k + b dt/S (SlungFirstOrder::step_dense: no extra evaluation of f; the step's end is kept
+  // for known_step()).
   const State* inter_node(int k) const {
     StageCache& s = cache_[static_cast<std::size_t>(k)];
-    const State* sub = substeps(k, s.x, s.u);
+    State* sub = &sub_[static_cast<std::size_t>(k) * S_];
+    if (!s.sub_states) {
+      model_.step_dense(s.x, s.u, dt_, S_ - 1, theta_.data() + 1, sub_next_[k], sub + 1);
+      s.sub_states = true;
+    }
     if (!s.sub_values) {
       for (int b = 1; b < S_; ++b)
         safety_.state_constraints(sub[b], &cval_[off(k, b)], nullptr, &lambda_[off(k, b)], near_);
@@ -194,7 +185,8 @@ class Planner::AlCost final : public TrajectoryCost {
 
   // The step integrated with the inter-node states of stage k (step_dense: bitwise model.step).
   bool known_step(int k, const State& x, const Input& u, State& next) const override {
-    if (S_ <= 1 || !(sub_valid_[k] && sub_x_[k] == x && sub_u_[k] == u)) return false;
+    const StageCache& s = cache_[static_cast<std::size_t>(k)];
+    if (!(s.valid && s.sub_states && s.x == x && s.u == u)) return false;
     next = sub_next_[k];
     return true;
   }
@@ -394,10 +386,8 @@ class Planner::AlCost final : public TrajectoryCost {
   std::vector<double> lambda_, mu_;
   mutable std::vector<double> c_buf_;
   mutable std::vector<State> gx_buf_;
-  // Substep states of stage k (S per stage) and the (x_k, u_k) they were integrated from.
-  mutable std::vector<State> sub_, sub_x_, sub_next_;
-  mutable std::vector<Input> sub_u_;
-  mutable std::vector<char> sub_valid_;
+  // Inter-node states of stage k (S slots per stage) and the end of its step (see inter_node()).
+  mutable std::vector<State> sub_, sub_next_;
   std::vector<double> theta_;  // b / S, b = 0..S-1: the inter-node fractions of a step
   // Expansion scratch: per selected inter-node block i its fraction, term count, gradient, state
   // and Jacobians; per term its weight and gradient (ns_ slots per block).

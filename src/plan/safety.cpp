@@ -57,13 +57,23 @@ SafetyModel::SafetyModel(const Scenario& sc, const PlannerSettings& s)
   }
 }
 
+namespace {
+// alpha + beta o_i of the far-field bound for rho in [rho_min, rho_max] and a body spheroid of
+// largest semi-axis s_max (relative margin 1e-4 for the rounding: the bound is compared with
+// exact values).
+Vec3 bound_denominators(const Vec3& eig, double s_max, double rho_min, double rho_max) {
+  const double alpha = (1.0 + rho_max) * s_max * s_max * 1.0001, beta = (1.0 + 1.0 / rho_min) * 1.0001;
+  return (alpha + beta * eig.array()).matrix();
+}
+}  // namespace
+
 void SafetyModel::set_global_bound(ObstacleEllipsoid& oe) const {
   for (int b = 0; b < 3; ++b) {
     const bool dir = method_ == MinkowskiMethod::Directional;
     const double rho_min = dir ? 0.25 * oe.rho_tr[b] : oe.rho_tr[b], rho_max = dir ? 4.0 * oe.rho_tr[b] : oe.rho_tr[b];
-    const double alpha = (1.0 + rho_max) * s_max_[b] * s_max_[b] * 1.0001, beta = (1.0 + 1.0 / rho_min) * 1.0001;
-    oe.inv_w[b] = (alpha + beta * oe.eig.array()).inverse().matrix();
-    oe.inv_sqrt_wmin[b] = 1.0 / std::sqrt(alpha + beta * oe.eig_min);
+    const Vec3 w = bound_denominators(oe.eig, s_max_[b], rho_min, rho_max);
+    oe.inv_w[b] = w.cwiseInverse();
+    oe.inv_sqrt_wmin[b] = 1.0 / std::sqrt(w.minCoeff());
   }
 }
 
@@ -181,50 +191,37 @@ void SafetyModel::input_constraints(const model::Input& u, double* c, model::Inp
 
 namespace slung::plan {
 
+void SafetyModel::directional_range(const ObstacleEllipsoid& ob, int b, double t_lo, double t_hi, double& rho_min,
+                                    double& rho_max) const {
+  // rho = clamp(sqrt(p'Qo p / p'Q1 p), rho_tr/4, 4 rho_tr) (geometry/minkowski.cpp) with
+  // s_min^2 |p|^2 <= p'Q1 p <= s_max^2 |p|^2 for every body axis, and t = ||p||_Qo / |p| in
+  // [t_lo, t_hi]; t_lo <= 0: nothing known, the whole range (which holds minkowski.cpp's fallback
+  // rho_tr for tiny p'Q1 p or p'Qo p).
+  const double lo = 0.25 * ob.rho_tr[b], hi = 4.0 * ob.rho_tr[b];
+  rho_min = t_lo > 0.0 ? std::clamp(t_lo / s_max_[b], lo, hi) : lo;
+  rho_max = t_lo > 0.0 ? std::clamp(t_hi / s_min_[b], lo, hi) : hi;
+}
+
 double SafetyModel::far_field_sq(const ObstacleEllipsoid& ob, int b, const Vec3& pt) const {
-  // far_field() at reach 0 without its square roots but one: rho in [t / s_max, t / s_min] with
-  // t = ||p||_Qo / |p|.
-  const double rho_tr = ob.rho_tr[b];
-  double rho_min = rho_tr, rho_max = rho_tr;
-  if (method_ == MinkowskiMethod::Directional) {
-    rho_min = 0.25 * rho_tr;
-    rho_max = 4.0 * rho_tr;
-    const double p2 = pt.squaredNorm(), q2 = pt.cwiseAbs2().dot(ob.eig);
-    if (s_min_[b] * s_min_[b] * p2 > 1e-12 && q2 > 1e-12) {
-      const double t = std::sqrt(q2 / p2);
-      rho_min = std::clamp(t / s_max_[b], 0.25 * rho_tr, 4.0 * rho_tr);
-      rho_max = std::clamp(t / s_min_[b], 0.25 * rho_tr, 4.0 * rho_tr);
-    }
-  }
-  const double alpha = (1.0 + rho_max) * s_max_[b] * s_max_[b] * 1.0001, beta = (1.0 + 1.0 / rho_min) * 1.0001;
-  return pt.cwiseAbs2().dot((alpha + beta * ob.eig.array()).inverse().matrix());
+  // far_field() at reach 0 without its square roots but one (t).
+  const double p2 = pt.squaredNorm(), q2 = pt.cwiseAbs2().dot(ob.eig);
+  const double t = s_min_[b] * s_min_[b] * p2 > 1e-12 && q2 > 1e-12 ? std::sqrt(q2 / p2) : 0.0;
+  double rho_min, rho_max;
+  directional_range(ob, b, t, t, rho_min, rho_max);
+  return pt.cwiseAbs2().dot(bound_denominators(ob.eig, s_max_[b], rho_min, rho_max).cwiseInverse());
 }
 
 double SafetyModel::far_field(const ObstacleEllipsoid& ob, int b, const Vec3& pt, double reach) const {
-  // Qhat(rho) = (1 + rho) Q1 + (1 + 1/rho) Qo with Q1 <= s_max^2 I, for every body axis. The
-  // trace-minimizing rho is rho_tr; the directional one is clamped to [rho_tr/4, 4 rho_tr]
-  // (geometry/minkowski.cpp).
-  double rho_min = ob.rho_tr[b], rho_max = ob.rho_tr[b];
-  if (method_ == MinkowskiMethod::Directional) {
-    const double rho_lo = 0.25 * ob.rho_tr[b], rho_hi = 4.0 * ob.rho_tr[b];
-    rho_min = rho_lo;
-    rho_max = rho_hi;
-    const double pn = pt.norm(), qn = std::sqrt(pt.cwiseAbs2().dot(ob.eig));  // |p|, ||p||_Qo
-    // rho = clamp(sqrt(p'Qo p / p'Q1 p)) with s_min^2 |p|^2 <= p'Q1 p <= s_max^2 |p|^2, over the
-    // ball: |p'| within pn -+ reach, ||p'||_Qo within qn -+ reach sqrt(o_max). When p'Q1 p or
-    // p'Qo p may be tiny, minkowski.cpp falls back to rho_tr: the whole range is kept.
-    const double pn_lo = pn - reach, qn_lo = qn - reach * ob.sqrt_eig_max;
-    if (pn_lo > 0.0 && qn_lo > 0.0 && s_min_[b] * pn_lo > 1e-6 && qn_lo > 1e-6) {
-      const double lo = qn_lo / (s_max_[b] * (pn + reach)), hi = (qn + reach * ob.sqrt_eig_max) / (s_min_[b] * pn_lo);
-      rho_min = std::clamp(lo, rho_lo, rho_hi);
-      rho_max = std::clamp(hi, rho_lo, rho_hi);
-    }
-  }
-  // Relative margin for the rounding of the bound (it is compared with exact values).
-  const double alpha = (1.0 + rho_max) * s_max_[b] * s_max_[b] * 1.0001, beta = (1.0 + 1.0 / rho_min) * 1.0001;
-  const Vec3 w = (alpha + beta * ob.eig.array()).inverse().matrix();
+  // Over the ball: |p'| within |p| -+ reach, ||p'||_Qo within ||p||_Qo -+ reach sqrt(o_max).
+  const double pn = pt.norm(), qn = std::sqrt(pt.cwiseAbs2().dot(ob.eig));
+  const double pn_lo = pn - reach, qn_lo = qn - reach * ob.sqrt_eig_max;
+  const bool known = s_min_[b] * pn_lo > 1e-6 && qn_lo > 1e-6;
+  double rho_min, rho_max;
+  directional_range(ob, b, known ? qn_lo / (pn + reach) : 0.0, known ? (qn + reach * ob.sqrt_eig_max) / pn_lo : 0.0,
+                    rho_min, rho_max);
+  const Vec3 w = bound_denominators(ob.eig, s_max_[b], rho_min, rho_max);
   // ||p'||_W^-1 >= ||p||_W^-1 - reach / sqrt(min_i w_i) for every p' within reach of p.
-  return std::sqrt(pt.cwiseAbs2().dot(w)) - reach / std::sqrt(alpha + beta * ob.eig_min);
+  return std::sqrt(pt.cwiseAbs2().dot(w.cwiseInverse())) - reach / std::sqrt(w.minCoeff());
 }
 
 bool SafetyModel::certified_clear(const State& x, const model::Input& u, double T, double& c_lower) const {

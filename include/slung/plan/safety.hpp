@@ -73,12 +73,15 @@ class SafetyModel {
   // Semi-axes of the body spheroids (vehicle, cable, load): largest and smallest.
   double s_max_[3] = {0, 0, 0}, s_min_[3] = {0, 0, 0};
   /// Lower bound of ||p'||_{Qhat^-1} over every p' within `reach` of p (pt = V'p) and every body
-  /// axis, for body b against `ob`, with rho narrowed from p (directional method); when it is
+  /// axis, for body b against `ob`, with the directional method's rho narrowed from p; when it is
   /// <= 0 the bound says nothing.
   double far_field(const ObstacleEllipsoid& ob, int b, const Vec3& pt, double reach) const;
-  /// The same at p itself (reach 0), squared: a lower bound of p' Qhat^-1 p.
+  /// The same at p itself (reach 0), squared: a lower bound of p' Qhat^-1 p (directional method).
   double far_field_sq(const ObstacleEllipsoid& ob, int b, const Vec3& pt) const;
   void set_global_bound(ObstacleEllipsoid& oe) const;
+  /// The directional rho range for ||p||_Qo / |p| in [t_lo, t_hi] (t_lo <= 0: unknown).
+  void directional_range(const ObstacleEllipsoid& ob, int b, double t_lo, double t_hi, double& rho_min,
+                         double& rho_max) const;
 };
 
 }  // namespace slung::plan
