@@ -30,7 +30,8 @@ if(SLUNG_SANITIZE)
 endif()
 
 # One static library per module (src/<module>/*.cpp); slung::slung links them all.
-# Modules depend one way: core -> model/geometry/bernstein -> flatness -> plan/team/control -> sim -> io.
+# Modules depend one way: core -> model/geometry/bernstein -> flatness -> plan/team/control -> sim -> io
+# -> scenes.
 set(SLUNG_MODULE_TARGETS "")
 function(slung_module name)
   cmake_parse_arguments(M "" "" "DEPS;EXTRA_LIBS;EXTRA_SOURCES" ${ARGN})
@@ -80,6 +81,8 @@ if(SLUNG_BUILD_TEAM)
 endif()
 
 slung_module(io DEPS slung_core slung_geometry EXTRA_LIBS yaml-cpp)
+# Seeded scene generators (benchmarks, tests, `slung scene`): text through the io reader.
+slung_module(scenes DEPS slung_io)
 
 # HTML viewer (TypeScript bundled by npm at build time, embedded in the library): cmake/Viewer.cmake.
 if(SLUNG_BUILD_VIEWER)

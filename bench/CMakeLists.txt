@@ -11,3 +11,10 @@ add_executable(slung_bench_stats stats_main.cpp)
 target_compile_options(slung_bench_stats PRIVATE ${SLUNG_WARNINGS})
 target_link_libraries(slung_bench_stats PRIVATE slung::slung)
 target_compile_definitions(slung_bench_stats PRIVATE SLUNG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# Team planner success rates on the seeded scene families (docs/team_benchmark.md).
+if(TARGET slung_team)
+  add_executable(slung_team_scenes team_scenes_main.cpp)
+  target_compile_options(slung_team_scenes PRIVATE ${SLUNG_WARNINGS})
+  target_link_libraries(slung_team_scenes PRIVATE slung::slung)
+endif()

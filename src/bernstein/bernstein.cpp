@@ -120,6 +120,25 @@ Eigen::MatrixXd elevation_matrix(int d, int e) {
   return E;
 }
 
+Eigen::MatrixXd subdivision_matrix(int d, double a, double b) {
+  check_degree(d, "bernstein.degree");
+  if (!(a >= 0.0 && b <= 1.0 && a < b)) throw InvalidInput("bernstein.subdivision", "need 0 <= a < b <= 1");
+  Eigen::MatrixXd S(d + 1, d + 1);
+  Eigen::VectorXd c(d + 1);
+  for (int m = 0; m <= d; ++m)
+    for (int j = 0; j <= d; ++j) {
+      c.setZero();
+      c(m) = 1.0;
+      // blossom at (a x (d - j), b x j): one de Casteljau level per argument
+      for (int r = 1; r <= d; ++r) {
+        const double t = r <= d - j ? a : b;
+        for (int i = 0; i <= d - r; ++i) c(i) = (1.0 - t) * c(i) + t * c(i + 1);
+      }
+      S(j, m) = c(0);
+    }
+  return S;
+}
+
 Eigen::MatrixXd segment_cost_hessian(int d, int r, double T) {
   check_degree(d, "bernstein.degree");
   if (r < 0) throw InvalidInput("bernstein.order", "must be >= 0");

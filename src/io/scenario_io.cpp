@@ -376,16 +376,23 @@ void parse_simulation(const Ctx& ctx, const YAML::Node& node, SimulationSettings
 void parse_team_planner(const Ctx& ctx, const YAML::Node& node, TeamPlannerSettings& t) {
   const Section s(ctx, node, "team_planner");
   s.allow({"segments", "segment_duration", "samples", "sector_vertices", "grid_resolution", "threads", "seed"});
-  s.read("segments", t.segments);
-  s.read("segment_duration", t.segment_duration);
+  // `auto` (stored as 0): chosen from the load path's length (docs/team_load.md, "Time allocation").
+  auto is_auto = [&](const char* key) {
+    const YAML::Node v = s.get(key);
+    return v && v.IsScalar() && v.Scalar() == "auto";
+  };
+  if (is_auto("segments")) t.segments = 0;
+  else s.read("segments", t.segments);
+  if (is_auto("segment_duration")) t.segment_duration = 0.0;
+  else s.read("segment_duration", t.segment_duration);
+  if (s.has("segments") && !is_auto("segments")) s.at_least("segments", t.segments, 1);
+  if (s.has("segment_duration") && !is_auto("segment_duration")) s.positive("segment_duration", t.segment_duration);
   s.read("samples", t.samples);
   s.read("sector_vertices", t.sector_vertices);
   s.read("grid_resolution", t.grid_resolution);
   s.read("threads", t.threads);
   s.read("seed", t.seed);
 
-  s.at_least("segments", t.segments, 1);
-  s.positive("segment_duration", t.segment_duration);
   s.at_least("samples", t.samples, 1);
   s.at_least("sector_vertices", t.sector_vertices, 3);
   s.positive("grid_resolution", t.grid_resolution);
@@ -778,8 +785,8 @@ nlohmann::json scenario_to_json(const Scenario& sc) {
                      {"goal_tolerance", m.goal_tolerance},
                      {"goal_speed_tolerance", m.goal_speed_tolerance}};
   const TeamPlannerSettings& t = sc.team_planner;
-  j["team_planner"] = {{"segments", t.segments},
-                       {"segment_duration", t.segment_duration},
+  j["team_planner"] = {{"segments", t.segments > 0 ? json(t.segments) : json("auto")},
+                       {"segment_duration", t.segment_duration > 0.0 ? json(t.segment_duration) : json("auto")},
                        {"samples", t.samples},
                        {"sector_vertices", t.sector_vertices},
                        {"grid_resolution", t.grid_resolution},

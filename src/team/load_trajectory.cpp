@@ -55,9 +55,11 @@ struct Rng {
 
 void validate(const Scenario& sc, const LoadPlannerSettings& s) {
   const auto& tp = sc.team_planner;
-  if (tp.segments < 1) throw InvalidInput("team_planner.segments", fmt::format("must be >= 1, got {}", tp.segments));
-  if (!(tp.segment_duration > 0.0))
-    throw InvalidInput("team_planner.segment_duration", fmt::format("must be > 0, got {}", tp.segment_duration));
+  if (tp.segments < 0)
+    throw InvalidInput("team_planner.segments", fmt::format("must be >= 1 or auto, got {}", tp.segments));
+  if (!(tp.segment_duration >= 0.0) || !std::isfinite(tp.segment_duration))
+    throw InvalidInput("team_planner.segment_duration",
+                       fmt::format("must be > 0 or auto, got {}", tp.segment_duration));
   if (tp.samples < 0) throw InvalidInput("team_planner.samples", fmt::format("must be >= 0, got {}", tp.samples));
   if (s.degree < 1 || s.degree > 30) throw InvalidInput("team_planner.load.degree", "must be in [1, 30]");
   if (s.cost_order < 1 || s.cost_order > s.degree)
@@ -196,6 +198,14 @@ LoadTrajectoryResult plan_load_trajectory(const Scenario& sc, const LoadPlannerS
   return r;
 }
 
+OccupancyGrid team_room_map(const Scenario& sc, const OccupancyGrid& load_map, double extra) {
+  OccupancyGrid g = load_map;
+  g.inflate_horizontally(extra, sc.world.has_bounds);
+  g.compute_distance_field();
+  g.compute_integral();
+  return g;
+}
+
 LoadTrajectoryResult plan_load_trajectory(const Scenario& sc, const OccupancyGrid& map_in,
                                           const LoadPlannerSettings& s) {
   validate(sc, s);
@@ -232,9 +242,19 @@ LoadTrajectoryResult plan_load_trajectory(const Scenario& sc, const OccupancyGri
                   fmt::format("A* on the inflated grid: {}", to_string(path.status)));
   res.astar_path = path.path;
 
-  const int nB = sc.team_planner.segments;
+  // Time allocation: explicit values as given; `auto` from the A* path's length at the cruise
+  // speed plus the time to speed up and slow down, in segments of 1 s (docs/team_load.md).
+  double path_length = 0.0;
+  for (std::size_t q = 1; q < path.path.size(); ++q) path_length += (path.path[q] - path.path[q - 1]).norm();
+  const double duration = std::max(s.min_duration, path_length / s.cruise_speed + s.ramp_time);
+  int nB = sc.team_planner.segments;
+  double T = sc.team_planner.segment_duration;
+  if (nB <= 0 && T <= 0.0) T = s.auto_segment_duration;
+  if (nB <= 0) nB = std::max(s.min_segments, static_cast<int>(std::ceil(duration / T - 1e-9)));
+  if (T <= 0.0) T = duration / nB;
+  res.segments = nB;
+  res.segment_duration = T;
   const int d = s.degree;
-  const double T = sc.team_planner.segment_duration;
   const bernstein::PiecewiseLayout L{nB, d, T};
   const int N = L.coeffs_per_axis();
   const int nw = nB - 1;

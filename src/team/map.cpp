@@ -196,6 +196,34 @@ void OccupancyGrid::inflate(double radius) {
   integral_.clear();
 }
 
+void OccupancyGrid::inflate_horizontally(double radius, bool border_occupied) {
+  if (radius <= 0.0) return;
+  const int nx = dims_.x(), ny = dims_.y(), nz = dims_.z();
+  const float big = 1e12f;
+  // Squared EDT over x and y only (per layer); with border_occupied, one occupied cell beyond
+  // each side of the grid (the world's walls).
+  const int pad = border_occupied ? 1 : 0;
+  const int nmax = std::max(nx, ny) + 2;
+  std::vector<float> g(occ_.size()), f(nmax), d(nmax), z(nmax + 1);
+  std::vector<int> v(nmax);
+  for (std::size_t i = 0; i < occ_.size(); ++i) g[i] = occ_[i] ? 0.0f : big;
+  auto pass = [&](int n, auto&& index) {
+    if (pad) f[0] = f[n + 1] = 0.0f;
+    for (int q = 0; q < n; ++q) f[q + pad] = g[index(q)];
+    distance_transform_1d(f.data(), n + 2 * pad, d.data(), v.data(), z.data());
+    for (int q = 0; q < n; ++q) g[index(q)] = d[q + pad];
+  };
+  for (int k = 0; k < nz; ++k) {
+    for (int j = 0; j < ny; ++j) pass(nx, [&](int q) { return linear(Index3(q, j, k)); });
+    for (int i = 0; i < nx; ++i) pass(ny, [&](int q) { return linear(Index3(i, q, k)); });
+  }
+  const float r2 = static_cast<float>((radius / h_) * (radius / h_));
+  for (std::size_t i = 0; i < occ_.size(); ++i)
+    if (g[i] <= r2) occ_[i] = 1;
+  dist_.clear();
+  integral_.clear();
+}
+
 void OccupancyGrid::compute_distance_field() {
   const int nx = dims_.x(), ny = dims_.y(), nz = dims_.z();
   // f = 0 at occupied cells; a large finite value elsewhere (keeps the parabola arithmetic

@@ -8,6 +8,7 @@
 
 #include "slung/core/error.hpp"
 #include "slung/flatness/team_flatness.hpp"
+#include "slung/team/map.hpp"
 
 namespace slung::team {
 namespace {
@@ -54,21 +55,125 @@ TeamPlanResult plan_team(const Scenario& sc, const TeamPlanSettings& settings) {
   out.formation_elevation = formation_elevation(out.bounds, sc.load.mass, sc.gravity);
   const Vec3 d = sc.goal_load - sc.start_load;
   out.formation_heading = d.head<2>().norm() > 1e-9 ? std::atan2(d.y(), d.x()) : 0.0;
-  res.extras["tension_bounds"] = {{"min", out.bounds.tension_min}, {"max", out.bounds.tension_max}};
+  // Tension range of Problem 3 and the checker (docs/team_tension.md, "Tension bounds"): the
+  // seed's [T_min, T_max] assume equal vertical shares, which leaves the team almost no room to
+  // change shape (+-14 % for 3 vehicles, +-10 % for 5). Physical limits instead: every cable
+  // carries at least tension_min_share of its equal share (taut), and a vehicle can hold its
+  // cable straight up with thrust_reserve of its thrust to spare; never narrower than the seed's.
+  out.tension_min = out.bounds.tension_min;
+  out.tension_max = out.bounds.tension_max;
+  if (settings.physical_tension_bounds) {
+    const double share = sc.load.mass * sc.gravity / n;
+    out.tension_min = std::min(out.tension_min, settings.tension_min_share * share);
+    if (sc.vehicle.thrust_max > 0.0)
+      out.tension_max = std::max(out.tension_max, (1.0 - settings.thrust_reserve) * sc.vehicle.thrust_max -
+                                                      sc.vehicle.mass * sc.gravity);
+  }
+  res.extras["tension_bounds"] = {{"min", out.tension_min}, {"max", out.tension_max}};
   res.extras["formation"] = {{"elevation_deg", out.formation_elevation * 180 / M_PI},
                              {"heading_deg", out.formation_heading * 180 / M_PI}};
 
-  // ---- map -> A* -> load trajectory (team-A) ----
-  out.load = plan_load_trajectory(sc, settings.load);
-  const auto& lt = out.load.timing;
-  stages["map"] = lt.map_ms;
-  stages["astar"] = lt.astar_ms;
-  stages["load_sampling"] = lt.sampling_ms;
-  stages["load_corridors"] = lt.corridor_ms;
-  stages["load_qp"] = lt.qp_ms;
+  // ---- map -> (room level) -> A* -> load trajectory -> tension histories ----
+  // Room for the team (docs/team_load.md): the load path is planned first on the load map
+  // inflated horizontally by the formation's footprint (then half of it), so that the team
+  // keeps its shape where the scene allows; the first level on which both the load and the
+  // tension stage solve is used, the plain load map last.
+  LoadPlannerSettings ls = settings.load;
+  // Room above the load for the vehicles: a cable straight up plus the vehicle's radius and the
+  // sectors' clearance margin (the plain cable length let the load fly where a ceiling leaves
+  // the vehicles no sector).
+  if (ls.column_height < 0.0)
+    ls.column_height = sc.cable.length + sc.vehicle.radius + settings.tension.clearance_margin;
+  auto t0 = Clock::now();
+  const OccupancyGrid base_map = load_map(sc, ls);
+  double map_ms = ms_since(t0);
+  std::vector<double> levels;
+  if (!settings.room_levels.empty()) {
+    for (double e : settings.room_levels)
+      if (e > 0.0) levels.push_back(e);
+  } else if (settings.team_room) {
+    const double footprint =
+        sc.cable.length * std::cos(out.formation_elevation) + sc.vehicle.radius + settings.tension.clearance_margin;
+    const double extra = footprint - (sc.load.radius + ls.inflation_margin);
+    if (extra > 0.0) levels = {extra, 0.5 * extra};
+  }
+  levels.push_back(0.0);
+
+  TensionInput tin;
+  tin.vehicles = n;
+  tin.load_mass = sc.load.mass;
+  tin.gravity = sc.gravity;
+  tin.cable_length = sc.cable.length;
+  tin.vehicle_radius = sc.vehicle.radius;
+  tin.cable_radius = sc.cable.radius;
+  tin.load_radius = sc.load.radius;
+  tin.min_separation = sc.team.min_separation;
+  tin.bounds = out.bounds;
+  tin.bounds.tension_min = out.tension_min;
+  tin.bounds.tension_max = out.tension_max;
+  tin.start_tension =
+      formation_tensions(n, sc.load.mass, sc.gravity, out.formation_elevation, out.formation_heading);
+  tin.goal_tension = tin.start_tension;
+  tin.obstacles = sc.obstacles;
+  tin.world = sc.world;
+  TensionSettings ts = settings.tension;
+  ts.samples = sc.team_planner.samples;
+  ts.sector_vertices = sc.team_planner.sector_vertices;
+  ts.threads = sc.team_planner.threads;
+  ts.seed = sc.team_planner.seed;
+
+  LoadStageTimings lsum;
+  TensionTimings tsum;
+  int room_attempts = 0;
+  std::string room_messages;
+  for (std::size_t q = 0; q < levels.size(); ++q) {
+    const double e = levels[q];
+    const bool last = q + 1 == levels.size();
+    if (e > 0.0) {
+      t0 = Clock::now();
+      const OccupancyGrid room = team_room_map(sc, base_map, e);
+      map_ms += ms_since(t0);
+      if (room.occupied(sc.start_load) || room.occupied(sc.goal_load)) continue;
+      out.load = plan_load_trajectory(sc, room, ls);
+    } else {
+      out.load = plan_load_trajectory(sc, base_map, ls);
+    }
+    out.load.team_clearance = e;
+    ++room_attempts;
+    lsum.astar_ms += out.load.timing.astar_ms;
+    lsum.sampling_ms += out.load.timing.sampling_ms;
+    lsum.corridor_ms += out.load.timing.corridor_ms;
+    lsum.qp_ms += out.load.timing.qp_ms;
+    if (!out.load.ok()) {
+      if (last) break;
+      continue;
+    }
+    tin.load = out.load.trajectory;
+    // Levels before the last get one tension attempt without sequential passes: when the
+    // roomy path does not admit a tension history quickly, the next level is tried.
+    TensionSettings tq = ts;
+    if (!last) {
+      tq.centre_fit = ts.centre_fit == CentreFit::Never ? CentreFit::Never : CentreFit::Always;
+      tq.retry_seed_relative_sectors = false;
+      tq.sequential_passes = 0;  // no diagnosis needed: the next level follows
+    }
+    out.tension = plan_tensions(tin, tq);
+    tsum.sampling_ms += out.tension.timing.sampling_ms;
+    tsum.sectors_ms += out.tension.timing.sectors_ms;
+    tsum.socp_ms += out.tension.timing.socp_ms;
+    if (out.tension.ok()) break;
+    room_messages += fmt::format("{}room {:.2f} m: {}", room_messages.empty() ? "" : "; ", e, out.tension.message);
+  }
+  stages["map"] = map_ms;
+  stages["astar"] = lsum.astar_ms;
+  stages["load_sampling"] = lsum.sampling_ms;
+  stages["load_corridors"] = lsum.corridor_ms;
+  stages["load_qp"] = lsum.qp_ms;
+  res.metrics["team_room_m"] = out.load.team_clearance;
+  res.metrics["team_room_attempts"] = room_attempts;
   {
     nlohmann::json cor = nlohmann::json::array();
-    const double T = sc.team_planner.segment_duration;
+    const double T = out.load.segment_duration;
     for (std::size_t k = 0; k < out.load.corridors.size(); ++k)
       cor.push_back({{"segment", k},
                      {"t0", k * T},
@@ -84,34 +189,12 @@ TeamPlanResult plan_team(const Scenario& sc, const TeamPlanSettings& settings) {
                   fmt::format("load trajectory: {}", out.load.message));
   res.metrics["load_cost"] = out.load.cost;
 
-  // ---- tension histories ----
-  TensionInput tin;
-  tin.load = out.load.trajectory;
-  tin.vehicles = n;
-  tin.load_mass = sc.load.mass;
-  tin.gravity = sc.gravity;
-  tin.cable_length = sc.cable.length;
-  tin.vehicle_radius = sc.vehicle.radius;
-  tin.cable_radius = sc.cable.radius;
-  tin.load_radius = sc.load.radius;
-  tin.min_separation = sc.team.min_separation;
-  tin.bounds = out.bounds;
-  tin.start_tension =
-      formation_tensions(n, sc.load.mass, sc.gravity, out.formation_elevation, out.formation_heading);
-  tin.goal_tension = tin.start_tension;
-  tin.obstacles = sc.obstacles;
-  tin.world = sc.world;
-  TensionSettings ts = settings.tension;
-  ts.samples = sc.team_planner.samples;
-  ts.sector_vertices = sc.team_planner.sector_vertices;
-  ts.threads = sc.team_planner.threads;
-  ts.seed = sc.team_planner.seed;
-  out.tension = plan_tensions(tin, ts);
-  stages["tension_sampling"] = out.tension.timing.sampling_ms;
-  stages["tension_sectors"] = out.tension.timing.sectors_ms;
-  stages["tension_socp"] = out.tension.timing.socp_ms;
+  stages["tension_sampling"] = tsum.sampling_ms;
+  stages["tension_sectors"] = tsum.sectors_ms;
+  stages["tension_socp"] = tsum.socp_ms;
   res.metrics["tension_samples"] = out.tension.samples;
   res.metrics["tension_initialization_feasible"] = out.tension.initial_feasible;
+  res.metrics["socp_passes"] = out.tension.socp_passes;
   {
     nlohmann::json secs = nlohmann::json::array();
     for (int i = 0; i < n; ++i)
@@ -123,13 +206,22 @@ TeamPlanResult plan_team(const Scenario& sc, const TeamPlanSettings& settings) {
       }
     res.extras["sectors"] = secs;
   }
-  if (!out.tension.ok())
-    return finish(out.tension.status, to_string(out.tension.failed_stage), out.tension.message);
+  if (!out.tension.ok()) {
+    if (out.tension.diagnosis.solved)
+      res.extras["elastic_diagnosis"] = {{"family", out.tension.diagnosis.family},
+                                         {"segment", out.tension.diagnosis.segment},
+                                         {"vehicle_a", out.tension.diagnosis.vehicle_a},
+                                         {"vehicle_b", out.tension.diagnosis.vehicle_b},
+                                         {"max_slack_n", out.tension.diagnosis.max_slack},
+                                         {"total_slack_n", out.tension.diagnosis.total_slack}};
+    return finish(out.tension.status, to_string(out.tension.failed_stage),
+                  room_attempts > 1 ? room_messages : out.tension.message);
+  }
   res.metrics["tension_cost"] = out.tension.cost;
   res.metrics["socp_iterations"] = out.tension.socp.iterations;
 
   // ---- flatness: sampled states and inputs ----
-  auto t0 = Clock::now();
+  t0 = Clock::now();
   const Mat3 J = sc.vehicle.inertia.asDiagonal();
   const flatness::TeamFlatness fl(
       flatness::TeamFlatnessParams::uniform(n, sc.vehicle.mass, sc.load.mass, sc.cable.length, J, sc.gravity));
@@ -180,7 +272,7 @@ TeamPlanResult plan_team(const Scenario& sc, const TeamPlanSettings& settings) {
   // ---- dense checker ----
   if (settings.run_checker) {
     t0 = Clock::now();
-    out.check = check_team_trajectory(sc, tr, out.bounds.tension_min, out.bounds.tension_max, settings.checker);
+    out.check = check_team_trajectory(sc, tr, out.tension_min, out.tension_max, settings.checker);
     stages["checker"] = ms_since(t0);
     res.metrics["check"] = out.check.metrics;
     if (!out.check.ok()) {

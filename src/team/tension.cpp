@@ -903,6 +903,411 @@ bool build_safe_flight_sector(const SectorObstacles& ob, int nv, double beta_min
   return true;
 }
 
+namespace {
+
+// ---- Problem 3, stage by stage ------------------------------------------------------------------
+// layout (SocpBase: variable indexing, equalities, cost) -> linearization around a reference
+// history (Linearization) -> assembly (build_socp, optionally elastic) -> solve -> extraction.
+
+// Everything of Problem 3 that does not depend on the linearization: the variable layout, the
+// cost with its proximal regularization, the boundary/continuity rows and the load equation.
+struct SocpBase {
+  PiecewiseLayout lay, lay1;
+  int n = 0, nB = 0, NT = 0, N1 = 0, d1 = 0, degree = 0, base1 = 0, nvar = 0;
+  SpMat Hs;                               // cost Hessian of one axis
+  double eps = 0.0;                       // proximal weight
+  std::vector<Eigen::VectorXd> ceqs;      // equality optimum per (i >= 1, axis)
+  std::vector<SpMat> bnd_A;               // normalized boundary + continuity rows per (i, axis)
+  std::vector<Eigen::VectorXd> bnd_b;
+  SpMat load_A;                           // (3.21): c_1 + E sum c_i = m_L D2 c_L + m_L g e3
+  Eigen::VectorXd load_b;
+  // Constraint points per segment as rows of weights over the segment's control points: T_1 on
+  // the control points of its `first_tension_pieces` sub-intervals (its polygon carries the load's
+  // acceleration polygon and is loose), the others on their own control points.
+  Eigen::MatrixXd w_first, w_other;
+  int var(int i, int a, int k, int j) const {
+    return i == 0 ? base1 + a * N1 + lay1.index(k, j) : ((i - 1) * 3 + a) * NT + lay.index(k, j);
+  }
+  int ncp(int i) const { return i == 0 ? d1 + 1 : degree + 1; }
+  const Eigen::MatrixXd& weights(int i) const { return i == 0 ? w_first : w_other; }
+  std::vector<Vec3> points(const PiecewiseBernstein& T, int i, int k, bool normalize) const {
+    const Eigen::MatrixXd c = weights(i) * T.segment_control_points(k);
+    std::vector<Vec3> out;
+    for (int j = 0; j < c.rows(); ++j) {
+      Vec3 v = c.row(j).transpose();
+      out.push_back(normalize ? Vec3(v.normalized()) : v);
+    }
+    return out;
+  }
+};
+
+SocpBase make_socp_base(const TensionInput& in, const TensionSettings& st, const PiecewiseLayout& lay,
+                        const PiecewiseLayout& lay1) {
+  SocpBase b;
+  b.lay = lay;
+  b.lay1 = lay1;
+  b.n = in.vehicles;
+  b.nB = lay.segments;
+  b.NT = lay.coeffs_per_axis();
+  b.N1 = lay1.coeffs_per_axis();
+  b.d1 = lay1.degree;
+  b.degree = lay.degree;
+  b.base1 = (b.n - 1) * 3 * b.NT;
+  b.nvar = b.base1 + 3 * b.N1;
+  b.w_other = Eigen::MatrixXd::Identity(b.degree + 1, b.degree + 1);
+  const int pieces = std::max(1, st.first_tension_pieces);
+  b.w_first.resize(pieces * (b.d1 + 1), b.d1 + 1);
+  for (int p = 0; p < pieces; ++p)
+    b.w_first.middleRows(p * (b.d1 + 1), b.d1 + 1) =
+        pieces == 1 ? Eigen::MatrixXd::Identity(b.d1 + 1, b.d1 + 1)
+                    : bernstein::subdivision_matrix(b.d1, static_cast<double>(p) / pieces, static_cast<double>(p + 1) / pieces);
+  const int nb = st.boundary_order + 1;
+  // Conditioning (docs/team_tension.md): proximal term eps |c - c_eq|^2, c_eq the minimiser of
+  // the cost under the equalities alone (a closed-form null-space solve).
+  const Eigen::MatrixXd Hd = Eigen::MatrixXd(bernstein::cost_hessian(lay, st.cost_order));
+  b.Hs = bernstein::cost_hessian(lay, st.cost_order);
+  Eigen::MatrixXd Aeq;
+  {
+    const Eigen::VectorXd z = Eigen::VectorXd::Zero(nb);
+    const auto all = bernstein::stack(bernstein::boundary_constraints(lay, z, z),
+                                      bernstein::continuity_constraints(lay, st.continuity_order));
+    Aeq = Eigen::MatrixXd(all.A);
+  }
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(Aeq, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  int rank = 0;
+  for (int q = 0; q < svd.singularValues().size(); ++q)
+    if (svd.singularValues()(q) > 1e-10 * svd.singularValues()(0)) ++rank;
+  const Eigen::MatrixXd N0 = svd.matrixV().rightCols(b.NT - rank);
+  const Eigen::MatrixXd M = N0.transpose() * Hd * N0;
+  const Eigen::LDLT<Eigen::MatrixXd> Mf(0.5 * (M + M.transpose()));
+  const auto cont = bernstein::continuity_constraints(lay, st.continuity_order);
+  for (int i = 1; i < b.n; ++i)
+    for (int a = 0; a < 3; ++a) {
+      Eigen::VectorXd s0 = Eigen::VectorXd::Zero(nb), s1 = Eigen::VectorXd::Zero(nb);
+      s0(0) = in.start_tension[i](a);
+      s1(0) = in.goal_tension[i](a);
+      const auto bc = bernstein::boundary_constraints(lay, s0, s1);
+      Eigen::VectorXd bvals = Eigen::VectorXd::Zero(Aeq.rows());
+      bvals.head(bc.b.size()) = bc.b;
+      const Eigen::VectorXd cp = svd.solve(bvals);
+      b.ceqs.emplace_back(cp - N0 * Mf.solve(N0.transpose() * (Hd * cp)));
+      const auto all = bernstein::stack(bc, cont);
+      b.bnd_A.push_back(normalized_rows(all.A, all.b));
+      b.bnd_b.push_back(normalized_rhs(all.A, all.b));
+    }
+  b.eps = st.regularization * Hd.cwiseAbs().maxCoeff();
+  const double Tseg = lay.segment_duration;
+  const Eigen::MatrixXd E = bernstein::elevation_matrix(lay.degree, b.d1 - lay.degree);
+  std::vector<Eigen::Triplet<double>> t;
+  b.load_b.resize(3 * b.N1);
+  int r = 0;
+  for (int k = 0; k < b.nB; ++k) {
+    const Eigen::MatrixXd c1const = first_tension_control_points(
+        in.load.segment_control_points(k), Eigen::MatrixXd::Zero(lay.degree + 1, 3), in.load_mass, in.gravity, Tseg);
+    for (int j = 0; j <= b.d1; ++j)
+      for (int a = 0; a < 3; ++a, ++r) {
+        t.emplace_back(r, b.var(0, a, k, j), 1.0);
+        for (int i = 1; i < b.n; ++i)
+          for (int m = 0; m <= lay.degree; ++m)
+            if (E(j, m) != 0.0) t.emplace_back(r, b.var(i, a, k, m), E(j, m));
+        b.load_b(r) = c1const(j, a);
+      }
+  }
+  b.load_A.resize(3 * b.N1, b.nvar);
+  b.load_A.setFromTriplets(t.begin(), t.end());
+  return b;
+}
+
+// The linearized constraints of Problem 3 around a reference history (the initialization, or a
+// previous pass): lower-bound directions per vehicle and segment, and the relative sectors.
+struct Linearization {
+  std::vector<std::vector<Vec3>> lower_dir;   // [vehicle][segment]
+  std::vector<RelativeSector> relative;       // per segment and pair
+  std::vector<std::array<char, 2>> use_cone;  // per relative sector and side: cone or linear form
+  double separation_angle = 0.0;
+  double sphere_radius = 0.0;                 // delta_RSFS (sphere form), else 0
+};
+
+Linearization linearize(const TensionInput& in, const TensionSettings& st, const SocpBase& b,
+                        const std::vector<PiecewiseBernstein>& ref, bool max_margin, bool sphere_form) {
+  Linearization lin;
+  const int n = b.n, nB = b.nB;
+  const double l = in.cable_length, Tseg = b.lay.segment_duration;
+  const double sep = std::min(0.999 * 2 * l, in.min_separation + st.separation_margin);
+  lin.separation_angle = 2.0 * std::asin(sep / (2.0 * l));
+  const double sine = std::sin(0.5 * lin.separation_angle);
+  std::vector<std::vector<Vec3>> mean_dir(n, std::vector<Vec3>(nB));
+  lin.lower_dir = mean_dir;
+  for (int i = 0; i < n; ++i)
+    for (int k = 0; k < nB; ++k) {
+      mean_dir[i][k] = mean_direction(ref[i], k * Tseg, (k + 1) * Tseg);
+      lin.lower_dir[i][k] =
+          max_margin ? max_min_direction(mean_dir[i][k], b.points(ref[i], i, k, false), {}) : mean_dir[i][k];
+    }
+  // Seed form: |T_a - T_b| >= delta_RSFS excludes every pair closer than theta_sep when both
+  // magnitudes are in [T_min', T_max'] (convex in the magnitudes: largest at a corner).
+  const double Tlo = in.bounds.tension_min * (1.0 + st.tension_margin);
+  const double Thi = in.bounds.tension_max * (1.0 - st.tension_margin);
+  const double cth = std::cos(lin.separation_angle);
+  const double delta = std::sqrt(std::max(2.0 * Thi * Thi * (1.0 - cth), Thi * Thi + Tlo * Tlo - 2.0 * Thi * Tlo * cth));
+  lin.sphere_radius = sphere_form ? delta : 0.0;
+  for (int k = 0; k < nB; ++k)
+    for (int a = 0; a < n; ++a)
+      for (int c = a + 1; c < n; ++c) {
+        RelativeSector r;
+        r.segment = k;
+        r.a = a;
+        r.b = c;
+        Vec3 d = mean_dir[a][k] - mean_dir[c][k];
+        if (d.norm() < 1e-9) d = Vec3::UnitX();
+        r.normal = d.normalized();  // project-and-linearize, (3.30)
+        if (max_margin)
+          r.normal = max_min_direction(r.normal, b.points(ref[a], a, k, true), b.points(ref[c], c, k, true));
+        r.sine = sine;
+        if (sphere_form) {  // (3.27)-(3.31): h . (T_a - T_b) >= delta_RSFS on the control points
+          r.sphere = true;
+          r.delta = delta;
+          Vec3 m = Vec3::Zero();
+          for (int q = 0; q <= 10; ++q)
+            m += ref[a].evaluate3((k + q / 10.0) * Tseg) - ref[c].evaluate3((k + q / 10.0) * Tseg);
+          if (m.norm() < 1e-9) m = r.normal;
+          r.normal = m.normalized();
+          if (max_margin) r.normal = max_min_direction(r.normal, difference_control_points(ref[a], ref[c], k), {});
+        }
+        lin.relative.push_back(r);
+      }
+  // Relative planes: the cone s |T| <= n . T, or the linear sufficient form n . T >= s T_max
+  // where the reference keeps n . T a factor 1/linear_separation_slack above s T_max.
+  lin.use_cone.assign(lin.relative.size(), {1, 1});
+  for (std::size_t q = 0; q < lin.relative.size(); ++q) {
+    const auto& r = lin.relative[q];
+    if (r.sphere) {
+      lin.use_cone[q] = {0, 0};
+      continue;
+    }
+    for (int side = 0; side < 2; ++side) {
+      const int i = side == 0 ? r.a : r.b;
+      const Vec3 g = side == 0 ? r.normal : Vec3(-r.normal);
+      const Eigen::MatrixXd ci = b.weights(i) * ref[i].segment_control_points(r.segment);
+      double m = kInf;
+      for (int j = 0; j < ci.rows(); ++j) m = std::min(m, g.dot(ci.row(j).transpose()));
+      lin.use_cone[q][side] = st.separation_cones || r.sine * Thi > st.linear_separation_slack * m;
+    }
+  }
+  return lin;
+}
+
+// Constraint families of Problem 3, for the elastic diagnosis.
+enum class Family { LowerBound, UpperBound, Sector, RelativePlane, RelativeSphere };
+const char* family_name(Family f) {
+  switch (f) {
+    case Family::LowerBound: return "tension lower bound";
+    case Family::UpperBound: return "tension upper bound";
+    case Family::Sector: return "safe flight sector";
+    case Family::RelativePlane: return "relative safe flight sector";
+    case Family::RelativeSphere: return "relative safe flight sector (sphere)";
+  }
+  return "?";
+}
+struct Group {
+  Family family;
+  int segment, a, b;  // b = -1 for single-vehicle families
+};
+
+struct Socp {
+  ConvexProblem prob;
+  std::vector<Group> groups;  // elastic: one slack variable per group, at slack0 + index
+  int slack0 = -1;
+  explicit Socp(int nvar) : prob(nvar) {}
+};
+
+// Assembles Problem 3 for a linearization. Elastic: every inequality of a group (family, segment,
+// vehicle or pair) is relaxed by that group's slack s_g >= 0, and the objective becomes
+// cost / cost_scale + slack_weight sum_g s_g (always feasible; where the slacks are positive is
+// what blocks the real problem).
+Socp build_socp(const TensionInput& in, const TensionSettings& st, const SocpBase& b,
+                const std::vector<SafeFlightSector>& sectors, const Linearization& lin, bool elastic,
+                double cost_scale) {
+  const int n = b.n, nB = b.nB;
+  std::vector<Group> groups;
+  auto group_index = [&](Family f, int k, int a, int c) {
+    for (int g = static_cast<int>(groups.size()) - 1; g >= 0 && g >= static_cast<int>(groups.size()) - 64; --g)
+      if (groups[g].family == f && groups[g].segment == k && groups[g].a == a && groups[g].b == c) return g;
+    groups.push_back({f, k, a, c});
+    return static_cast<int>(groups.size()) - 1;
+  };
+  // Group indices first (so that the variable count is known before building).
+  std::vector<int> g_lower(static_cast<std::size_t>(n * nB)), g_upper(g_lower.size()), g_sector(g_lower.size());
+  std::vector<int> g_rel(lin.relative.size());
+  if (elastic) {
+    for (int k = 0; k < nB; ++k)
+      for (int i = 0; i < n; ++i) {
+        g_lower[k * n + i] = group_index(Family::LowerBound, k, i, -1);
+        g_upper[k * n + i] = group_index(Family::UpperBound, k, i, -1);
+        g_sector[k * n + i] = sectors[k].free_space ? -1 : group_index(Family::Sector, k, i, -1);
+      }
+    for (std::size_t q = 0; q < lin.relative.size(); ++q) {
+      const auto& r = lin.relative[q];
+      g_rel[q] = group_index(r.sphere ? Family::RelativeSphere : Family::RelativePlane, r.segment, r.a, r.b);
+    }
+  }
+  const int nslack = elastic ? static_cast<int>(groups.size()) : 0;
+  Socp out(b.nvar + nslack);
+  out.groups = std::move(groups);
+  out.slack0 = elastic ? b.nvar : -1;
+  ConvexProblem& prob = out.prob;
+  const double sigma = elastic ? 1.0 / cost_scale : 1.0;
+  int idx = 0;
+  for (int i = 1; i < n; ++i)
+    for (int a = 0; a < 3; ++a, ++idx) {
+      const int off = b.var(i, a, 0, 0);
+      prob.add_hessian(b.Hs, off, sigma);
+      for (int q = 0; q < b.NT; ++q) {
+        prob.add_hessian_entry(off + q, off + q, sigma * b.eps);
+        prob.add_linear(off + q, -sigma * b.eps * b.ceqs[idx](q));
+      }
+      prob.add_equalities(b.bnd_A[idx], b.bnd_b[idx], off);
+    }
+  prob.add_equalities(b.load_A, b.load_b);
+  // Linear inequalities g . c (+ s) >= lo as one block: -g' c - s <= -lo.
+  std::vector<Eigen::Triplet<double>> trip;
+  std::vector<double> rhs;
+  // Constraint point j of vehicle i in segment k: sum_m W(j, m) c_m (W = b.weights(i)).
+  auto add_ge = [&](int i, int k, int j, const Vec3& g, double lo, int grp) {
+    const int r = static_cast<int>(rhs.size());
+    const Eigen::MatrixXd& W = b.weights(i);
+    for (int m = 0; m < W.cols(); ++m)
+      if (W(j, m) != 0.0)
+        for (int a = 0; a < 3; ++a)
+          if (g[a] != 0.0) trip.emplace_back(r, b.var(i, a, k, m), -g[a] * W(j, m));
+    if (grp >= 0) trip.emplace_back(r, out.slack0 + grp, -1.0);
+    rhs.push_back(-lo);
+  };
+  // Second-order cone  scale |c| <= g . c + g0 (+ s).
+  auto add_soc = [&](int i, int k, int j, const Vec3& g, double g0, double scale, int grp) {
+    std::vector<Eigen::Triplet<double>> t;
+    Eigen::VectorXd bb = Eigen::VectorXd::Zero(4);
+    const Eigen::MatrixXd& W = b.weights(i);
+    for (int m = 0; m < W.cols(); ++m) {
+      if (W(j, m) == 0.0) continue;
+      for (int a = 0; a < 3; ++a) {
+        if (g[a] != 0.0) t.emplace_back(0, b.var(i, a, k, m), -g[a] * W(j, m));
+        t.emplace_back(1 + a, b.var(i, a, k, m), -scale * W(j, m));
+      }
+    }
+    if (grp >= 0) t.emplace_back(0, out.slack0 + grp, -1.0);
+    bb(0) = g0;
+    SpMat A(4, prob.num_variables());
+    A.setFromTriplets(t.begin(), t.end());
+    prob.add_second_order_cone(A, bb);
+  };
+  const double Tmin = in.bounds.tension_min * (1.0 + st.tension_margin);
+  const double Tmax = in.bounds.tension_max * (1.0 - st.tension_margin);
+  for (int k = 0; k < nB; ++k)
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < b.weights(i).rows(); ++j) {
+        add_ge(i, k, j, lin.lower_dir[i][k], Tmin, elastic ? g_lower[k * n + i] : -1);  // |T| >= u . T >= T_min
+        if (!sectors[k].free_space)
+          for (const auto& h : sectors[k].normals) add_ge(i, k, j, h, 0.0, elastic ? g_sector[k * n + i] : -1);
+      }
+  for (std::size_t q = 0; q < lin.relative.size(); ++q) {
+    const auto& r = lin.relative[q];
+    const int grp = elastic ? g_rel[q] : -1;
+    if (r.sphere) {  // h . (c_a,j - c_b,j) >= delta at the common degree (3.31)
+      const int da = b.ncp(r.a) - 1, db = b.ncp(r.b) - 1, d = std::max(da, db);
+      const Eigen::MatrixXd Ea = bernstein::elevation_matrix(da, d - da), Eb = bernstein::elevation_matrix(db, d - db);
+      for (int j = 0; j <= d; ++j) {
+        const int row = static_cast<int>(rhs.size());
+        for (int m = 0; m <= da; ++m)
+          if (Ea(j, m) != 0.0)
+            for (int ax = 0; ax < 3; ++ax) trip.emplace_back(row, b.var(r.a, ax, r.segment, m), -Ea(j, m) * r.normal[ax]);
+        for (int m = 0; m <= db; ++m)
+          if (Eb(j, m) != 0.0)
+            for (int ax = 0; ax < 3; ++ax) trip.emplace_back(row, b.var(r.b, ax, r.segment, m), Eb(j, m) * r.normal[ax]);
+        if (grp >= 0) trip.emplace_back(row, out.slack0 + grp, -1.0);
+        rhs.push_back(-r.delta);
+      }
+      continue;
+    }
+    for (int side = 0; side < 2; ++side) {
+      if (lin.use_cone[q][side]) continue;
+      const int i = side == 0 ? r.a : r.b;
+      const Vec3 g = side == 0 ? r.normal : Vec3(-r.normal);
+      for (int j = 0; j < b.weights(i).rows(); ++j) add_ge(i, r.segment, j, g, r.sine * Tmax, grp);
+    }
+  }
+  {
+    SpMat A(static_cast<int>(rhs.size()), prob.num_variables());
+    A.setFromTriplets(trip.begin(), trip.end());
+    prob.add_inequalities(A, Eigen::Map<const Eigen::VectorXd>(rhs.data(), static_cast<int>(rhs.size())));
+  }
+  if (elastic) {
+    for (int g = 0; g < nslack; ++g) {
+      prob.add_bounds(out.slack0 + g, 0.0, kInf);
+      prob.add_linear(out.slack0 + g, st.elastic_weight);
+    }
+  }
+  for (int k = 0; k < nB; ++k)
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < b.weights(i).rows(); ++j)
+        add_soc(i, k, j, Vec3::Zero(), Tmax, 1.0, elastic ? g_upper[k * n + i] : -1);
+  for (std::size_t q = 0; q < lin.relative.size(); ++q)  // s |T_a| <= n . T_a, s |T_b| <= -n . T_b
+    for (int side = 0; side < 2; ++side) {
+      if (!lin.use_cone[q][side]) continue;
+      const auto& r = lin.relative[q];
+      const int i = side == 0 ? r.a : r.b;
+      const Vec3 g = side == 0 ? r.normal : Vec3(-r.normal);
+      for (int j = 0; j < b.weights(i).rows(); ++j) add_soc(i, r.segment, j, g, 0.0, r.sine, elastic ? g_rel[q] : -1);
+    }
+  return out;
+}
+
+// Tension histories from a solution vector: T_2..T_n as solved, T_1 from (3.21) (exactly
+// consistent with the load equation).
+std::vector<PiecewiseBernstein> extract_tensions(const TensionInput& in, const SocpBase& b, const Eigen::VectorXd& x) {
+  std::vector<Eigen::MatrixXd> cps;
+  std::vector<PiecewiseBernstein> T(b.n);
+  for (int i = 1; i < b.n; ++i) {
+    Eigen::MatrixXd c(b.NT, 3);
+    for (int a = 0; a < 3; ++a) c.col(a) = x.segment(b.var(i, a, 0, 0), b.NT);
+    cps.push_back(c);
+    T[i] = PiecewiseBernstein(b.lay, c);
+  }
+  T[0] = PiecewiseBernstein(b.lay1, first_tension_all(in.load, cps, b.lay, in.load_mass, in.gravity));
+  return T;
+}
+
+ElasticDiagnosis diagnose(const Socp& e, const ConvexResult& r) {
+  ElasticDiagnosis d;
+  d.ran = true;
+  d.solved = r.ok();
+  if (!d.solved) return d;
+  for (std::size_t g = 0; g < e.groups.size(); ++g) {
+    const double s = std::max(0.0, r.x(e.slack0 + static_cast<int>(g)));
+    d.total_slack += s;
+    if (s > d.max_slack) {
+      d.max_slack = s;
+      d.family = family_name(e.groups[g].family);
+      d.segment = e.groups[g].segment;
+      d.vehicle_a = e.groups[g].a;
+      d.vehicle_b = e.groups[g].b;
+    }
+  }
+  return d;
+}
+
+}  // namespace
+
+std::string ElasticDiagnosis::describe() const {
+  if (!ran) return "no elastic diagnosis";
+  if (!solved) return "the elastic copy of Problem 3 did not solve";
+  if (max_slack <= 0.0) return "the elastic copy of Problem 3 needs no relaxation";
+  const std::string who = vehicle_b >= 0 ? fmt::format("vehicles {} and {}", vehicle_a + 1, vehicle_b + 1)
+                                         : fmt::format("vehicle {}", vehicle_a + 1);
+  return fmt::format("blocked by the {} of {} in segment {} (the elastic copy relaxes it by {:.3g} N; {:.3g} N in all)",
+                     family, who, segment, max_slack, total_slack);
+}
+
 TensionResult plan_tensions(const TensionInput& in, const TensionSettings& st) {
   validate(in, st);
   const auto t_start = Clock::now();
@@ -988,288 +1393,95 @@ TensionResult plan_tensions(const TensionInput& in, const TensionSettings& st) {
     }
   res.timing.sectors_ms = ms_since(t0);
   const TensionResult with_sectors = res;
-  // One attempt: Algorithm 5 (centres fitted to the sectors or the seed's shifted start offsets),
-  // the relative sectors and Problem 3 linearized around its result.
+  const SocpBase base = make_socp_base(in, st, lay, lay1);
+
+  // One attempt: Algorithm 5 (centres fitted to the sectors, or the seed's shifted start offsets),
+  // Problem 3 linearized around its result; when that is infeasible, sequential elastic passes:
+  // the elastic copy (always feasible) says which constraints block, its solution is the next
+  // linearization point, until the relaxation vanishes and the real Problem 3 is solved there.
   auto attempt = [&](bool fit, RelativeSectorForm form) -> TensionResult {
-  TensionResult res = with_sectors;
-  res.centres_fitted = fit;
-  // ---- Algorithm 5 ----
-  t0 = Clock::now();
-  SamplingOutcome init = sample_tensions(in, st, lay, fit ? &res.sectors : nullptr);
-  res.timing.sampling_ms = ms_since(t0);
-  res.samples = st.samples;
-  res.improving_samples = init.improving;
-  res.initial = init.best;
-  res.initial_feasible = init.feasible;
-  res.initial_cost = init.feasible ? history_cost(init.best, st.cost_order) : init.cost;
-  if (!init.feasible && st.require_feasible_initialization) {
-    res.status = Status::Infeasible;
-    res.failed_stage = TensionStage::Sampling;
-    res.message = fmt::format("tension sampling: none of {} samples is collision-free", st.samples);
-    res.timing.total_ms = ms_since(t_start);
-    return res;
-  }
-  t0 = Clock::now();
-
-  const double sep = std::min(0.999 * 2 * l, in.min_separation + st.separation_margin);
-  res.separation_angle = 2.0 * std::asin(sep / (2.0 * l));
-  const double sine = std::sin(0.5 * res.separation_angle);
-  std::vector<std::vector<Vec3>> mean_dir(n, std::vector<Vec3>(nB)), lower_dir = mean_dir;
-  for (int i = 0; i < n; ++i)
-    for (int k = 0; k < nB; ++k) {
-      mean_dir[i][k] = mean_direction(init.best[i], k * Tseg, (k + 1) * Tseg);
-      lower_dir[i][k] = (st.max_margin_linearization && init.feasible)
-                            ? max_min_direction(mean_dir[i][k], control_point_list(init.best[i], k, false), {})
-                            : mean_dir[i][k];
+    TensionResult r = with_sectors;
+    r.centres_fitted = fit;
+    auto t = Clock::now();
+    SamplingOutcome init = sample_tensions(in, st, lay, fit ? &r.sectors : nullptr);
+    r.timing.sampling_ms = ms_since(t);
+    r.samples = st.samples;
+    r.improving_samples = init.improving;
+    r.initial = init.best;
+    r.initial_feasible = init.feasible;
+    r.initial_cost = init.feasible ? history_cost(init.best, st.cost_order) : init.cost;
+    if (!init.feasible && st.require_feasible_initialization) {
+      r.status = Status::Infeasible;
+      r.failed_stage = TensionStage::Sampling;
+      r.message = fmt::format("tension sampling: none of {} samples is collision-free", st.samples);
+      return r;
     }
-  // Seed form: |T_a - T_b| >= delta_RSFS excludes every pair closer than theta_sep when both
-  // magnitudes are in [T_min', T_max'] (the SOCP's bounds): |T_a - T_b|^2 = a^2 + b^2 - 2ab cos(phi)
-  // is convex in (a, b), so over the box it is largest at a corner.
-  const bool sphere_form = form == RelativeSectorForm::Sphere || (form == RelativeSectorForm::Auto && n == 3);
-  const double Tlo_s = in.bounds.tension_min * (1.0 + st.tension_margin);
-  const double Thi_s = in.bounds.tension_max * (1.0 - st.tension_margin);
-  const double cth = std::cos(res.separation_angle);
-  const double delta_rsfs = std::sqrt(std::max(2.0 * Thi_s * Thi_s * (1.0 - cth),
-                                               Thi_s * Thi_s + Tlo_s * Tlo_s - 2.0 * Thi_s * Tlo_s * cth));
-  res.relative_sphere_radius = sphere_form ? delta_rsfs : 0.0;
-  for (int k = 0; k < nB; ++k)
-    for (int a = 0; a < n; ++a)
-      for (int b = a + 1; b < n; ++b) {
-        RelativeSector r;
-        r.segment = k;
-        r.a = a;
-        r.b = b;
-        Vec3 d = mean_dir[a][k] - mean_dir[b][k];
-        if (d.norm() < 1e-9) d = Vec3::UnitX();
-        r.normal = d.normalized();  // project-and-linearize, (3.30)
-        if ((st.max_margin_linearization && init.feasible))
-          r.normal = max_min_direction(r.normal, control_point_list(init.best[a], k, true),
-                                       control_point_list(init.best[b], k, true));
-        r.sine = sine;
-        if (sphere_form) {  // seed (3.27)-(3.31): h . (T_a - T_b) >= delta_RSFS on the control points
-          r.sphere = true;
-          r.delta = delta_rsfs;
-          const auto diff = difference_control_points(init.best[a], init.best[b], k);
-          Vec3 m = Vec3::Zero();
-          for (int q = 0; q <= 10; ++q)
-            m += init.best[a].evaluate3((k + q / 10.0) * Tseg) - init.best[b].evaluate3((k + q / 10.0) * Tseg);
-          if (m.norm() < 1e-9) m = r.normal;
-          r.normal = m.normalized();  // (3.30): mean relative tension
-          if (st.max_margin_linearization && init.feasible) r.normal = max_min_direction(r.normal, diff, {});
-        }
-        res.relative.push_back(r);
+    const bool sphere = form == RelativeSectorForm::Sphere || (form == RelativeSectorForm::Auto && n == 3);
+    t = Clock::now();
+    Linearization lin = linearize(in, st, base, init.best, st.max_margin_linearization && init.feasible, sphere);
+    r.timing.sectors_ms += ms_since(t);
+    const double cost_scale = std::max(1e-9, history_cost(init.best, st.cost_order));
+    auto finish_solved = [&](const ConvexResult& sol) {
+      r.socp = sol;
+      r.tensions = extract_tensions(in, base, sol.x);
+      r.cost = history_cost(r.tensions, st.cost_order);
+      r.relative = lin.relative;
+      r.separation_angle = lin.separation_angle;
+      r.relative_sphere_radius = lin.sphere_radius;
+      r.status = Status::Solved;
+      r.failed_stage = TensionStage::None;
+      r.message = "solved";
+    };
+    t = Clock::now();
+    ConvexResult sol = build_socp(in, st, base, r.sectors, lin, false, cost_scale).prob.solve(st.socp);
+    r.timing.socp_ms += ms_since(t);
+    r.socp_passes = 1;
+    if (sol.ok()) {
+      finish_solved(sol);
+      return r;
+    }
+    std::string first_message = sol.message;
+    for (int pass = 0; pass < st.sequential_passes; ++pass) {
+      t = Clock::now();
+      const Socp e = build_socp(in, st, base, r.sectors, lin, true, cost_scale);
+      const ConvexResult er = e.prob.solve(st.socp);
+      r.diagnosis = diagnose(e, er);
+      ++r.socp_passes;
+      r.timing.socp_ms += ms_since(t);
+      if (!er.ok()) break;
+      const auto ref = extract_tensions(in, base, er.x);
+      t = Clock::now();
+      lin = linearize(in, st, base, ref, true, sphere);
+      r.timing.sectors_ms += ms_since(t);
+      if (r.diagnosis.total_slack > st.elastic_tolerance) continue;
+      // relaxation gone: the real problem around the elastic solution
+      t = Clock::now();
+      sol = build_socp(in, st, base, r.sectors, lin, false, cost_scale).prob.solve(st.socp);
+      ++r.socp_passes;
+      r.timing.socp_ms += ms_since(t);
+      if (sol.ok()) {
+        finish_solved(sol);
+        return r;
       }
-  res.timing.sectors_ms += ms_since(t0);
-
-  // ---- Problem 3 ----
-  // Conditioning (docs/team_tension.md): the Hessian of int |T^(4)|^2 in Bernstein control points
-  // spans ~12 orders of magnitude on the admissible set, which stalls Clarabel (dual residual
-  // stuck, "almost solved" far from the optimum). We add the proximal term eps |c - c_eq|^2 with
-  // eps = regularization * max|H| and c_eq the minimiser of the cost under the equalities alone
-  // (boundary + continuity, a closed-form null-space solve). When no inequality is active the
-  // minimiser is still exactly c_eq; otherwise the bias is O(regularization).
-  t0 = Clock::now();
-  const int NT = lay.coeffs_per_axis();
-  const int N1 = lay1.coeffs_per_axis();
-  const int nb = st.boundary_order + 1;
-  const Eigen::MatrixXd Hd = Eigen::MatrixXd(bernstein::cost_hessian(lay, st.cost_order));
-  Eigen::MatrixXd Aeq;
-  {
-    const Eigen::VectorXd z = Eigen::VectorXd::Zero(nb);
-    const auto all = bernstein::stack(bernstein::boundary_constraints(lay, z, z),
-                                      bernstein::continuity_constraints(lay, st.continuity_order));
-    Aeq = Eigen::MatrixXd(all.A);
-  }
-  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(Aeq, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  int rank = 0;
-  for (int q = 0; q < svd.singularValues().size(); ++q)
-    if (svd.singularValues()(q) > 1e-10 * svd.singularValues()(0)) ++rank;
-  const Eigen::MatrixXd N0 = svd.matrixV().rightCols(NT - rank);  // orthonormal null space
-  const Eigen::MatrixXd M = N0.transpose() * Hd * N0;  // reduced Hessian (SPD)
-  const Eigen::LDLT<Eigen::MatrixXd> Mf(0.5 * (M + M.transpose()));
-  auto equality_optimum = [&](const Eigen::VectorXd& bvals) {
-    // minimum-norm particular solution, then the optimal step within the null space
-    const Eigen::VectorXd cp = svd.solve(bvals);
-    return Eigen::VectorXd(cp - N0 * Mf.solve(N0.transpose() * (Hd * cp)));
+    }
+    r.socp = sol;
+    r.relative = lin.relative;
+    r.separation_angle = lin.separation_angle;
+    r.relative_sphere_radius = lin.sphere_radius;
+    r.status = sol.status == Status::Solved ? Status::Infeasible : sol.status;
+    r.failed_stage = TensionStage::Socp;
+    r.message = fmt::format("tension SOCP (Problem 3): {}; {}", first_message, r.diagnosis.describe());
+    return r;
   };
-  const int base1 = (n - 1) * 3 * NT;
-  const int nvar = base1 + 3 * N1;
-  auto var = [&](int i, int a, int k, int j) {
-    return i == 0 ? base1 + a * N1 + lay1.index(k, j) : ((i - 1) * 3 + a) * NT + lay.index(k, j);
-  };
-  auto ncp = [&](int i) { return i == 0 ? d1 + 1 : st.degree + 1; };
-  ConvexProblem prob(nvar);
-  std::vector<Eigen::VectorXd> ceqs;
-  for (int i = 1; i < n; ++i)
-    for (int a = 0; a < 3; ++a) {
-      Eigen::VectorXd s0 = Eigen::VectorXd::Zero(nb), s1 = Eigen::VectorXd::Zero(nb);
-      s0(0) = in.start_tension[i](a);
-      s1(0) = in.goal_tension[i](a);
-      const auto bc = bernstein::boundary_constraints(lay, s0, s1);
-      Eigen::VectorXd bvals = Eigen::VectorXd::Zero(Aeq.rows());
-      bvals.head(bc.b.size()) = bc.b;
-      ceqs.push_back(equality_optimum(bvals));
-    }
-  const double hmax = Hd.cwiseAbs().maxCoeff();
-  const double sigma = 1.0;
-  const double eps = st.regularization * hmax;
-  {
-    const SpMat Hs = bernstein::cost_hessian(lay, st.cost_order);
-    const auto cont = bernstein::continuity_constraints(lay, st.continuity_order);
-    int idx = 0;
-    for (int i = 1; i < n; ++i)
-      for (int a = 0; a < 3; ++a, ++idx) {
-        prob.add_hessian(Hs, var(i, a, 0, 0), sigma);
-        for (int q = 0; q < NT; ++q) {
-          prob.add_hessian_entry(var(i, a, 0, 0) + q, var(i, a, 0, 0) + q, sigma * eps);
-          prob.add_linear(var(i, a, 0, 0) + q, -sigma * eps * ceqs[idx](q));
-        }
-        Eigen::VectorXd s0 = Eigen::VectorXd::Zero(nb), s1 = Eigen::VectorXd::Zero(nb);
-        s0(0) = in.start_tension[i](a);
-        s1(0) = in.goal_tension[i](a);
-        const auto bc = bernstein::stack(bernstein::boundary_constraints(lay, s0, s1), cont);
-        prob.add_equalities(normalized_rows(bc.A, bc.b), normalized_rhs(bc.A, bc.b), var(i, a, 0, 0));
-      }
-  }
-  {  // (3.21): c_1 + E sum_{i>=2} c_i = m_L D2 c_L + m_L g e3
-    const Eigen::MatrixXd E = bernstein::elevation_matrix(st.degree, d1 - st.degree);
-    std::vector<Eigen::Triplet<double>> t;
-    Eigen::VectorXd b(3 * N1);
-    int r = 0;
-    for (int k = 0; k < nB; ++k) {
-      const Eigen::MatrixXd c1const = first_tension_control_points(
-          in.load.segment_control_points(k), Eigen::MatrixXd::Zero(st.degree + 1, 3), in.load_mass, in.gravity, Tseg);
-      for (int j = 0; j <= d1; ++j)
-        for (int a = 0; a < 3; ++a, ++r) {
-          t.emplace_back(r, var(0, a, k, j), 1.0);
-          for (int i = 1; i < n; ++i)
-            for (int m = 0; m <= st.degree; ++m)
-              if (E(j, m) != 0.0) t.emplace_back(r, var(i, a, k, m), E(j, m));
-          b(r) = c1const(j, a);
-        }
-    }
-    SpMat A(3 * N1, nvar);
-    A.setFromTriplets(t.begin(), t.end());
-    prob.add_equalities(A, b);
-  }
-  // Linear inequalities g . c >= lo collected into one block: -g' c <= -lo.
-  std::vector<Eigen::Triplet<double>> trip;
-  std::vector<double> rhs;
-  auto add_ge = [&](int i, int k, int j, const Vec3& g, double lo) {
-    const int r = static_cast<int>(rhs.size());
-    for (int a = 0; a < 3; ++a)
-      if (g[a] != 0.0) trip.emplace_back(r, var(i, a, k, j), -g[a]);
-    rhs.push_back(-lo);
-  };
-  // Second-order cone  scale |c| <= g . c + g0  (g = 0, g0 = T_max for the norm bound).
-  auto add_soc = [&](int i, int k, int j, const Vec3& g, double g0, double scale) {
-    std::vector<Eigen::Triplet<double>> t;
-    Eigen::VectorXd b = Eigen::VectorXd::Zero(4);
-    for (int a = 0; a < 3; ++a) {
-      if (g[a] != 0.0) t.emplace_back(0, var(i, a, k, j), -g[a]);
-      t.emplace_back(1 + a, var(i, a, k, j), -scale);
-    }
-    b(0) = g0;
-    SpMat A(4, nvar);
-    A.setFromTriplets(t.begin(), t.end());
-    prob.add_second_order_cone(A, b);
-  };
-  const double Tmin = in.bounds.tension_min * (1.0 + st.tension_margin);
-  const double Tmax = in.bounds.tension_max * (1.0 - st.tension_margin);
-  for (int k = 0; k < nB; ++k)
-    for (int i = 0; i < n; ++i)
-      for (int j = 0; j < ncp(i); ++j) {
-        add_ge(i, k, j, lower_dir[i][k], Tmin);  // |T| >= u . T >= T_min (linearized lower bound)
-        if (!res.sectors[k].free_space) for (const auto& h : res.sectors[k].normals) add_ge(i, k, j, h, 0.0);  // SFS (3.25)-(3.26)
-      }
-  // Relative sectors. Exact form: the cone s |T_a| <= n . T_a. Linear sufficient form:
-  // n . T_a >= s T_max (>= s |T_a|). The linear form is used where the initialization keeps
-  // n . T a factor 1/linear_separation_slack above s T_max (cheap and not restrictive there),
-  // the cone elsewhere; separation_cones = true forces cones everywhere.
-  std::vector<std::array<char, 2>> use_cone(res.relative.size(), {1, 1});
-  for (std::size_t q = 0; q < res.relative.size(); ++q) {
-    const auto& r = res.relative[q];
-    if (r.sphere) {  // h . (c_a,j - c_b,j) >= delta at the common degree (3.31)
-      use_cone[q] = {0, 0};
-      const int da = ncp(r.a) - 1, db = ncp(r.b) - 1, d = std::max(da, db);
-      const Eigen::MatrixXd Ea = bernstein::elevation_matrix(da, d - da), Eb = bernstein::elevation_matrix(db, d - db);
-      for (int j = 0; j <= d; ++j) {
-        const int row = static_cast<int>(rhs.size());
-        for (int m = 0; m <= da; ++m)
-          if (Ea(j, m) != 0.0)
-            for (int ax = 0; ax < 3; ++ax) trip.emplace_back(row, var(r.a, ax, r.segment, m), -Ea(j, m) * r.normal[ax]);
-        for (int m = 0; m <= db; ++m)
-          if (Eb(j, m) != 0.0)
-            for (int ax = 0; ax < 3; ++ax) trip.emplace_back(row, var(r.b, ax, r.segment, m), Eb(j, m) * r.normal[ax]);
-        rhs.push_back(-r.delta);
-      }
-      continue;
-    }
-    for (int side = 0; side < 2; ++side) {
-      const int i = side == 0 ? r.a : r.b;
-      const Vec3 g = side == 0 ? r.normal : Vec3(-r.normal);
-      const Eigen::MatrixXd ci = init.best[i].segment_control_points(r.segment);
-      double m = kInf;
-      for (int j = 0; j < ci.rows(); ++j) m = std::min(m, g.dot(ci.row(j).transpose()));
-      use_cone[q][side] = st.separation_cones || r.sine * Tmax > st.linear_separation_slack * m;
-      if (!use_cone[q][side])
-        for (int j = 0; j < ncp(i); ++j) add_ge(i, r.segment, j, g, r.sine * Tmax);
-    }
-  }
-  {
-    SpMat A(static_cast<int>(rhs.size()), nvar);
-    A.setFromTriplets(trip.begin(), trip.end());
-    prob.add_inequalities(A, Eigen::Map<const Eigen::VectorXd>(rhs.data(), static_cast<int>(rhs.size())));
-  }
-  for (int k = 0; k < nB; ++k)
-    for (int i = 0; i < n; ++i)
-      for (int j = 0; j < ncp(i); ++j) add_soc(i, k, j, Vec3::Zero(), Tmax, 1.0);  // |T| <= T_max
-  for (std::size_t q = 0; q < res.relative.size(); ++q)  // s |T_a| <= n . T_a, s |T_b| <= -n . T_b
-    for (int side = 0; side < 2; ++side) {
-      if (!use_cone[q][side]) continue;
-      const auto& r = res.relative[q];
-      const int i = side == 0 ? r.a : r.b;
-      const Vec3 g = side == 0 ? r.normal : Vec3(-r.normal);
-      for (int j = 0; j < ncp(i); ++j) add_soc(i, r.segment, j, g, 0.0, r.sine);
-    }
-  res.socp = prob.solve(st.socp);
-  res.timing.socp_ms = ms_since(t0);
-  if (!res.socp.ok()) {
-    res.status = res.socp.status == Status::Solved ? Status::Infeasible : res.socp.status;
-    if (res.status == Status::Solved) res.status = Status::Infeasible;
-    res.failed_stage = TensionStage::Socp;
-    res.message = fmt::format("tension SOCP (Problem 3): {}", res.socp.message);
-    res.timing.total_ms = ms_since(t_start);
-    return res;
-  }
-  std::vector<Eigen::MatrixXd> cps;
-  res.tensions.resize(n);
-  for (int i = 1; i < n; ++i) {
-    Eigen::MatrixXd c(NT, 3);
-    for (int a = 0; a < 3; ++a) c.col(a) = res.socp.x.segment(var(i, a, 0, 0), NT);
-
-    cps.push_back(c);
-    res.tensions[i] = PiecewiseBernstein(lay, c);
-  }
-  // T_1 from (3.21) with the solved T_2..T_n (equal to the auxiliary variables up to the
-  // solver tolerance, but exactly consistent with the load equation).
-  res.tensions[0] = PiecewiseBernstein(lay1, first_tension_all(in.load, cps, lay, in.load_mass, in.gravity));
-  res.cost = history_cost(res.tensions, st.cost_order);
-  res.status = Status::Solved;
-  res.timing.total_ms = ms_since(t_start);
-  return res;
-  };
-  // Multi-start on an infeasible Problem 3 (docs/team_tension.md, "Success rate"): the sector-
-  // fitted formation, then the shifted start one, then (3 vehicles) the seed's relative sectors.
-  // Retry: the fitted centres first (where the sectors are wide they coincide with the shifted
-  // start up to the grid), the shifted start formation second; the order changes only which
-  // attempt solves, not whether one does.
+  // Multi-start (docs/team_tension.md): the sector-fitted formation, then the shifted start one,
+  // then (3 vehicles) the seed's relative sectors.
   std::vector<std::pair<bool, RelativeSectorForm>> plan{{st.centre_fit != CentreFit::Never, st.relative_form}};
   if (st.centre_fit == CentreFit::Retry) plan.emplace_back(false, st.relative_form);
   if (st.retry_seed_relative_sectors && n == 3 && st.relative_form == RelativeSectorForm::Planes)
     plan.emplace_back(false, RelativeSectorForm::Sphere);
   TensionResult out;
   TensionTimings sum;
+  int passes = 0;
   std::string messages;
   for (std::size_t q = 0; q < plan.size(); ++q) {
     out = attempt(plan[q].first, plan[q].second);
@@ -1277,12 +1489,14 @@ TensionResult plan_tensions(const TensionInput& in, const TensionSettings& st) {
     sum.sampling_ms += out.timing.sampling_ms;
     sum.sectors_ms += out.timing.sectors_ms - (q > 0 ? with_sectors.timing.sectors_ms : 0.0);
     sum.socp_ms += out.timing.socp_ms;
+    passes += out.socp_passes;
     if (out.failed_stage != TensionStage::Socp) break;  // solved, or a failure a restart cannot fix
-    messages += (messages.empty() ? "" : "; ") + out.message;
+    messages += (messages.empty() ? "" : " | ") + out.message;
   }
   out.timing.sampling_ms = sum.sampling_ms;
   out.timing.sectors_ms = sum.sectors_ms;
   out.timing.socp_ms = sum.socp_ms;
+  out.socp_passes = passes;
   if (!out.ok() && out.attempts > 1) out.message = fmt::format("{} attempts: {}", out.attempts, messages);
   out.timing.total_ms = ms_since(t_start);
   return out;

@@ -100,8 +100,10 @@ async function checkPage(path, { name, vehicles, minSeries, result }) {
     for (const c of cursors.slice(0, 8)) assert.ok(c !== null && Math.abs(c / over - 0.25) < 0.03, `cursor at ${c}/${over}`);
 
     // Playback advances time.
+    // Wait for the condition (time past the slider's), not a fixed delay: a loaded 2-core machine
+    // may deliver few animation frames in 400 ms.
     await page.evaluate(() => slungViewer.play());
-    await page.waitForTimeout(400);
+    await page.waitForFunction((t) => slungViewer.getTime() > t, tSlider, { timeout: 20000 });
     await page.evaluate(() => slungViewer.pause());
     assert.ok((await page.evaluate(() => slungViewer.getTime())) > tSlider, 'play advances the time');
 

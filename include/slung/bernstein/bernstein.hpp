@@ -42,6 +42,11 @@ Eigen::MatrixXd derivative_monomial_matrix(int d, int r);
 Eigen::MatrixXd derivative_matrix(int d, int r, double T = 1.0);
 /// Degree elevation d -> d + e: E ((d+e+1) x (d+1)) with the same polynomial for E c.
 Eigen::MatrixXd elevation_matrix(int d, int e);
+/// Subdivision (de Casteljau / blossoming): S ((d+1) x (d+1)) with S c the control points of
+/// the same polynomial restricted to [a, b] (0 <= a < b <= 1), reparametrized to [0, 1].
+/// (S c)_j is the blossom at (a x (d - j), b x j). The restricted control polygons converge to
+/// the curve as b - a shrinks, which makes control-point constraints less conservative.
+Eigen::MatrixXd subdivision_matrix(int d, double a, double b);
 /// Exact H ((d+1) x (d+1), symmetric PSD) with  int_0^T (d^r p/dt^r)^2 dt = c' H c.
 /// (No factor 1/2: the seed's (3.5) J_L = 1/2 int |.|^2 corresponds to 1/2 c' H c.)
 /// segment_cost_hessian(n, 0, 1.0) is the Gram matrix of the degree-n basis on [0, 1].

@@ -89,8 +89,8 @@ struct SimulationSettings {
 
 /// Team planner, seed Chapter 3 / Table 4.3.
 struct TeamPlannerSettings {
-  int segments = 15;                // n_B
-  double segment_duration = 1.0;    // [s]
+  int segments = 0;                 // n_B; 0 = auto (from the load path's length; the seed: 15)
+  double segment_duration = 0.0;    // [s]; 0 = auto (1 s per segment; the seed: 1 s)
   int samples = 20000;              // Algorithm 4/5 samples
   int sector_vertices = 8;          // n_nu
   double grid_resolution = 0.1;     // [m]

@@ -67,6 +67,13 @@ struct LoadPlannerSettings {
   bool acceleration_constraints = true;  // (3.18)
   double boundary_speed_tol = 1e-6; // internal
   ConvexSettings qp;                // Clarabel settings of Problem 2
+  // Time allocation for team_planner.segments / segment_duration `auto` (0): duration =
+  // max(min_duration, path length / cruise_speed + ramp_time), in segments of auto_segment_duration.
+  double cruise_speed = 1.0;        // [m/s] (the seed's 12 m in 15 s: 0.8)
+  double ramp_time = 2.0;           // [s] speeding up and slowing down
+  double min_duration = 4.0;        // [s]
+  double auto_segment_duration = 1.0;  // [s] the seed's
+  int min_segments = 3;
 };
 
 enum class LoadStage { None, AStarNoPath, SamplingInfeasible, LoadQpInfeasible };
@@ -110,6 +117,10 @@ struct LoadTrajectoryResult {
   double cost = 0.0;                          // int |x_L^(6)|^2 dt of the result (from the QP's
                                               // derivative variables, docs/team_load.md sec. 7)
   TeamBounds bounds;
+  int segments = 0;                           // n_B used (team_planner.segments or auto)
+  double segment_duration = 0.0;              // [s] used
+  double team_clearance = 0.0;                // [m] extra horizontal inflation of the map the path was
+                                              // planned on (team_room_map; set by plan_team)
   ConvexResult qp;                            // Problem 2 solver output
   LoadStageTimings timing;
   bool ok() const { return status == Status::Solved; }
@@ -125,5 +136,9 @@ LoadTrajectoryResult plan_load_trajectory(const Scenario& scenario, const Occupa
 /// The map plan_load_trajectory builds: inflation = load.radius + inflation_margin,
 /// column height (room for vehicles), with the distance field computed.
 OccupancyGrid load_map(const Scenario& scenario, const LoadPlannerSettings& settings = {});
+/// Room for the team (docs/team_load.md): the load map inflated horizontally by `extra` more
+/// (the world's sides count as walls when bounded), with distance field and integral, so that a
+/// path on it keeps the team's footprint clear of obstacles.
+OccupancyGrid team_room_map(const Scenario& scenario, const OccupancyGrid& load_map, double extra);
 
 }  // namespace slung::team

@@ -71,6 +71,10 @@ class OccupancyGrid {
 
   /// Marks every cell within `radius` (cell-centre distance) of an occupied cell as occupied.
   void inflate(double radius);
+  /// Marks every cell within horizontal distance `radius` (cell centres, same layer) of an
+  /// occupied cell as occupied; with border_occupied the grid's sides count as occupied too.
+  /// Clears the distance field and the integral.
+  void inflate_horizontally(double radius, bool border_occupied);
   /// Blocks every cell that has an occupied cell within `height` above it in its column.
   void extrude_down(double height);
 

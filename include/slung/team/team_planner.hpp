@@ -7,6 +7,7 @@
 // goal, cable elevation from team::formation_elevation (tension magnitude at the middle of
 // [T_min, T_max]). Conventions: docs/team_tension.md, docs/team_flatness.md.
 #include <string>
+#include <vector>
 
 #include "slung/core/result.hpp"
 #include "slung/core/scenario.hpp"
@@ -27,6 +28,17 @@ struct TeamPlanSettings {
     s.joint_clearance = 0.6;        // [m]
     return s;
   }
+  // Room for the team: plan the load path with the formation's footprint clear where the scene
+  // allows (levels: the footprint beyond the load inflation, then half of it, then none; the
+  // first level on which the load and tension stages solve). false = the seed's load map only.
+  bool team_room = true;
+  std::vector<double> room_levels;  // [m] explicit levels (largest first; 0 is always tried last)
+  // Tension range (docs/team_tension.md): physical limits (taut cables, thrust to spare) instead
+  // of the seed's equal-share [T_min, T_max]; the default formation and the load's a_max keep the
+  // seed's bounds.
+  bool physical_tension_bounds = true;
+  double tension_min_share = 0.5;   // T_min = share * m_L g / n
+  double thrust_reserve = 0.15;     // T_max = (1 - reserve) * thrust_max - m_V g
   TensionSettings tension;          // Problem 3; samples/sector_vertices/threads/seed are taken
                                     // from scenario.team_planner
   double sample_dt = 0.01;          // [s] output sampling
@@ -39,7 +51,9 @@ struct TeamPlanResult {
   std::string failed_stage;         // "" when solved, else "astar" | "load_sampling" | "load_qp" |
                                     // "tension_sampling" | "tension_sectors" | "tension_socp" |
                                     // "flatness" | "checker"
-  TeamBounds bounds;
+  TeamBounds bounds;                // the seed's (Fig. 3.3): formation, a_max
+  double tension_min = 0.0;         // [N] range of Problem 3 and the checker
+  double tension_max = 0.0;         // [N]
   double formation_elevation = 0.0; // [rad]
   double formation_heading = 0.0;   // [rad] azimuth of vehicle 1
   LoadTrajectoryResult load;

@@ -73,6 +73,18 @@ struct TensionSettings {
                                     // max-min plane of the initialization's control points (false:
                                     // from the mean directions, the seed's (3.30))
   double tension_margin = 0.01;     // relative (was 2 %): T in [T_min (1 + m), T_max (1 - m)]
+  // Sequential elastic passes when Problem 3 is infeasible around the initialization: the elastic
+  // copy (every inequality group relaxed by a penalized slack) names what blocks and gives the
+  // next linearization point; the real problem is solved once the relaxation is below tolerance.
+  // T_1 (from the load equation) carries the load's acceleration control polygon, which is loose
+  // around the curve: its constraints are imposed on the control points of this many equal
+  // sub-intervals of every segment (de Casteljau subdivision; still sufficient for the curve).
+  int first_tension_pieces = 1;
+  int sequential_passes = 1;        // measured on generated scenes: more passes cost time and
+                                    // solved nothing more (docs/team_benchmark.md); 1 = diagnosis
+  double elastic_weight = 100.0;    // [1/N] slack penalty, relative to the cost normalized by the
+                                    // initialization's cost
+  double elastic_tolerance = 1e-4;  // [N] total slack counted as none
   double regularization = 1e-6;     // eps/max|H| of the proximal term eps |c - c_eq|^2 that makes
                                     // Problem 3 well conditioned (c_eq: optimum of the equalities
                                     // alone, so the solution is unchanged when no inequality is active)
@@ -136,6 +148,19 @@ struct RelativeSector {
   double delta = 0.0;               // [N] delta_RSFS (sphere form)
 };
 
+/// Where the elastic copy of Problem 3 had to relax the constraints (the largest slack group).
+struct ElasticDiagnosis {
+  bool ran = false;                 // an elastic pass ran (Problem 3 was infeasible)
+  bool solved = false;              // the elastic copy solved (it is always feasible)
+  double total_slack = 0.0;         // [N] sum over all groups
+  double max_slack = 0.0;           // [N] the largest group's
+  std::string family;               // "tension lower bound" | "tension upper bound" |
+                                    // "safe flight sector" | "relative safe flight sector" | ...
+  int segment = -1;
+  int vehicle_a = -1, vehicle_b = -1;  // 0-based; vehicle_b = -1 for single-vehicle families
+  std::string describe() const;
+};
+
 enum class TensionStage { None, Sampling, Sectors, Socp };
 /// "none" | "tension_sampling" | "tension_sectors" | "tension_socp"
 const char* to_string(TensionStage s);
@@ -158,6 +183,8 @@ struct TensionResult {
   bool initial_feasible = false;
   bool centres_fitted = false;      // Algorithm 5 sampled around the sector-fitted formation
   int attempts = 1;                 // Problem 3 attempts (multi-start on infeasibility)
+  int socp_passes = 0;              // SOCP solves in all (real and elastic)
+  ElasticDiagnosis diagnosis;       // of the last elastic pass (solved = false if none ran)
   int samples = 0;
   int improving_samples = 0;        // candidates that passed the cost filter and were checked
   double initial_cost = 0.0;        // J_T = 1/2 sum_{i>=2} int |T_i^(4)|^2 dt of the initialization

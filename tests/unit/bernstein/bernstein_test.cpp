@@ -218,3 +218,25 @@ TEST(Bernstein, BadInputThrows) {
     EXPECT_EQ(e.field(), "bernstein.segment_duration");
   }
 }
+
+// The restricted control points describe the same polynomial on [a, b], and their polygon
+// approaches the curve as the interval shrinks.
+TEST(Bernstein, SubdivisionMatrixRestrictsThePolynomial) {
+  for (int d : {1, 3, 7, 9}) {
+    Eigen::VectorXd c = Eigen::VectorXd::LinSpaced(d + 1, -1.0, 2.0);
+    for (int j = 0; j <= d; ++j) c(j) += std::sin(3.0 * j);
+    for (auto [a, b] : {std::pair{0.0, 0.5}, std::pair{0.5, 1.0}, std::pair{0.2, 0.35}}) {
+      const Eigen::VectorXd s = bernstein::subdivision_matrix(d, a, b) * c;
+      for (double u : {0.0, 0.13, 0.5, 0.77, 1.0}) {
+        const double orig = bernstein::basis(d, a + (b - a) * u).dot(c);
+        EXPECT_NEAR(bernstein::basis(d, u).dot(s), orig, 1e-12) << d << " " << a << " " << b << " " << u;
+      }
+      EXPECT_NEAR(s(0), bernstein::basis(d, a).dot(c), 1e-12);
+      EXPECT_NEAR(s(d), bernstein::basis(d, b).dot(c), 1e-12);
+    }
+    // polygon spread on halves is smaller than on the whole segment
+    const Eigen::VectorXd h = bernstein::subdivision_matrix(d, 0.0, 0.5) * c;
+    if (d > 1) EXPECT_LT(h.maxCoeff() - h.minCoeff(), c.maxCoeff() - c.minCoeff() + 1e-12);
+  }
+  EXPECT_THROW(bernstein::subdivision_matrix(3, 0.5, 0.5), InvalidInput);
+}

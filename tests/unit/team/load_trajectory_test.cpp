@@ -37,6 +37,8 @@ Scenario team_scenario(int vehicles = 3) {
   cyl(4.0, -0.9, 0.4);
   cyl(4.2, 1.1, 0.4);
   sc.team_planner.samples = 2000;
+  sc.team_planner.segments = 15;  // the seed's Table 4.3 (the default is auto)
+  sc.team_planner.segment_duration = 1.0;
   sc.team_planner.seed = 7;
   return sc;
 }
@@ -218,7 +220,7 @@ TEST(LoadTrajectory, TooFastForTheAccelerationBoundGivesLoadQpInfeasible) {
 
 TEST(LoadTrajectory, BadSettingsThrow) {
   Scenario sc = team_scenario();
-  sc.team_planner.segments = 0;
+  sc.team_planner.segments = -1;  // 0 is auto
   try {
     (void)plan_load_trajectory(sc);
     FAIL();
@@ -258,4 +260,33 @@ TEST(LoadTrajectory, UnboundedWorldAndNarrowPassage) {
     if (x.x() > 2.6 && x.x() < 3.4) through_gap = through_gap || std::abs(x.y()) < 0.3;
   }
   EXPECT_TRUE(through_gap);
+}
+
+// segments / segment_duration `auto` (0): the time follows the path (cruise speed plus ramps),
+// one segment per second; an explicit duration with auto segments keeps the duration.
+TEST(LoadTrajectory, AutoTimeAllocationFollowsThePathLength) {
+  Scenario sc = team_scenario();
+  sc.obstacles.clear();
+  sc.team_planner.samples = 50;
+  for (double dist : {2.0, 6.0, 20.0}) {
+    sc.goal_load = sc.start_load + Vec3(dist, 0, 0);
+    sc.world.upper.x() = std::max(sc.world.upper.x(), sc.goal_load.x() + 2.0);
+    sc.team_planner.segments = 0;
+    sc.team_planner.segment_duration = 0.0;
+    const LoadPlannerSettings s;
+    const auto r = plan_load_trajectory(sc, s);
+    ASSERT_TRUE(r.ok()) << dist << ": " << r.message;
+    const double expect = std::max(s.min_duration, dist / s.cruise_speed + s.ramp_time);
+    // the A* path is at least the straight distance and at most a few cells longer
+    EXPECT_GE(r.segments, std::max(s.min_segments, static_cast<int>(std::ceil(expect - 1e-9)))) << dist;
+    EXPECT_LE(r.segments, static_cast<int>(std::ceil(expect + 0.5))) << dist;
+    EXPECT_NEAR(r.segment_duration, 1.0, 1e-12);
+    EXPECT_NEAR(r.trajectory.duration(), r.segments * 1.0, 1e-9);
+    EXPECT_NEAR((r.trajectory.evaluate3(r.trajectory.duration()) - sc.goal_load).norm(), 0.0, 1e-6);
+    sc.team_planner.segments = 5;  // explicit count, auto duration
+    const auto r5 = plan_load_trajectory(sc, s);
+    ASSERT_TRUE(r5.ok()) << r5.message;
+    EXPECT_EQ(r5.segments, 5);
+    EXPECT_GE(r5.trajectory.duration(), expect - 1e-9);
+  }
 }

@@ -31,8 +31,8 @@ void expect_solved(const std::string& name) {
   EXPECT_TRUE(m.at("passed").get<bool>());
   EXPECT_GE(m.at("min_separation_m").get<double>(), sc.team.min_separation);
   EXPECT_GE(m.at("min_clearance_vehicle_m").get<double>(), 0.0);
-  EXPECT_GE(m.at("min_tension_n").get<double>(), r.bounds.tension_min);
-  EXPECT_LE(m.at("max_tension_n").get<double>(), r.bounds.tension_max);
+  EXPECT_GE(m.at("min_tension_n").get<double>(), r.tension_min);
+  EXPECT_LE(m.at("max_tension_n").get<double>(), r.tension_max);
   // sampled result
   const auto& tr = r.result.trajectory;
   const int n = sc.team.count;
@@ -65,7 +65,7 @@ void expect_solved(const std::string& name) {
   EXPECT_EQ(r.result.extras.at("sectors").size(), static_cast<std::size_t>(n * sc.team_planner.segments));
   EXPECT_EQ(r.result.extras.at("sectors")[0].at("vertices").size(),
             static_cast<std::size_t>(sc.team_planner.sector_vertices));
-  EXPECT_NEAR(r.result.extras.at("tension_bounds").at("max").get<double>(), r.bounds.tension_max, 1e-12);
+  EXPECT_NEAR(r.result.extras.at("tension_bounds").at("max").get<double>(), r.tension_max, 1e-12);
 }
 
 }  // namespace
@@ -86,8 +86,10 @@ TEST(TeamPlanner, SectorFittedCentresPassTheGap) {
     if (o.name == "right") yr = o.center.y();
   }
   ASSERT_NEAR(yl - yr - 2 * rad, 1.4, 1e-9);
-  TeamPlanSettings never;
+  TeamPlanSettings never;  // the seed's pipeline: shifted start, its tension bounds, no room
   never.tension.centre_fit = CentreFit::Never;
+  never.team_room = false;
+  never.physical_tension_bounds = false;
   const auto a = plan_team(sc, never);
   EXPECT_EQ(a.failed_stage, "tension_socp") << a.result.message;
   EXPECT_FALSE(a.tension.centres_fitted);
@@ -106,7 +108,7 @@ TEST(TeamPlanner, SectorFittedCentresPassTheGap) {
     tightest = std::min(tightest, R);
   }
   const double formation_R = sc.cable.length * std::cos(b.formation_elevation);
-  EXPECT_LT(tightest, 0.85 * formation_R) << tightest << " vs " << formation_R;
+  EXPECT_LT(tightest, 0.95 * formation_R) << tightest << " vs " << formation_R;
 }
 
 TEST(TeamPlanner, FailingStagesAreNamed) {

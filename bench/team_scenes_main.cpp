@@ -1,0 +1,131 @@
+// Success rates of the team planner on the seeded scene families (docs/team_benchmark.md):
+//   slung_team_scenes [--family NAME|all] [--count N] [--first SEED] [--vehicles N]
+//                     [--failures DIR] [--jsonl FILE]
+//                     [--no-room] [--seed-bounds] [--passes N] [--pieces N]   (ablations)
+// Every scene is planned with plan_team (dense checker on: a success passed it). Prints one table
+// row per family and vehicle count (solved / total, median and max pipeline time) and the seeds
+// that failed with their stage and message. --failures writes each failing scene's YAML there.
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "slung/scenes/team_scenes.hpp"
+#include "slung/team/team_planner.hpp"
+
+namespace {
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+}
+
+struct Row {
+  int solved = 0, total = 0;
+  std::vector<double> ms;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace slung;
+  std::string family = "all", failures, jsonl;
+  int count = 100, vehicles = 0;
+  std::uint64_t first = 1;
+  team::TeamPlanSettings settings;  // ablations: --no-room, --seed-bounds, --passes N, --pieces N
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto next = [&]() -> std::string {
+      if (i + 1 >= argc) {
+        std::fprintf(stderr, "%s needs a value\n", a.c_str());
+        std::exit(2);
+      }
+      return argv[++i];
+    };
+    if (a == "--family") family = next();
+    else if (a == "--count") count = std::stoi(next());
+    else if (a == "--first") first = std::stoull(next());
+    else if (a == "--vehicles") vehicles = std::stoi(next());
+    else if (a == "--failures") failures = next();
+    else if (a == "--jsonl") jsonl = next();
+    else if (a == "--no-room") settings.team_room = false;
+    else if (a == "--seed-bounds") settings.physical_tension_bounds = false;
+    else if (a == "--passes") settings.tension.sequential_passes = std::stoi(next());
+    else if (a == "--pieces") settings.tension.first_tension_pieces = std::stoi(next());
+    else {
+      std::fprintf(stderr, "unknown argument %s\n", a.c_str());
+      return 2;
+    }
+  }
+  std::vector<scenes::TeamFamily> fams;
+  if (family == "all") {
+    fams.assign(std::begin(scenes::kAllTeamFamilies), std::end(scenes::kAllTeamFamilies));
+  } else {
+    for (std::size_t p = 0; p != std::string::npos;) {
+      const std::size_t q = family.find(',', p);
+      const std::string name = family.substr(p, q == std::string::npos ? q : q - p);
+      const auto f = scenes::team_family_from_string(name);
+      if (!f) {
+        std::fprintf(stderr, "unknown family %s\n", name.c_str());
+        return 2;
+      }
+      fams.push_back(*f);
+      p = q == std::string::npos ? q : q + 1;
+    }
+  }
+  if (!failures.empty()) std::filesystem::create_directories(failures);
+  std::ofstream log;
+  if (!jsonl.empty()) log.open(jsonl);
+  std::map<std::pair<std::string, int>, Row> rows;
+  std::vector<std::string> failed;
+  for (auto f : fams) {
+    for (int s = 0; s < count; ++s) {
+      const std::uint64_t seed = first + static_cast<std::uint64_t>(s);
+      const auto g = scenes::generate_team_scene(f, seed, vehicles);
+      const team::TeamPlanResult r = team::plan_team(g.scenario, settings);
+      const double ms = r.result.timing.value("total_ms", 0.0);
+      auto& row = rows[{scenes::to_string(f), g.vehicles}];
+      ++row.total;
+      row.ms.push_back(ms);
+      const bool ok = r.ok();
+      row.solved += ok;
+      if (!ok) {
+        failed.push_back(fmt::format("{} seed {} ({} vehicles): {} [{}] {}", scenes::to_string(f), seed, g.vehicles,
+                                     to_string(r.result.status), r.failed_stage, r.result.message));
+        if (!failures.empty()) std::ofstream(fmt::format("{}/{}.yaml", failures, g.scenario.name)) << g.yaml;
+      }
+      if (log.is_open())
+        log << nlohmann::json{{"family", scenes::to_string(f)}, {"seed", seed},          {"vehicles", g.vehicles},
+                              {"status", to_string(r.result.status)}, {"stage", r.failed_stage},
+                              {"message", r.result.message},         {"total_ms", ms},
+                              {"stages_ms", r.result.timing.value("stages_ms", nlohmann::json::object())}}
+                   .dump()
+            << "\n";
+      std::fprintf(stderr, "\r%s %d/%d", scenes::to_string(f), s + 1, count);
+    }
+    std::fprintf(stderr, "\n");
+  }
+  std::printf("| family | vehicles | solved | rate | median ms | max ms |\n|---|---|---|---|---|---|\n");
+  std::map<std::string, Row> fam_total;
+  for (auto& [key, row] : rows) {
+    std::printf("| %s | %d | %d/%d | %.0f %% | %.0f | %.0f |\n", key.first.c_str(), key.second, row.solved, row.total,
+                100.0 * row.solved / row.total, median(row.ms), *std::max_element(row.ms.begin(), row.ms.end()));
+    auto& t = fam_total[key.first];
+    t.solved += row.solved;
+    t.total += row.total;
+    t.ms.insert(t.ms.end(), row.ms.begin(), row.ms.end());
+  }
+  for (auto& [name, t] : fam_total)
+    std::printf("| %s | all | %d/%d | %.0f %% | %.0f | %.0f |\n", name.c_str(), t.solved, t.total,
+                100.0 * t.solved / t.total, median(t.ms), *std::max_element(t.ms.begin(), t.ms.end()));
+  std::printf("\nfailures (%zu):\n", failed.size());
+  for (const auto& s : failed) std::printf("  %s\n", s.c_str());
+  return 0;
+}
