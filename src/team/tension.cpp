@@ -1438,6 +1438,10 @@ TensionResult plan_tensions(const TensionInput& in, const TensionSettings& st) {
     r.socp_passes = 1;
     if (sol.ok()) {
       finish_solved(sol);
+      if (st.always_diagnose) {  // tests: the elastic copy of a feasible problem relaxes nothing
+        const Socp e = build_socp(in, st, base, r.sectors, lin, true, cost_scale);
+        r.diagnosis = diagnose(e, e.prob.solve(st.socp));
+      }
       return r;
     }
     std::string first_message = sol.message;

@@ -85,6 +85,7 @@ struct TensionSettings {
   double elastic_weight = 100.0;    // [1/N] slack penalty, relative to the cost normalized by the
                                     // initialization's cost
   double elastic_tolerance = 1e-4;  // [N] total slack counted as none
+  bool always_diagnose = false;     // run the elastic copy also when Problem 3 solved (tests)
   double regularization = 1e-6;     // eps/max|H| of the proximal term eps |c - c_eq|^2 that makes
                                     // Problem 3 well conditioned (c_eq: optimum of the equalities
                                     // alone, so the solution is unchanged when no inequality is active)

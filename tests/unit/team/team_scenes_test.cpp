@@ -1,0 +1,138 @@
+// Seeded scene generators (docs/team_benchmark.md) and the team planner on a small subset of
+// generated scenes: every answer is either solved and densely checked, or not solved with its
+// stage named; the elastic copy of Problem 3 agrees with the real solve.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+
+#include "slung/geometry/shapes.hpp"
+#include "slung/scenes/team_scenes.hpp"
+#include "slung/team/team_planner.hpp"
+
+using namespace slung;
+using namespace slung::team;
+using scenes::TeamFamily;
+
+namespace {
+
+double cyl_gap(const Obstacle& a, const Obstacle& b) {
+  return (a.center.head<2>() - b.center.head<2>()).norm() - a.radius - b.radius;
+}
+
+}  // namespace
+
+TEST(TeamScenes, DeterministicValidAndAsSpecified) {
+  for (TeamFamily f : scenes::kAllTeamFamilies) {
+    EXPECT_EQ(scenes::team_family_from_string(scenes::to_string(f)), f);
+    for (std::uint64_t seed : {1ull, 2ull, 77ull, 123456789ull}) {
+      const auto g = scenes::generate_team_scene(f, seed);
+      EXPECT_EQ(g.yaml, scenes::generate_team_scene(f, seed).yaml) << "reproducible";
+      const Scenario& sc = g.scenario;  // parsed by the strict reader: valid
+      EXPECT_EQ(sc.system, SystemKind::Team);
+      EXPECT_EQ(sc.team.count, g.vehicles);
+      EXPECT_TRUE(sc.world.has_bounds);
+      for (const auto& o : sc.obstacles) {
+        EXPECT_GE(geometry::signed_distance(o, sc.start_load), 1.0) << g.scenario.name;
+        EXPECT_GE(geometry::signed_distance(o, sc.goal_load), 1.0) << g.scenario.name;
+      }
+      switch (f) {
+        case TeamFamily::Cylinders:
+        case TeamFamily::CylindersTight:
+        case TeamFamily::Six: {
+          const double gap = f == TeamFamily::Cylinders ? 2.0 : f == TeamFamily::Six ? 2.5 : 1.6;
+          EXPECT_GE(sc.obstacles.size(), 2u);
+          EXPECT_LE(sc.obstacles.size(), 6u);
+          EXPECT_NEAR((sc.goal_load - sc.start_load).norm(), 12.0, 1e-9);
+          for (std::size_t a = 0; a < sc.obstacles.size(); ++a) {
+            EXPECT_GE(sc.obstacles[a].radius, 0.3 - 1e-4);
+            EXPECT_LE(sc.obstacles[a].radius, 0.5 + 1e-4);
+            EXPECT_GE(geometry::signed_distance(sc.obstacles[a], sc.start_load), 1.5 - 1e-3);
+            for (std::size_t b = 0; b < a; ++b) EXPECT_GE(cyl_gap(sc.obstacles[a], sc.obstacles[b]), gap - 1e-3);
+          }
+          EXPECT_EQ(g.vehicles, f == TeamFamily::Six ? 6 : f == TeamFamily::CylindersTight ? 3 : g.vehicles);
+          break;
+        }
+        case TeamFamily::Passage:
+        case TeamFamily::Window: {  // two boxes spanning the world's height, the gap between them
+          ASSERT_EQ(sc.obstacles.size(), 2u);
+          const auto &lo = sc.obstacles[0], &hi = sc.obstacles[1];
+          const double w = hi.min.y() - lo.max.y();
+          EXPECT_GE(w, f == TeamFamily::Window ? 1.0 : 1.5);
+          EXPECT_LE(w, f == TeamFamily::Window ? 1.5 : 2.5);
+          EXPECT_NEAR(lo.min.y(), sc.world.lower.y(), 1e-9);
+          EXPECT_NEAR(hi.max.y(), sc.world.upper.y(), 1e-9);
+          EXPECT_NEAR(lo.max.z(), sc.world.upper.z(), 1e-9);
+          break;
+        }
+        case TeamFamily::Forest:
+          for (std::size_t a = 0; a < sc.obstacles.size(); ++a)
+            for (std::size_t b = 0; b < a; ++b) EXPECT_GE(cyl_gap(sc.obstacles[a], sc.obstacles[b]), 0.9 - 1e-3);
+          break;
+        case TeamFamily::Free: {
+          EXPECT_TRUE(sc.obstacles.empty());
+          const double d = (sc.goal_load - sc.start_load).norm();
+          EXPECT_GE(d, 2.0 - 1e-3);
+          EXPECT_LE(d, 30.0 + 1e-3);
+          break;
+        }
+      }
+    }
+  }
+  EXPECT_FALSE(scenes::team_family_from_string("nope"));
+}
+
+// A small subset of families (a) and (e) with 3 vehicles (the benchmark runs hundreds,
+// bench/team_scenes_main.cpp): solved answers pass the dense check; others name their stage.
+TEST(TeamScenes, SubsetSolvedOrNamed) {
+  int solved = 0, total = 0;
+  for (TeamFamily f : {TeamFamily::Cylinders, TeamFamily::Free})
+    for (std::uint64_t seed = 1; seed <= 4; ++seed) {
+      auto g = scenes::generate_team_scene(f, seed, 3);
+      g.scenario.team_planner.samples = 5000;
+      const auto r = plan_team(g.scenario);
+      ++total;
+      if (r.ok()) {
+        ++solved;
+        EXPECT_TRUE(r.check.ok()) << g.scenario.name;
+        EXPECT_TRUE(r.result.metrics.at("check").at("passed").get<bool>());
+        EXPECT_NEAR((r.result.trajectory.load_position.back() - g.scenario.goal_load).norm(), 0.0, 1e-6);
+      } else {
+        EXPECT_FALSE(r.failed_stage.empty()) << g.scenario.name;
+        EXPECT_FALSE(r.result.message.empty());
+      }
+    }
+  // a floor, not the target: the rates are measured by the benchmark (docs/team_benchmark.md)
+  EXPECT_GE(solved, 7) << solved << "/" << total;
+}
+
+// The elastic copy of Problem 3 agrees with the real solve: it relaxes nothing where Problem 3
+// is feasible, and where it is infeasible it relaxes a named family in a named segment.
+TEST(TeamScenes, ElasticDiagnosisAgreesWithTheSolve) {
+  {  // feasible
+    auto g = scenes::generate_team_scene(TeamFamily::Cylinders, 1, 3);
+    TeamPlanSettings s;
+    s.tension.always_diagnose = true;
+    const auto r = plan_team(g.scenario, s);
+    ASSERT_TRUE(r.tension.ok()) << r.result.message;
+    ASSERT_TRUE(r.tension.diagnosis.solved);
+    EXPECT_LT(r.tension.diagnosis.total_slack, s.tension.elastic_tolerance);
+  }
+  {  // a window narrower than the team can pass: infeasible, the diagnosis names where
+    auto g = scenes::generate_team_scene(TeamFamily::Window, 3, 6);
+    TeamPlanSettings s;
+    s.team_room = false;
+    const auto r = plan_team(g.scenario, s);
+    ASSERT_FALSE(r.ok());
+    if (r.failed_stage == "tension_socp") {
+      ASSERT_TRUE(r.tension.diagnosis.solved) << r.result.message;
+      EXPECT_GT(r.tension.diagnosis.total_slack, s.tension.elastic_tolerance);
+      EXPECT_GE(r.tension.diagnosis.segment, 0);
+      EXPECT_FALSE(r.tension.diagnosis.family.empty());
+      EXPECT_NE(r.result.message.find("segment"), std::string::npos) << r.result.message;
+      EXPECT_TRUE(r.result.extras.contains("elastic_diagnosis"));
+    } else {
+      EXPECT_NE(r.result.message.find("segment"), std::string::npos) << r.failed_stage << ": " << r.result.message;
+    }
+  }
+}
