@@ -381,12 +381,18 @@ void parse_team_planner(const Ctx& ctx, const YAML::Node& node, TeamPlannerSetti
     const YAML::Node v = s.get(key);
     return v && v.IsScalar() && v.Scalar() == "auto";
   };
-  if (is_auto("segments")) t.segments = 0;
-  else s.read("segments", t.segments);
-  if (is_auto("segment_duration")) t.segment_duration = 0.0;
-  else s.read("segment_duration", t.segment_duration);
-  if (s.has("segments") && !is_auto("segments")) s.at_least("segments", t.segments, 1);
-  if (s.has("segment_duration") && !is_auto("segment_duration")) s.positive("segment_duration", t.segment_duration);
+  if (is_auto("segments")) {
+    t.segments = 0;
+  } else if (s.has("segments")) {
+    s.read("segments", t.segments);
+    s.at_least("segments", t.segments, 1);
+  }
+  if (is_auto("segment_duration")) {
+    t.segment_duration = 0.0;
+  } else if (s.has("segment_duration")) {
+    s.read("segment_duration", t.segment_duration);
+    s.positive("segment_duration", t.segment_duration);
+  }
   s.read("samples", t.samples);
   s.read("sector_vertices", t.sector_vertices);
   s.read("grid_resolution", t.grid_resolution);

@@ -4,15 +4,14 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <limits>
-#include <thread>
 
 #include <fmt/format.h>
 
 #include "slung/core/error.hpp"
+#include "slung/core/parallel.hpp"
 
 namespace slung::team {
 namespace {
@@ -338,18 +337,14 @@ LoadTrajectoryResult plan_load_trajectory(const Scenario& sc, const OccupancyGri
   const long n_samples = std::max(1, sc.team_planner.samples);
   constexpr long kChunk = 256;
   const long n_chunks = (n_samples + kChunk - 1) / kChunk;
-  int n_threads = sc.team_planner.threads > 0 ? sc.team_planner.threads
-                                              : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  n_threads = static_cast<int>(std::min<long>(n_threads, n_chunks));
   // Phase 1 (parallel, chunked RNG streams -> identical for any thread count): draw the
   // waypoints of every sample and its cost (3.12) from the precomputed KKT solution map.
   const long stride_s = static_cast<long>(nw) * 3;
   std::vector<double> X(static_cast<std::size_t>(n_samples * stride_s));
   std::vector<double> cost(static_cast<std::size_t>(n_samples));
-  std::atomic<long> next_chunk{0};
   const std::uint64_t seed = sc.team_planner.seed;
-  auto draw = [&]() {
-    for (long c = next_chunk++; c < n_chunks; c = next_chunk++) {
+  parallel_for(static_cast<int>(n_chunks), sc.team_planner.threads, [&](int c) {
+    {
       Rng rng(seed * 0x100000001B3ull + static_cast<std::uint64_t>(c));
       for (long si = c * kChunk; si < std::min(n_samples, (c + 1) * kChunk); ++si) {
         Eigen::Map<Eigen::MatrixXd> xw(X.data() + si * stride_s, nw, 3);
@@ -365,13 +360,7 @@ LoadTrajectoryResult plan_load_trajectory(const Scenario& sc, const OccupancyGri
         cost[static_cast<std::size_t>(si)] = J;
       }
     }
-  };
-  {
-    std::vector<std::thread> pool;
-    for (int i = 1; i < n_threads; ++i) pool.emplace_back(draw);
-    draw();
-    for (auto& th : pool) th.join();
-  }
+  });
   // Phase 2: collision checks in increasing cost order (ties by index). The lowest-cost
   // collision-free sample is Algorithm 4's answer, so checking stops after the round of
   // kRound ranks that contains the first feasible one (all ranks when exact_feasible_count).
@@ -413,17 +402,10 @@ LoadTrajectoryResult plan_load_trajectory(const Scenario& sc, const OccupancyGri
   long checked = 0, best_rank = -1, best1_rank = -1, n_feasible = 0, extra = 0;
   for (long r0 = 0; r0 < n_samples && best_rank < 0 && extra <= kExtraRounds; r0 += kRound) {
     const long r1 = std::min(n_samples, r0 + kRound);
-    std::atomic<long> next{r0};
-    auto check = [&]() {
-      for (long r = next.fetch_add(16); r < r1; r = next.fetch_add(16))
-        for (long q = r; q < std::min(r1, r + 16); ++q)
-          feasible[static_cast<std::size_t>(q)] = collision_free(rank[static_cast<std::size_t>(q)]);
-    };
-    std::vector<std::thread> pool;
-    const int nt = static_cast<int>(std::min<long>(n_threads, (r1 - r0 + 15) / 16));
-    for (int i = 1; i < nt; ++i) pool.emplace_back(check);
-    check();
-    for (auto& th : pool) th.join();
+    parallel_for(static_cast<int>((r1 - r0 + 15) / 16), sc.team_planner.threads, [&](int b) {  // blocks of 16 ranks
+      for (long q = r0 + 16L * b; q < std::min(r1, r0 + 16L * (b + 1)); ++q)
+        feasible[static_cast<std::size_t>(q)] = collision_free(rank[static_cast<std::size_t>(q)]);
+    });
     checked = r1;
     if (best1_rank >= 0) ++extra;
     for (long q = r0; q < r1; ++q) {

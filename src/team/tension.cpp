@@ -3,11 +3,9 @@
 
 #include <algorithm>
 #include <array>
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <limits>
-#include <thread>
 #include <unordered_set>
 
 #include <Eigen/Cholesky>
@@ -16,6 +14,7 @@
 #include <fmt/format.h>
 
 #include "slung/core/error.hpp"
+#include "slung/core/parallel.hpp"
 #include "slung/geometry/shapes.hpp"
 
 namespace slung::team {
@@ -421,16 +420,15 @@ SamplingOutcome sample_tensions(const TensionInput& in, const TensionSettings& s
   constexpr int kMaxBlindChecks = 16;
   const int per_chunk = (st.samples + chunks - 1) / chunks;
   std::vector<SamplingOutcome> outcome(chunks);
-  std::atomic<int> next_chunk{0};
   // Costs in blocks of kBlock samples: all waypoint columns of the block (one per sample, vehicle
   // and axis) in one matrix, Q times it as one product (J = sum over columns of w' Q w + r' w + k0).
   constexpr int kBlock = 64;
   const int cols = (n - 1) * 3;
-  auto worker = [&]() {
+  parallel_for(chunks, st.threads, [&](int ch) {
     std::vector<Eigen::MatrixXd> W(n, Eigen::MatrixXd::Zero(nw, 3));
     Eigen::MatrixXd Wb(nw, kBlock * cols), QW(nw, kBlock * cols);
     std::vector<double> Jb(kBlock);
-    for (int ch = next_chunk++; ch < chunks; ch = next_chunk++) {
+    {
       Rng rng(st.seed * 1000003ull + static_cast<std::uint64_t>(ch));
       auto& out = outcome[ch];
       const int count = std::min(per_chunk, st.samples - ch * per_chunk);
@@ -476,12 +474,7 @@ SamplingOutcome sample_tensions(const TensionInput& in, const TensionSettings& s
         }
       }
     }
-  };
-  const int threads = std::max(1, st.threads > 0 ? st.threads : static_cast<int>(std::thread::hardware_concurrency()));
-  std::vector<std::thread> pool;
-  for (int t = 1; t < std::min(threads, chunks); ++t) pool.emplace_back(worker);
-  worker();
-  for (auto& th : pool) th.join();
+  });
 
   SamplingOutcome best;
   for (auto& o : outcome) {
@@ -540,16 +533,6 @@ Vec3 max_min_direction(Vec3 n, const std::vector<Vec3>& p, const std::vector<Vec
     }
   }
   return n;
-}
-
-std::vector<Vec3> control_point_list(const PiecewiseBernstein& T, int k, bool normalize) {
-  const Eigen::MatrixXd c = T.segment_control_points(k);
-  std::vector<Vec3> out;
-  for (int j = 0; j < c.rows(); ++j) {
-    Vec3 v = c.row(j).transpose();
-    out.push_back(normalize ? Vec3(v.normalized()) : v);
-  }
-  return out;
 }
 
 // Control points of T_a - T_b on segment k at the common degree (the lower one elevated).
@@ -1130,9 +1113,7 @@ Socp build_socp(const TensionInput& in, const TensionSettings& st, const SocpBas
                 double cost_scale) {
   const int n = b.n, nB = b.nB;
   std::vector<Group> groups;
-  auto group_index = [&](Family f, int k, int a, int c) {
-    for (int g = static_cast<int>(groups.size()) - 1; g >= 0 && g >= static_cast<int>(groups.size()) - 64; --g)
-      if (groups[g].family == f && groups[g].segment == k && groups[g].a == a && groups[g].b == c) return g;
+  auto group_index = [&](Family f, int k, int a, int c) {  // each group is created exactly once
     groups.push_back({f, k, a, c});
     return static_cast<int>(groups.size()) - 1;
   };
@@ -1371,17 +1352,7 @@ TensionResult plan_tensions(const TensionInput& in, const TensionSettings& st) {
     s.free_space = ob.direction.empty();
     sector_ok[k] = build_safe_flight_sector(ob, st.sector_vertices, in.bounds.beta_min, st.sector_dbeta, s) ? 1 : 0;
   };
-  {
-    std::atomic<int> next{0};
-    auto worker = [&]() {
-      for (int k = next++; k < nB; k = next++) sector_job(k);
-    };
-    const int threads = std::max(1, st.threads > 0 ? st.threads : static_cast<int>(std::thread::hardware_concurrency()));
-    std::vector<std::thread> pool;
-    for (int t = 1; t < std::min(threads, nB); ++t) pool.emplace_back(worker);
-    worker();
-    for (auto& th : pool) th.join();
-  }
+  parallel_for(nB, st.threads, sector_job);
   for (int k = 0; k < nB; ++k)
     if (!sector_ok[k]) {
       res.status = Status::Infeasible;
