@@ -146,6 +146,8 @@ TeamPlanResult plan_team(const Scenario& sc, const TeamPlanSettings& settings) {
     lsum.qp_ms += out.load.timing.qp_ms;
     if (!out.load.ok()) {
       if (last) break;
+      room_messages += fmt::format("{}room {:.2f} m: load trajectory: {}", room_messages.empty() ? "" : "; ", e,
+                                   out.load.message);
       continue;
     }
     tin.load = out.load.trajectory;
