@@ -1392,13 +1392,16 @@ TensionResult plan_tensions(const TensionInput& in, const TensionSettings& st) {
     Linearization lin = linearize(in, st, base, init.best, st.max_margin_linearization && init.feasible, sphere);
     r.timing.sectors_ms += ms_since(t);
     const double cost_scale = std::max(1e-9, history_cost(init.best, st.cost_order));
-    auto finish_solved = [&](const ConvexResult& sol) {
+    auto keep = [&](const ConvexResult& sol) {  // the last solve and its linearization
       r.socp = sol;
-      r.tensions = extract_tensions(in, base, sol.x);
-      r.cost = history_cost(r.tensions, st.cost_order);
       r.relative = lin.relative;
       r.separation_angle = lin.separation_angle;
       r.relative_sphere_radius = lin.sphere_radius;
+    };
+    auto finish_solved = [&](const ConvexResult& sol) {
+      keep(sol);
+      r.tensions = extract_tensions(in, base, sol.x);
+      r.cost = history_cost(r.tensions, st.cost_order);
       r.status = Status::Solved;
       r.failed_stage = TensionStage::None;
       r.message = "solved";
@@ -1439,10 +1442,7 @@ TensionResult plan_tensions(const TensionInput& in, const TensionSettings& st) {
         return r;
       }
     }
-    r.socp = sol;
-    r.relative = lin.relative;
-    r.separation_angle = lin.separation_angle;
-    r.relative_sphere_radius = lin.sphere_radius;
+    keep(sol);
     r.status = sol.status == Status::Solved ? Status::Infeasible : sol.status;
     r.failed_stage = TensionStage::Socp;
     r.message = fmt::format("tension SOCP (Problem 3): {}; {}", first_message, r.diagnosis.describe());
