@@ -1,7 +1,8 @@
 // Success rates of the team planner on the seeded scene families (docs/team_benchmark.md):
 //   slung_team_scenes [--family NAME|all] [--count N] [--first SEED] [--vehicles N]
 //                     [--failures DIR] [--jsonl FILE]
-//                     [--no-room] [--seed-bounds] [--passes N] [--pieces N]   (ablations)
+//                     [--no-room] [--seed-bounds] [--passes N] [--pieces N] [--tension-degree N]
+//                     [--no-rigid] [--cruise V]   (ablations)
 // Every scene is planned with plan_team (dense checker on: a success passed it). Prints one table
 // row per family and vehicle count (solved / total, median and max pipeline time) and the seeds
 // that failed with their stage and message. --failures writes each failing scene's YAML there.
@@ -59,6 +60,9 @@ int main(int argc, char** argv) {
     else if (a == "--seed-bounds") settings.physical_tension_bounds = false;
     else if (a == "--passes") settings.tension.sequential_passes = std::stoi(next());
     else if (a == "--pieces") settings.tension.first_tension_pieces = std::stoi(next());
+    else if (a == "--tension-degree") settings.tension.degree = std::stoi(next());
+    else if (a == "--no-rigid") settings.tension.rigid_reference = false;
+    else if (a == "--cruise") settings.load.cruise_speed = std::stod(next());
     else {
       std::fprintf(stderr, "unknown argument %s\n", a.c_str());
       return 2;

@@ -89,15 +89,16 @@ TeamPlanResult plan_team(const Scenario& sc, const TeamPlanSettings& settings) {
   double map_ms = ms_since(t0);
   std::vector<double> levels;
   if (!settings.room_levels.empty()) {
-    for (double e : settings.room_levels)
-      if (e > 0.0) levels.push_back(e);
-  } else if (settings.team_room) {
-    const double footprint =
-        sc.cable.length * std::cos(out.formation_elevation) + sc.vehicle.radius + settings.tension.clearance_margin;
-    const double extra = footprint - (sc.load.radius + ls.inflation_margin);
-    if (extra > 0.0) levels = {extra, 0.5 * extra};
+    for (double e : settings.room_levels) levels.push_back(std::max(0.0, e));
+  } else {
+    if (settings.team_room) {
+      const double footprint =
+          sc.cable.length * std::cos(out.formation_elevation) + sc.vehicle.radius + settings.tension.clearance_margin;
+      const double extra = footprint - (sc.load.radius + ls.inflation_margin);
+      if (extra > 0.0) levels = {extra, 0.5 * extra};
+    }
+    levels.push_back(0.0);
   }
-  levels.push_back(0.0);
 
   TensionInput tin;
   tin.vehicles = n;

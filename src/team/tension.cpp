@@ -9,7 +9,9 @@
 #include <unordered_set>
 
 #include <Eigen/Cholesky>
+#include <Eigen/Geometry>
 #include <Eigen/LU>
+#include <Eigen/QR>
 #include <Eigen/SVD>
 #include <fmt/format.h>
 
@@ -1258,6 +1260,43 @@ std::vector<PiecewiseBernstein> extract_tensions(const TensionInput& in, const S
   return T;
 }
 
+// The start formation carried rigidly along the load: at every instant rotated so that its axis
+// follows f = m_L (a_L + g e3) and scaled so that the tensions sum to f (the load equation holds
+// exactly, every pairwise angle is the formation's). Fitted per segment by least squares at the
+// degree of each vehicle's history; a linearization point for Problem 3 when Algorithm 5 found no
+// feasible sample (the sampling centres leave all of the load's inertia to T_1).
+std::vector<PiecewiseBernstein> rigid_formation(const TensionInput& in, const SocpBase& b) {
+  const int n = b.n, nB = b.nB, m = 24;  // m fit points per segment
+  const double Tseg = b.lay.segment_duration;
+  double sin_sum = 0.0;  // sum_i q_i . e3 of the formation (its sum is vertical by symmetry)
+  for (const auto& T : in.start_tension) sin_sum += T.normalized().z();
+  // f and the rotation e3 -> f / |f| at the fit points (shared by all vehicles)
+  std::vector<double> fnorm(static_cast<std::size_t>(nB * m));
+  std::vector<Eigen::Quaterniond> rot(fnorm.size(), Eigen::Quaterniond::Identity());
+  for (int k = 0; k < nB; ++k)
+    for (int r = 0; r < m; ++r) {
+      const Vec3 f = in.load_mass * (in.load.evaluate3((k + static_cast<double>(r) / (m - 1)) * Tseg, 2) +
+                                     in.gravity * Vec3::UnitZ());
+      fnorm[k * m + r] = f.norm();
+      if (f.z() > 0.0) rot[k * m + r] = Eigen::Quaterniond::FromTwoVectors(Vec3::UnitZ(), f.normalized());
+    }
+  std::vector<PiecewiseBernstein> out(n);
+  for (int i = 0; i < n; ++i) {
+    const PiecewiseLayout& lay = i == 0 ? b.lay1 : b.lay;
+    const int d = lay.degree;
+    Eigen::MatrixXd B(m, d + 1), Y(m, 3), cp(lay.coeffs_per_axis(), 3);
+    for (int r = 0; r < m; ++r) B.row(r) = bernstein::basis(d, static_cast<double>(r) / (m - 1)).transpose();
+    const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(B);
+    const Vec3 q = in.start_tension[i].normalized();
+    for (int k = 0; k < nB; ++k) {
+      for (int r = 0; r < m; ++r) Y.row(r) = (fnorm[k * m + r] / sin_sum * (rot[k * m + r] * q)).transpose();
+      cp.middleRows(lay.index(k, 0), d + 1) = qr.solve(Y);
+    }
+    out[i] = PiecewiseBernstein(lay, cp);
+  }
+  return out;
+}
+
 ElasticDiagnosis diagnose(const Socp& e, const ConvexResult& r) {
   ElasticDiagnosis d;
   d.ran = true;
@@ -1389,6 +1428,9 @@ TensionResult plan_tensions(const TensionInput& in, const TensionSettings& st) {
     }
     const bool sphere = form == RelativeSectorForm::Sphere || (form == RelativeSectorForm::Auto && n == 3);
     t = Clock::now();
+    // Linearization point: Algorithm 5's result (its feasible sample, or its sampling centres);
+    // when that has no feasible sample and Problem 3 is infeasible around the centres, the
+    // formation carried rigidly along the load (rigid_reference) is tried next.
     Linearization lin = linearize(in, st, base, init.best, st.max_margin_linearization && init.feasible, sphere);
     r.timing.sectors_ms += ms_since(t);
     const double cost_scale = std::max(1e-9, history_cost(init.best, st.cost_order));
@@ -1417,6 +1459,19 @@ TensionResult plan_tensions(const TensionInput& in, const TensionSettings& st) {
         r.diagnosis = diagnose(e, e.prob.solve(st.socp));
       }
       return r;
+    }
+    if (!init.feasible && st.rigid_reference) {
+      t = Clock::now();
+      lin = linearize(in, st, base, rigid_formation(in, base), st.max_margin_linearization, sphere);
+      r.timing.sectors_ms += ms_since(t);
+      t = Clock::now();
+      const ConvexResult rs = build_socp(in, st, base, r.sectors, lin, false, cost_scale).prob.solve(st.socp);
+      r.timing.socp_ms += ms_since(t);
+      ++r.socp_passes;
+      if (rs.ok()) {
+        finish_solved(rs);
+        return r;
+      }
     }
     std::string first_message = sol.message;
     for (int pass = 0; pass < st.sequential_passes; ++pass) {

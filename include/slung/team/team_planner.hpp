@@ -32,7 +32,8 @@ struct TeamPlanSettings {
   // allows (levels: the footprint beyond the load inflation, then half of it, then none; the
   // first level on which the load and tension stages solve). false = the seed's load map only.
   bool team_room = true;
-  std::vector<double> room_levels;  // [m] explicit levels (largest first; 0 is always tried last)
+  std::vector<double> room_levels;  // [m] explicit levels, tried in this order (0 = the plain load
+                                    // map; not added unless listed); empty = the default above
   // Tension range (docs/team_tension.md): physical limits (taut cables, thrust to spare) instead
   // of the seed's equal-share [T_min, T_max]; the default formation and the load's a_max keep the
   // seed's bounds.

@@ -48,6 +48,10 @@ struct TensionSettings {
   // rotated / tilted per joint to fit the sectors (Viterbi over a (dpsi, beta) grid). Retry: the
   // fitted centres are used when Problem 3 is infeasible around the shifted ones.
   CentreFit centre_fit = CentreFit::Retry;
+  bool tilt_with_acceleration = false;
+  bool rigid_reference = true;      // no feasible sample: linearize Problem 3 around the start
+                                    // formation carried rigidly along the load (docs/team_tension.md)  // centres: the formation rotated so that its axis follows
+                                    // a_L + g at each joint (the team shares the load's inertia)
   double fit_sector_margin = 0.01;  // [rad] angular margin of the fitted directions inside a sector
   double fit_margin_factor = 1.0;   // tension/separation margins of the fit, relative to the SOCP's
   double fit_azimuth_step = 0.0872664625997165;  // [rad] (5 deg) rotation grid of the fit

@@ -136,3 +136,21 @@ TEST(TeamScenes, ElasticDiagnosisAgreesWithTheSolve) {
     }
   }
 }
+
+// Failure cause found on family (a) with 5 vehicles: when Algorithm 5 finds no feasible sample,
+// its sampling centres leave all of the load's inertia to T_1 (the vehicle whose tension follows
+// from the load equation), whose direction then swings into its neighbours' relative sectors;
+// Problem 3 linearized there is infeasible. Linearized around the formation carried rigidly along
+// the load it solves (and passes the dense check).
+TEST(TeamScenes, RigidFormationReferenceWhenNoSampleIsFeasible) {
+  const auto g = scenes::generate_team_scene(TeamFamily::Cylinders, 4);
+  ASSERT_EQ(g.vehicles, 5);
+  TeamPlanSettings off;
+  off.tension.rigid_reference = false;
+  const auto a = plan_team(g.scenario, off);
+  EXPECT_EQ(a.failed_stage, "tension_socp") << a.result.message;
+  const auto b = plan_team(g.scenario);
+  ASSERT_TRUE(b.ok()) << b.result.message;
+  EXPECT_FALSE(b.tension.initial_feasible);
+  EXPECT_TRUE(b.check.ok());
+}
