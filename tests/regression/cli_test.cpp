@@ -90,10 +90,12 @@ INSTANTIATE_TEST_SUITE_P(Examples, SingleExample, ::testing::Values("gap.yaml", 
 TEST(Cli, PlanWritesADenselyCheckedResult) {
   const fs::path out = tmpdir() / "plan.json";
   const CliRun r = run("plan " + example("gap.yaml") + " -o " + out.string());
-  ASSERT_TRUE(r.code == 0 || r.code == 1) << r.output;
+  // The gap example plans: a failing planner fails this test (it used to pass either way).
+  ASSERT_EQ(r.code, 0) << r.output;
   const auto j = read_json(out);
   EXPECT_EQ(j["command"], "plan");
-  if (j["status"] == "solved") EXPECT_EQ(j["metrics"]["dense_check"], "passed");
+  EXPECT_EQ(j["status"], "solved");
+  EXPECT_EQ(j["metrics"]["dense_check"], "passed");
 }
 
 TEST(Cli, SimulateIsReproduciblePerSeed) {

@@ -1,0 +1,114 @@
+// Golden iterates: iteration counts and costs of the examples as recorded on 2026-12-17 (commit
+// 9f127bb; the single-vehicle values equal bench/README.md's session-3 generation), asserted with tolerances, so that a refactor that claims "same iterates" is checked
+// (issues: single-vehicle plan-to-goal, architecture). The planners run without wall-time budget
+// (iteration budgets only), so the numbers do not depend on the machine's load.
+// Tolerances: iteration counts within max(2, 5 %), costs within 1e-4 relative (rounding differs
+// between -march=native and portable builds; a changed algorithm moves them much further).
+// Re-record with  SLUNG_GOLDEN_PRINT=1 ./build/tests/test_regression --gtest_filter='Golden*'
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+
+#include "slung/control/reference.hpp"
+#include "slung/io/scenario_io.hpp"
+#include "slung/plan/planner.hpp"
+#ifdef SLUNG_HAVE_TEAM
+#include "slung/team/team_planner.hpp"
+#endif
+
+using namespace slung;
+
+namespace {
+
+Scenario example(const std::string& name) {
+  return io::load_scenario(std::string(SLUNG_SOURCE_DIR) + "/examples/" + name + ".yaml");
+}
+
+bool printing() { return std::getenv("SLUNG_GOLDEN_PRINT") != nullptr; }
+
+void expect_iterations(int got, int golden, const std::string& what) {
+  const int tol = std::max(2, static_cast<int>(std::ceil(0.05 * golden)));
+  EXPECT_NEAR(got, golden, tol) << what;
+}
+void expect_cost(double got, double golden, const std::string& what) {
+  EXPECT_NEAR(got, golden, 1e-4 * std::abs(golden)) << what;
+}
+
+struct SingleGolden {
+  const char* name;
+  int iterations, outer;
+  double cost;
+  int warm_replans, warm_iterations;  // replans every 0.1 s along the cold plan, warm-started
+};
+
+}  // namespace
+
+class GoldenSingle : public ::testing::TestWithParam<SingleGolden> {};
+
+TEST_P(GoldenSingle, ColdAndWarmPlansKeepTheirIterates) {
+  const SingleGolden g = GetParam();
+  const Scenario sc = example(g.name);
+  plan::Planner planner(sc);
+  planner.set_time_budget(0.0);
+  const auto cold = planner.plan(planner.model().rest_state(sc.start_load), sc.goal_load);
+  ASSERT_EQ(cold.info.status, Status::Solved) << cold.info.message;
+  // Warm replans every 0.1 s from the cold plan's own prediction (what the 10 Hz loop does).
+  const control::Reference ref = control::make_reference(planner.model(), cold, 0.01);
+  plan::Plan prev = cold;
+  int replans = 0, warm_iters = 0;
+  for (int i = 1; 0.1 * i <= ref.t_end() - 0.5; ++i) {
+    model::State xs;
+    model::Input us;
+    ref.sample(0.1 * i, xs, us);
+    plan::Plan q = planner.plan(xs, sc.goal_load, 0.1 * i, &prev);
+    ++replans;
+    warm_iters += q.info.iterations;
+    prev = std::move(q);
+  }
+  if (printing())
+    std::printf("GOLDEN {\"%s\", %d, %d, %.6f, %d, %d},\n", g.name, cold.info.iterations, cold.info.outer_iterations,
+                cold.info.cost, replans, warm_iters);
+  expect_iterations(cold.info.iterations, g.iterations, "cold iLQR iterations");
+  expect_iterations(cold.info.outer_iterations, g.outer, "cold AL iterations");
+  expect_cost(cold.info.cost, g.cost, "cold cost");
+  EXPECT_EQ(replans, g.warm_replans);
+  expect_iterations(warm_iters, g.warm_iterations, "warm iLQR iterations in all");
+}
+
+INSTANTIATE_TEST_SUITE_P(Examples, GoldenSingle,
+                         ::testing::Values(SingleGolden{"gap", 62, 15, 7574.627845, 35, 82},
+                                           SingleGolden{"zigzag", 47, 14, 10470.205833, 35, 93},
+                                           SingleGolden{"free", 20, 8, 3894.725507, 35, 57}),
+                         [](const auto& info) { return std::string(info.param.name); });
+
+#ifdef SLUNG_HAVE_TEAM
+struct TeamGolden {
+  const char* name;
+  double load_cost, tension_cost, room;
+  int socp_passes;
+};
+
+class GoldenTeam : public ::testing::TestWithParam<TeamGolden> {};
+
+TEST_P(GoldenTeam, PlansKeepTheirCosts) {
+  const TeamGolden g = GetParam();
+  const auto r = team::plan_team(example(g.name));
+  ASSERT_TRUE(r.ok()) << r.result.message;
+  if (printing())
+    std::printf("GOLDEN {\"%s\", %.6f, %.6f, %.4f, %d},\n", g.name, r.load.cost, r.tension.cost, r.load.team_clearance,
+                r.tension.socp_passes);
+  expect_cost(r.load.cost, g.load_cost, "load cost");
+  expect_cost(r.tension.cost, g.tension_cost, "tension cost");
+  EXPECT_NEAR(r.load.team_clearance, g.room, 1e-4);
+  EXPECT_EQ(r.tension.socp_passes, g.socp_passes);
+}
+
+INSTANTIATE_TEST_SUITE_P(Examples, GoldenTeam,
+                         ::testing::Values(TeamGolden{"team_cluttered", 16.781012, 2.037233, 0.0, 1},
+                                           TeamGolden{"team_narrow", 0.188100, 0.780491, 0.2707, 1},
+                                           TeamGolden{"team_four", 12.184178, 0.029759, 0.2789, 1}),
+                         [](const auto& info) { return std::string(info.param.name); });
+#endif
