@@ -24,6 +24,12 @@ find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
 
 set(SLUNG_WARNINGS -Wall -Wextra -Wpedantic -Wno-unused-parameter)
+# GCC 12's AVX-512 headers implement _mm256_undefined_pd as `__m256d __Y = __Y;`, which
+# -W(maybe-)uninitialized reports at every Eigen reduction inlined into our code (GCC bug 105593,
+# fixed in GCC 13): a false positive in a system header, silenced for that compiler only.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13 AND SLUNG_NATIVE_ARCH)
+  list(APPEND SLUNG_WARNINGS -Wno-maybe-uninitialized -Wno-uninitialized)
+endif()
 if(SLUNG_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)

@@ -22,6 +22,7 @@ endforeach()
 file(GLOB rsrcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/regression/*.cpp)
 if(rsrcs)
   add_executable(test_regression ${rsrcs})
+  target_compile_options(test_regression PRIVATE ${SLUNG_WARNINGS})
   target_link_libraries(test_regression PRIVATE slung::slung GTest::gtest GTest::gtest_main)
   target_compile_definitions(test_regression PRIVATE SLUNG_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     SLUNG_CLI="$<TARGET_FILE:slung_cli>")

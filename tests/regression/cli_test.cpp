@@ -73,8 +73,11 @@ TEST_P(SingleExample, FliesInSimulate) {
   EXPECT_TRUE(m["taut"].get<bool>());
   EXPECT_GT(m["min_cable_tension"].get<double>(), 0.0);
   EXPECT_GE(m["min_floor_clearance"].get<double>(), 0.0);
-  for (const char* body : {"vehicle", "cable", "load"})
-    if (!m["min_clearance"][body].is_null()) EXPECT_GT(m["min_clearance"][body].get<double>(), 0.0) << body;
+  for (const char* body : {"vehicle", "cable", "load"}) {
+    if (!m["min_clearance"][body].is_null()) {
+      EXPECT_GT(m["min_clearance"][body].get<double>(), 0.0) << body;
+    }
+  }
   EXPECT_LT(m["load_rmse"].get<double>(), 0.1);
   // Samples are uniform with a step <= 0.01 s and reference has the same shape.
   const auto& t = j["trajectory"]["t"];

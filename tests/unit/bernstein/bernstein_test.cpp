@@ -236,7 +236,9 @@ TEST(Bernstein, SubdivisionMatrixRestrictsThePolynomial) {
     }
     // polygon spread on halves is smaller than on the whole segment
     const Eigen::VectorXd h = bernstein::subdivision_matrix(d, 0.0, 0.5) * c;
-    if (d > 1) EXPECT_LT(h.maxCoeff() - h.minCoeff(), c.maxCoeff() - c.minCoeff() + 1e-12);
+    if (d > 1) {
+      EXPECT_LT(h.maxCoeff() - h.minCoeff(), c.maxCoeff() - c.minCoeff() + 1e-12);
+    }
   }
   EXPECT_THROW(bernstein::subdivision_matrix(3, 0.5, 0.5), InvalidInput);
 }

@@ -108,7 +108,9 @@ TEST(Planner, NeverSolvedWhenViolated) {
   sc.planner.max_inner_iter = 3;
   Planner planner(sc);
   const Plan p = planner.plan(planner.model().rest_state(sc.start_load), sc.goal_load);
-  if (p.info.max_violation > sc.planner.constraint_tol) EXPECT_NE(p.info.status, Status::Solved);
+  if (p.info.max_violation > sc.planner.constraint_tol) {
+    EXPECT_NE(p.info.status, Status::Solved);
+  }
   EXPECT_GT(p.info.max_violation, sc.planner.constraint_tol) << "the early stop should leave violations";
 }
 

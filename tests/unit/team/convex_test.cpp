@@ -43,7 +43,8 @@ TEST(Convex, EqualityQpMatchesKkt) {
 TEST(Convex, InequalityQpSatisfiesKkt) {
   // min |x - p|^2 / 2 over the box [0,1]^3 plus x0 + x1 + x2 <= 1.2: check KKT conditions
   // (stationarity with nonnegative multipliers, complementarity) and compare with brute force.
-  const Eigen::Vector3d p(0.9, 0.8, -0.3);
+  const Eigen::VectorXd p = Eigen::Vector3d(0.9, 0.8, -0.3);  // dynamic like r.x (a fixed-size p in
+  // r.x - p makes GCC 12 warn about 8-wide loads on a dead path)
   ConvexProblem prob(3);
   for (int i = 0; i < 3; ++i) prob.add_hessian_entry(i, i, 1.0);
   prob.add_linear(-p);

@@ -127,7 +127,9 @@ TEST_P(FormationExamples, ConstraintsHoldOnTheSampledTrajectory) {
   EXPECT_LT(max_start_err, 1e-6);  // formation positions at start and end
   EXPECT_LT(fb.max_offset, l);
   EXPECT_GE(min_clear, 0.0);  // vehicle spheres clear of obstacles
-  if (fb.cable_planes == fb.obstacle_planes) EXPECT_GE(min_cable_clear, 0.0);
+  if (fb.cable_planes == fb.obstacle_planes) {
+    EXPECT_GE(min_cable_clear, 0.0);
+  }
   // thrust/attitude consistent with the polynomial accelerations: the reference acceleration of
   // the vehicle equation matches finite differences of the sampled velocity
   const TeamReference ref = make_team_reference(tr, sc.vehicle.mass, sc.gravity);

@@ -152,8 +152,9 @@ TEST(TeamDob, ConvergesToAConstantForce) {
     const Vec3 u(0.2 * std::sin(0.05 * k), 0.1, 7.0 - m * 9.81 + 0.5 * std::cos(0.03 * k));  // known force
     v += dt * (u + d) / m;  // exact for constant forces over the sample
     dob.update(dt, v, u);
-    if (k == static_cast<int>(std::lround(1.0 / (L * dt))))  // one time constant: (1 - L dt)^k ~ e^-1
+    if (k == static_cast<int>(std::lround(1.0 / (L * dt)))) {  // one time constant: (1 - L dt)^k ~ e^-1
       EXPECT_NEAR((dob.estimate() - d).norm() / d.norm(), std::pow(1.0 - L * dt, k), 1e-9);
+    }
   }
   EXPECT_LT((dob.estimate() - d).norm(), 1e-4 * d.norm());
   EXPECT_THROW(DisturbanceObserver(0.0, 1.0), InvalidInput);

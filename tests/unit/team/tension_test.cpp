@@ -222,7 +222,9 @@ TEST(Tension, SolvesWithObstaclesForThreeFourFiveVehicles) {
         for (int j = 0; j < c.rows(); ++j) {
           const Vec3 p = c.row(j).transpose();
           EXPECT_LE(p.norm(), in.bounds.tension_max + tol);
-          if (!r.sectors[k].free_space) EXPECT_TRUE(r.sectors[k].contains(p, tol));
+          if (!r.sectors[k].free_space) {
+            EXPECT_TRUE(r.sectors[k].contains(p, tol));
+          }
         }
       }
     for (const auto& rs : r.relative) {
