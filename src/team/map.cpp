@@ -113,7 +113,18 @@ OccupancyGrid OccupancyGrid::from_scenario(const Scenario& sc, const MapSettings
         for (int i = 0; i < g.dims_.x(); ++i) g.occ_[g.linear(Index3(i, j, k))] = 1;
     }
   }
-  if (s.column_height > 0.0) g.extrude_down(s.column_height);
+  if (s.column_height > 0.0) {
+    g.extrude_down(s.column_height);
+    // The world's ceiling lies outside the grid, so extrude_down does not see it: block every
+    // layer whose top is within column_height below it (the vehicles above the load need that
+    // room; measured: free-space plans whose sectors hit the ceiling).
+    if (sc.world.has_bounds)
+      for (int k = 0; k < g.dims_.z(); ++k) {
+        if (g.cell_max(Index3(0, 0, k)).z() < sc.world.upper.z() - s.column_height) continue;
+        for (int j = 0; j < g.dims_.y(); ++j)
+          for (int i = 0; i < g.dims_.x(); ++i) g.occ_[g.linear(Index3(i, j, k))] = 1;
+      }
+  }
   return g;
 }
 

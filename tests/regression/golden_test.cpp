@@ -107,8 +107,10 @@ TEST_P(GoldenTeam, PlansKeepTheirCosts) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Examples, GoldenTeam,
-                         ::testing::Values(TeamGolden{"team_cluttered", 16.781012, 2.037233, 0.0, 1},
-                                           TeamGolden{"team_narrow", 0.188100, 0.780491, 0.2707, 1},
-                                           TeamGolden{"team_four", 12.184178, 0.029759, 0.2789, 1}),
+                         ::testing::Values(// re-recorded when the load map's column rule learned the world's ceiling (team_narrow and
+                                           // team_four have a 3 m ceiling)
+                                           TeamGolden{"team_cluttered", 16.781549, 2.037209, 0.0, 1},
+                                           TeamGolden{"team_narrow", 0.167497, 1.477866, 0.2707, 1},
+                                           TeamGolden{"team_four", 12.184751, 0.029995, 0.2789, 1}),
                          [](const auto& info) { return std::string(info.param.name); });
 #endif

@@ -76,6 +76,7 @@ TEST(Map, ColumnExtrusionBlocksBelowObstacles) {
   shelf.min = Vec3(0.5, -2, 2.0);
   shelf.max = Vec3(1.0, 2, 2.2);
   sc.obstacles = {shelf};
+  sc.world.upper.z() = 5.0;  // ceiling far above
   MapSettings ms;
   ms.inflation = 0.0;
   ms.column_height = 1.2;
@@ -83,6 +84,11 @@ TEST(Map, ColumnExtrusionBlocksBelowObstacles) {
   EXPECT_TRUE(g.occupied(Vec3(0.75, 0, 1.0)));   // shelf 1.0 above
   EXPECT_FALSE(g.occupied(Vec3(0.75, 0, 0.5)));  // 1.5 below the shelf
   EXPECT_FALSE(g.occupied(Vec3(0.75, 0, 2.7)));  // above the shelf
+  // The world's ceiling (outside the grid) counts too: a column below it is blocked.
+  sc.world.upper.z() = 3.0;
+  const OccupancyGrid c = OccupancyGrid::from_scenario(sc, ms);
+  EXPECT_TRUE(c.occupied(Vec3(4.0, 0, 2.0)));    // ceiling 1.0 above
+  EXPECT_FALSE(c.occupied(Vec3(4.0, 0, 1.6)));   // 1.4 below it
 }
 
 TEST(Map, DistanceTransformMatchesBruteForce) {

@@ -154,3 +154,22 @@ TEST(TeamScenes, RigidFormationReferenceWhenNoSampleIsFeasible) {
   EXPECT_FALSE(b.tension.initial_feasible);
   EXPECT_TRUE(b.check.ok());
 }
+
+// Failure cause found on family (e): the world's ceiling lies outside the occupancy grid, so the
+// load map's column rule did not see it and the load flew where the vehicles above it had no
+// sector ("obstacle directly above the load" in an empty world). The load now stays a column
+// below the ceiling.
+TEST(TeamScenes, CeilingLeavesRoomAboveTheLoad) {
+  const auto g = scenes::generate_team_scene(TeamFamily::Free, 3);
+  ASSERT_TRUE(g.scenario.obstacles.empty());
+  const auto r = plan_team(g.scenario);
+  ASSERT_TRUE(r.ok()) << r.result.message;
+  double zmax = -1e9;
+  for (const auto& p : r.result.trajectory.load_position) zmax = std::max(zmax, p.z());
+  const auto& sc = g.scenario;
+  EXPECT_LE(zmax, sc.world.upper.z() - sc.cable.length - sc.vehicle.radius);
+  double vmax = -1e9;
+  for (const auto& v : r.result.trajectory.vehicles)
+    for (const auto& p : v.position) vmax = std::max(vmax, p.z());
+  EXPECT_LE(vmax + sc.vehicle.radius, sc.world.upper.z());
+}
