@@ -2,7 +2,9 @@
 //   slung_team_scenes [--family NAME|all] [--count N] [--first SEED] [--vehicles N]
 //                     [--failures DIR] [--jsonl FILE]
 //                     [--no-room] [--seed-bounds] [--passes N] [--pieces N] [--tension-degree N]
-//                     [--no-rigid] [--cruise V]   (ablations)
+//                     [--no-rigid] [--cruise V] [--boxes] [--shared-sector]
+//                     [--sector-vertices N] [--relative-pieces N]
+//                     [--sector-pieces N]   (ablations)
 // Every scene is planned with plan_team (dense checker on: a success passed it). Prints one table
 // row per family and vehicle count (solved / total, median and max pipeline time) and the seeds
 // that failed with their stage and message. --failures writes each failing scene's YAML there.
@@ -40,6 +42,7 @@ int main(int argc, char** argv) {
   std::string family = "all", failures, jsonl;
   int count = 100, vehicles = 0;
   std::uint64_t first = 1;
+  int sector_vertices = 0;  // 0: the scene's (team_planner.sector_vertices)
   team::TeamPlanSettings settings;  // ablations: --no-room, --seed-bounds, --passes N, --pieces N
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -63,6 +66,11 @@ int main(int argc, char** argv) {
     else if (a == "--tension-degree") settings.tension.degree = std::stoi(next());
     else if (a == "--no-rigid") settings.tension.rigid_reference = false;
     else if (a == "--cruise") settings.load.cruise_speed = std::stod(next());
+    else if (a == "--relative-pieces") settings.tension.relative_pieces = std::stoi(next());
+    else if (a == "--sector-pieces") settings.tension.sector_pieces = std::stoi(next());
+    else if (a == "--boxes") settings.load.polytope_corridors = false;
+    else if (a == "--shared-sector") settings.tension.per_vehicle_sectors = false;
+    else if (a == "--sector-vertices") sector_vertices = std::stoi(next());
     else {
       std::fprintf(stderr, "unknown argument %s\n", a.c_str());
       return 2;
@@ -92,7 +100,8 @@ int main(int argc, char** argv) {
   for (auto f : fams) {
     for (int s = 0; s < count; ++s) {
       const std::uint64_t seed = first + static_cast<std::uint64_t>(s);
-      const auto g = scenes::generate_team_scene(f, seed, vehicles);
+      auto g = scenes::generate_team_scene(f, seed, vehicles);
+      if (sector_vertices > 0) g.scenario.team_planner.sector_vertices = sector_vertices;
       const team::TeamPlanResult r = team::plan_team(g.scenario, settings);
       const double ms = r.result.timing.value("total_ms", 0.0);
       auto& row = rows[{scenes::to_string(f), g.vehicles}];

@@ -92,6 +92,22 @@ struct IneqBuilder {
       }
     }
   }
+  /// Same for a matrix whose column blocks of `width` columns start at cols[0], cols[1], ...
+  void add_split(const Eigen::MatrixXd& M, int width, const std::vector<int>& cols, const Eigen::VectorXd& lo,
+                 const Eigen::VectorXd& hi) {
+    for (Eigen::Index r = 0; r < M.rows(); ++r) {
+      const double s = 1.0 / std::max(M.row(r).cwiseAbs().maxCoeff(), 1e-300);
+      for (int sign : {1, -1}) {
+        const double bound = sign > 0 ? hi(r) : -lo(r);
+        if (!std::isfinite(bound)) continue;
+        for (Eigen::Index j = 0; j < M.cols(); ++j)
+          if (M(r, j) != 0.0)
+            t.emplace_back(rows, cols[static_cast<std::size_t>(j / width)] + static_cast<int>(j % width), sign * s * M(r, j));
+        b.push_back(s * bound);
+        ++rows;
+      }
+    }
+  }
 };
 
 /// Soft-waypoint KKT system (3.15)-(3.17) solved once: c(x_W) = G x_W + F b_bnd for one axis.
@@ -173,7 +189,79 @@ Corridor grow_corridor(const OccupancyGrid& g, Index3 lo, Index3 hi, int max_cel
   return Corridor{g.cell_min(lo), g.cell_max(hi)};
 }
 
+Vec3 closest_on_segment(const Vec3& p0, const Vec3& p1, const Vec3& x) {
+  const Vec3 d = p1 - p0;
+  const double dd = d.squaredNorm();
+  const double u = dd > 0.0 ? std::clamp((x - p0).dot(d) / dd, 0.0, 1.0) : 0.0;
+  return p0 + u * d;
+}
+
 }  // namespace
+
+bool polytope_corridor(const OccupancyGrid& map, const Vec3& p0, const Vec3& p1, double extent, Corridor& out) {
+  const double h = map.resolution();
+  // the chord must not touch an occupied cell (sampled at h/4; the half-spaces verify it exactly)
+  const int steps = std::max(1, static_cast<int>(std::ceil((p1 - p0).norm() / (0.25 * h))));
+  for (int q = 0; q <= steps; ++q)
+    if (map.occupied(Vec3(p0 + (p1 - p0) * (static_cast<double>(q) / steps)))) return false;
+  const Vec3 lo = (p0.cwiseMin(p1).array() - extent).matrix().cwiseMax(map.lower());
+  const Vec3 hi = (p0.cwiseMax(p1).array() + extent).matrix().cwiseMin(map.upper());
+  const Index3 clo = map.cell_of(lo).cwiseMax(Index3::Zero());
+  const Index3 chi = map.cell_of(hi).cwiseMin(map.dims() - Index3::Ones());
+  // occupied cells with a free face neighbour (a convex set that contains a free point and
+  // none of their cubes contains no occupied point), by distance of their centres to the chord
+  std::vector<std::pair<double, Index3>> cand;
+  static const int nb[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+  for (int z = clo.z(); z <= chi.z(); ++z)
+    for (int y = clo.y(); y <= chi.y(); ++y)
+      for (int x = clo.x(); x <= chi.x(); ++x) {
+        const Index3 c(x, y, z);
+        if (!map.occupied(c)) continue;
+        bool boundary = false;
+        for (const auto& o : nb) {
+          const Index3 e(x + o[0], y + o[1], z + o[2]);
+          if (map.in_bounds(e) && !map.occupied(e)) {
+            boundary = true;
+            break;
+          }
+        }
+        if (!boundary) continue;
+        const Vec3 ctr = map.center_of(c);
+        cand.emplace_back((ctr - closest_on_segment(p0, p1, ctr)).squaredNorm(), c);
+      }
+  std::sort(cand.begin(), cand.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  Corridor cor;
+  cor.lower = lo;
+  cor.upper = hi;
+  const double half = 0.5 * h;
+  for (const auto& [d2, c] : cand) {
+    const Vec3 ctr = map.center_of(c);
+    const Vec3 cmin = ctr.array() - half, cmax = ctr.array() + half;
+    bool outside = false;  // the whole cube beyond an existing plane
+    for (std::size_t r = 0; r < cor.normals.size() && !outside; ++r)
+      outside = cor.normals[r].dot(ctr) - half * cor.normals[r].lpNorm<1>() >= cor.offsets[r] - 1e-12;
+    if (outside) continue;
+    // closest pair chord / cube by alternating projections
+    Vec3 q = closest_on_segment(p0, p1, ctr), o = q.cwiseMax(cmin).cwiseMin(cmax);
+    for (int it = 0; it < 16; ++it) {
+      const Vec3 qn = closest_on_segment(p0, p1, o);
+      const Vec3 on = qn.cwiseMax(cmin).cwiseMin(cmax);
+      const bool done = (qn - q).squaredNorm() + (on - o).squaredNorm() < 1e-24;
+      q = qn;
+      o = on;
+      if (done) break;
+    }
+    const Vec3 d = o - q;
+    if (d.norm() < 1e-9) return false;
+    const Vec3 n = d.normalized();
+    const double b = n.dot(ctr) - half * n.lpNorm<1>();  // the cube's support: all of it is beyond
+    if (n.dot(p0) > b - 1e-9 || n.dot(p1) > b - 1e-9) return false;
+    cor.normals.push_back(n);
+    cor.offsets.push_back(b);
+  }
+  out = std::move(cor);
+  return true;
+}
 
 OccupancyGrid load_map(const Scenario& sc, const LoadPlannerSettings& s) {
   MapSettings ms;
@@ -436,12 +524,26 @@ LoadTrajectoryResult plan_load_trajectory(const Scenario& sc, const OccupancyGri
   res.initial = bernstein::PiecewiseBernstein(L, c_init);
   res.best_sample_cost = win.cost * hscale;
 
+  const double jref = std::max(res.best_sample_cost, 1e-12);  // objective scale of Problem 2
+  // Corridors and Problem 2: boxes first; when the QP is infeasible on them, polytopes
+  // (docs/team_load.md, section 5).
+  for (int attempt = 0; attempt < (s.polytope_corridors ? 2 : 1); ++attempt) {
+  const bool polytopes = attempt == 1;
+  res.polytope_corridors = polytopes;
+  res.corridors.clear();
   // ---- Safe flight corridors around the best sample --------------------------------------
   t = Clock::now();
   const int max_cells = std::max(1, static_cast<int>(std::ceil(s.corridor_max_extent / map.resolution())));
   constexpr int kCorridorSamples = 20;
   res.corridors.reserve(static_cast<std::size_t>(nB));
   for (int k = 0; k < nB; ++k) {
+    if (polytopes) {
+      Corridor pc;
+      if (polytope_corridor(map, res.initial.evaluate3(k * T), res.initial.evaluate3((k + 1) * T), s.polytope_extent, pc)) {
+        res.corridors.push_back(std::move(pc));
+        continue;
+      }
+    }
     std::vector<Index3> cells;
     for (int i = 0; i <= kCorridorSamples; ++i)
       cells.push_back(map.cell_of(res.initial.evaluate3((k + static_cast<double>(i) / kCorridorSamples) * T)));
@@ -469,7 +571,7 @@ LoadTrajectoryResult plan_load_trajectory(const Scenario& sc, const OccupancyGri
     }
     res.corridors.push_back(grow_corridor(map, lo, hi, max_cells));
   }
-  res.timing.corridor_ms = ms_since(t);
+  res.timing.corridor_ms += ms_since(t);
 
   // ---- Problem 2: the load QP ------------------------------------------------------------
   t = Clock::now();
@@ -482,7 +584,6 @@ LoadTrajectoryResult plan_load_trajectory(const Scenario& sc, const OccupancyGri
   // gap tests (relative to max(1, |obj|)) stop far from the optimum.
   const int nd = d - s.cost_order + 1;           // control points of x^(r) per segment
   const int ny = 3 * nB * nd;
-  const double jref = std::max(res.best_sample_cost, 1e-12);
   const double sy = std::sqrt(jref);
   const Eigen::MatrixXd Gd = bernstein::segment_cost_hessian(d - s.cost_order, 0, 1.0);  // Gram
   const Eigen::MatrixXd Dr = bernstein::derivative_matrix(d, s.cost_order, T);
@@ -522,8 +623,21 @@ LoadTrajectoryResult plan_load_trajectory(const Scenario& sc, const OccupancyGri
   const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(d + 1, d + 1);
   const Eigen::MatrixXd D2 = bernstein::derivative_matrix(d, 2, T);                 // (3.18)
   const Eigen::MatrixXd Cl = I + (tb.delta_max / tb.accel_max) * bernstein::elevation_matrix(d - 2, 2) * D2;  // (3.19)
+  auto a_col = [&](int a, int k) { return a * N + L.index(k, 0); };
   for (int k = 0; k < nB; ++k) {
     const Corridor& cor = res.corridors[static_cast<std::size_t>(k)];
+    // half-spaces n . c_j <= b on every control point, and on the clearance points (3.19)
+    // (horizontal components offset, vertical as is)
+    for (std::size_t r = 0; r < cor.normals.size(); ++r) {
+      const Vec3& nr = cor.normals[r];
+      const Eigen::VectorXd hi = Eigen::VectorXd::Constant(d + 1, cor.offsets[r] - kShrink);
+      const Eigen::VectorXd lo = Eigen::VectorXd::Constant(d + 1, -std::numeric_limits<double>::infinity());
+      for (int pass = 0; pass < (s.clearance_constraints ? 2 : 1); ++pass) {
+        Eigen::MatrixXd M(d + 1, 3 * (d + 1));
+        for (int a = 0; a < 3; ++a) M.middleCols(a * (d + 1), d + 1) = nr(a) * (pass == 1 && a < 2 ? Cl : I);
+        ib.add_split(M, d + 1, {a_col(0, k), a_col(1, k), a_col(2, k)}, lo, hi);
+      }
+    }
     for (int a = 0; a < 3; ++a) {
       const int col0 = a * N + L.index(k, 0);
       const Eigen::VectorXd lo = Eigen::VectorXd::Constant(d + 1, cor.lower(a) + kShrink);
@@ -539,7 +653,9 @@ LoadTrajectoryResult plan_load_trajectory(const Scenario& sc, const OccupancyGri
   qp.add_inequalities(Ain, Eigen::Map<const Eigen::VectorXd>(ib.b.data(), static_cast<Eigen::Index>(ib.b.size())));
   ConvexSettings qs = s.qp;
   res.qp = qp.solve(qs);
-  res.timing.qp_ms = ms_since(t);
+  res.timing.qp_ms += ms_since(t);
+  if (res.qp.ok()) break;
+  }  // corridor attempts
   if (!res.qp.ok())
     return finish(res.qp.status == Status::Solved ? Status::Infeasible : res.qp.status, LoadStage::LoadQpInfeasible,
                   fmt::format("load QP (Problem 2): {}", res.qp.message));

@@ -177,12 +177,33 @@ TeamPlanResult plan_team(const Scenario& sc, const TeamPlanSettings& settings) {
   {
     nlohmann::json cor = nlohmann::json::array();
     const double T = out.load.segment_duration;
-    for (std::size_t k = 0; k < out.load.corridors.size(); ++k)
-      cor.push_back({{"segment", k},
-                     {"t0", k * T},
-                     {"t1", (k + 1) * T},
-                     {"min", vec_json(out.load.corridors[k].lower)},
-                     {"max", vec_json(out.load.corridors[k].upper)}});
+    for (std::size_t k = 0; k < out.load.corridors.size(); ++k) {
+      const Corridor& c = out.load.corridors[k];
+      nlohmann::json j = {{"segment", k},
+                          {"t0", k * T},
+                          {"t1", (k + 1) * T},
+                          {"min", vec_json(c.lower)},
+                          {"max", vec_json(c.upper)}};
+      if (c.polytope()) {  // {x : A x <= b}: the box rows, then the half-spaces
+        nlohmann::json A = nlohmann::json::array(), b = nlohmann::json::array();
+        for (int a = 0; a < 3; ++a) {
+          Vec3 e = Vec3::Zero();
+          e(a) = 1.0;
+          A.push_back(vec_json(e));
+          b.push_back(c.upper(a));
+          A.push_back(vec_json(-e));
+          b.push_back(-c.lower(a));
+        }
+        for (std::size_t r = 0; r < c.normals.size(); ++r) {
+          A.push_back(vec_json(c.normals[r]));
+          b.push_back(c.offsets[r]);
+        }
+        j["polytopes"] = nlohmann::json::array({{{"A", A}, {"b", b}}});
+      } else {
+        j["boxes"] = nlohmann::json::array({{{"min", vec_json(c.lower)}, {"max", vec_json(c.upper)}}});
+      }
+      cor.push_back(std::move(j));
+    }
     res.extras["corridors"] = cor;
   }
   res.metrics["load_samples"] = out.load.samples;

@@ -63,6 +63,12 @@ Vec3 unit_dir(double azimuth, double elevation) {
   return Vec3(std::cos(elevation) * std::cos(azimuth), std::cos(elevation) * std::sin(azimuth), std::sin(elevation));
 }
 
+// The wedge (alpha_g <= azimuth < alpha_g+1) of a sector with nv equally spaced vertices.
+int wedge_of(double azimuth, int nv) {
+  const double a = std::fmod(std::fmod(azimuth, 2 * M_PI) + 2 * M_PI, 2 * M_PI);
+  return std::min(nv - 1, static_cast<int>(std::floor(a / (2 * M_PI / nv))));
+}
+
 int first_degree(int load_degree, int tension_degree) { return std::max(load_degree - 2, tension_degree); }
 
 void validate(const TensionInput& in, const TensionSettings& st) {
@@ -251,6 +257,7 @@ FormationFit fit_formation(const TensionInput& in, const TensionSettings& st, co
     az0[i] = std::atan2(T.y(), T.x());
     beta0 += std::asin(std::clamp(T.z() / T.norm(), -1.0, 1.0)) / n;
   }
+  const int P = static_cast<int>(sectors.size()) / lay.segments;  // sector parts per segment
   const double margin_angle = st.fit_sector_margin;
   const double sin_margin = std::sin(margin_angle);
   const double Tlo = in.bounds.tension_min * (1.0 + st.fit_margin_factor * st.tension_margin);
@@ -280,8 +287,10 @@ FormationFit fit_formation(const TensionInput& in, const TensionSettings& st, co
       v += std::max(0.0, Tlo - m) / Tlo + std::max(0.0, m - Thi) / Thi;
       const Vec3 d = T[i] / m;
       x[i] = l * d;
-      for (int q = k; q <= k + 1; ++q) {
+      for (int q : {k * P + P - 1, (k + 1) * P}) {  // the parts of the two segments at the joint
         if (sectors[q].free_space) continue;
+        // the shared convex sector (measured: fitting to the star-shaped one, which the
+        // per-vehicle windows can reach, solved fewer passage scenes)
         for (const auto& h : sectors[q].normals) v += std::max(0.0, sin_margin - h.dot(d));
       }
       for (int j = 0; j < i; ++j) v += std::max(0.0, sep - (x[i] - x[j]).norm()) / l;
@@ -597,6 +606,30 @@ bool SafeFlightSector::convex() const {
   return true;
 }
 
+std::vector<Vec3> SafeFlightSector::window(double azimuth, double half_width) const {
+  const int nv = static_cast<int>(alpha.size());
+  const double da = 2 * M_PI / nv;
+  const double w = std::clamp(half_width, 0.0, M_PI / 2);
+  int lo = static_cast<int>(std::floor((azimuth - w) / da));
+  int hi = static_cast<int>(std::ceil((azimuth + w) / da));
+  if (hi == lo) ++hi;
+  while ((hi - lo) * da > M_PI - 1e-6 && hi - lo > 1) {  // keep the wedge union convex
+    const double cut_lo = azimuth - lo * da, cut_hi = hi * da - azimuth;
+    if (cut_lo > cut_hi) ++lo; else --hi;
+  }
+  std::vector<Vec3> out;
+  for (int g = lo; g < hi; ++g) out.push_back(star_normals[((g % nv) + nv) % nv]);
+  const double a0 = lo * da, a1 = hi * da;
+  out.emplace_back(-std::sin(a0), std::cos(a0), 0.0);  // counter-clockwise of a0
+  out.emplace_back(std::sin(a1), -std::cos(a1), 0.0);  // clockwise of a1
+  return out;
+}
+
+bool SafeFlightSector::star_contains(const Vec3& d, double margin) const {
+  const int g = wedge_of(std::atan2(d.y(), d.x()), static_cast<int>(alpha.size()));
+  return star_normals[g].dot(d.normalized()) >= margin;
+}
+
 std::vector<Vec3> formation_tensions(int n, double mL, double g, double elevation, double heading) {
   std::vector<Vec3> T;
   const double mag = mL * g / (n * std::sin(elevation));
@@ -883,6 +916,10 @@ bool build_safe_flight_sector(const SectorObstacles& ob, int nv, double beta_min
       }
     }
   }
+  // the star-shaped sector, for per-vehicle windows (SafeFlightSector::window)
+  update_vertices(s);
+  s.star_beta = s.beta;
+  s.star_normals = s.normals;
   // (c) Algorithm 6: shrink until convex (a subset of a free star-shaped cone is free)
   make_sector_convex(s, dbeta);
   return true;
@@ -915,6 +952,19 @@ struct SocpBase {
   }
   int ncp(int i) const { return i == 0 ? d1 + 1 : degree + 1; }
   const Eigen::MatrixXd& weights(int i) const { return i == 0 ? w_first : w_other; }
+  // Constraint points of a plane-form relative sector: the whole segment's weights, or the
+  // control points of its part [u0, u1].
+  Eigen::MatrixXd relative_weights(int i, const RelativeSector& r) const {
+    if (r.u0 == 0.0 && r.u1 == 1.0) return weights(i);
+    return bernstein::subdivision_matrix(ncp(i) - 1, r.u0, r.u1);
+  }
+  std::vector<Vec3> piece_points(const PiecewiseBernstein& T, int i, int k, double u0, double u1) const {
+    if (u0 == 0.0 && u1 == 1.0) return points(T, i, k, true);
+    const Eigen::MatrixXd c = bernstein::subdivision_matrix(ncp(i) - 1, u0, u1) * T.segment_control_points(k);
+    std::vector<Vec3> out;
+    for (int j = 0; j < c.rows(); ++j) out.push_back(Vec3(c.row(j).transpose()).normalized());
+    return out;
+  }
   std::vector<Vec3> points(const PiecewiseBernstein& T, int i, int k, bool normalize) const {
     const Eigen::MatrixXd c = weights(i) * T.segment_control_points(k);
     std::vector<Vec3> out;
@@ -1007,6 +1057,7 @@ SocpBase make_socp_base(const TensionInput& in, const TensionSettings& st, const
 // previous pass): lower-bound directions per vehicle and segment, and the relative sectors.
 struct Linearization {
   std::vector<std::vector<Vec3>> lower_dir;   // [vehicle][segment]
+  std::vector<std::vector<std::vector<Vec3>>> sector_normals;  // [vehicle][segment] (per-vehicle sectors)
   std::vector<RelativeSector> relative;       // per segment and pair
   std::vector<std::array<char, 2>> use_cone;  // per relative sector and side: cone or linear form
   double separation_angle = 0.0;
@@ -1014,7 +1065,8 @@ struct Linearization {
 };
 
 Linearization linearize(const TensionInput& in, const TensionSettings& st, const SocpBase& b,
-                        const std::vector<PiecewiseBernstein>& ref, bool max_margin, bool sphere_form) {
+                        const std::vector<SafeFlightSector>& sectors, const std::vector<PiecewiseBernstein>& ref,
+                        bool max_margin, bool sphere_form) {
   Linearization lin;
   const int n = b.n, nB = b.nB;
   const double l = in.cable_length, Tseg = b.lay.segment_duration;
@@ -1029,6 +1081,30 @@ Linearization linearize(const TensionInput& in, const TensionSettings& st, const
       lin.lower_dir[i][k] =
           max_margin ? max_min_direction(mean_dir[i][k], b.points(ref[i], i, k, false), {}) : mean_dir[i][k];
     }
+  if (st.per_vehicle_sectors) {
+    const double w = st.sector_window > 0.0 ? st.sector_window : std::min(M_PI / n + M_PI / 12, 0.5 * M_PI - 0.05);
+    const int P = static_cast<int>(sectors.size()) / nB;
+    lin.sector_normals.assign(n, std::vector<std::vector<Vec3>>(sectors.size()));
+    for (int i = 0; i < n; ++i)
+      for (int q = 0; q < static_cast<int>(sectors.size()); ++q) {
+        if (sectors[q].free_space) continue;
+        const int k = q / P;
+        const double u0 = static_cast<double>(q % P) / P, u1 = static_cast<double>(q % P + 1) / P;
+        const Vec3 md = P == 1 ? mean_dir[i][k] : mean_direction(ref[i], (k + u0) * Tseg, (k + u1) * Tseg);
+        // the window of the star-shaped sector, or the shared convex sector where that keeps the
+        // reference's control points deeper inside (a window of a star that is not convex
+        // within the window can be the narrower of the two)
+        auto win = sectors[q].window(std::atan2(md.y(), md.x()), w);
+        const auto pts = b.piece_points(ref[i], i, k, u0, u1);
+        auto margin = [&](const std::vector<Vec3>& hs) {
+          double m = kInf;
+          for (const auto& p : pts)
+            for (const auto& h : hs) m = std::min(m, h.dot(p));
+          return m;
+        };
+        lin.sector_normals[i][q] = margin(win) >= margin(sectors[q].normals) ? std::move(win) : sectors[q].normals;
+      }
+  }
   // Seed form: |T_a - T_b| >= delta_RSFS excludes every pair closer than theta_sep when both
   // magnitudes are in [T_min', T_max'] (convex in the magnitudes: largest at a corner).
   const double Tlo = in.bounds.tension_min * (1.0 + st.tension_margin);
@@ -1036,18 +1112,26 @@ Linearization linearize(const TensionInput& in, const TensionSettings& st, const
   const double cth = std::cos(lin.separation_angle);
   const double delta = std::sqrt(std::max(2.0 * Thi * Thi * (1.0 - cth), Thi * Thi + Tlo * Tlo - 2.0 * Thi * Tlo * cth));
   lin.sphere_radius = sphere_form ? delta : 0.0;
+  const int pieces = sphere_form ? 1 : std::max(1, st.relative_pieces);
   for (int k = 0; k < nB; ++k)
+    for (int p = 0; p < pieces; ++p) {
+      const double u0 = static_cast<double>(p) / pieces, u1 = static_cast<double>(p + 1) / pieces;
+      std::vector<Vec3> dir(n);
+      for (int i = 0; i < n; ++i)
+        dir[i] = pieces == 1 ? mean_dir[i][k] : mean_direction(ref[i], (k + u0) * Tseg, (k + u1) * Tseg);
     for (int a = 0; a < n; ++a)
       for (int c = a + 1; c < n; ++c) {
         RelativeSector r;
         r.segment = k;
         r.a = a;
         r.b = c;
-        Vec3 d = mean_dir[a][k] - mean_dir[c][k];
+        r.u0 = u0;
+        r.u1 = u1;
+        Vec3 d = dir[a] - dir[c];
         if (d.norm() < 1e-9) d = Vec3::UnitX();
         r.normal = d.normalized();  // project-and-linearize, (3.30)
         if (max_margin)
-          r.normal = max_min_direction(r.normal, b.points(ref[a], a, k, true), b.points(ref[c], c, k, true));
+          r.normal = max_min_direction(r.normal, b.piece_points(ref[a], a, k, u0, u1), b.piece_points(ref[c], c, k, u0, u1));
         r.sine = sine;
         if (sphere_form) {  // (3.27)-(3.31): h . (T_a - T_b) >= delta_RSFS on the control points
           r.sphere = true;
@@ -1061,6 +1145,7 @@ Linearization linearize(const TensionInput& in, const TensionSettings& st, const
         }
         lin.relative.push_back(r);
       }
+    }
   // Relative planes: the cone s |T| <= n . T, or the linear sufficient form n . T >= s T_max
   // where the reference keeps n . T a factor 1/linear_separation_slack above s T_max.
   lin.use_cone.assign(lin.relative.size(), {1, 1});
@@ -1073,7 +1158,7 @@ Linearization linearize(const TensionInput& in, const TensionSettings& st, const
     for (int side = 0; side < 2; ++side) {
       const int i = side == 0 ? r.a : r.b;
       const Vec3 g = side == 0 ? r.normal : Vec3(-r.normal);
-      const Eigen::MatrixXd ci = b.weights(i) * ref[i].segment_control_points(r.segment);
+      const Eigen::MatrixXd ci = b.relative_weights(i, r) * ref[i].segment_control_points(r.segment);
       double m = kInf;
       for (int j = 0; j < ci.rows(); ++j) m = std::min(m, g.dot(ci.row(j).transpose()));
       lin.use_cone[q][side] = st.separation_cones || r.sine * Thi > st.linear_separation_slack * m;
@@ -1106,6 +1191,14 @@ struct Socp {
   explicit Socp(int nvar) : prob(nvar) {}
 };
 
+// True when every part of segment k is free space (no sector constraints there).
+bool segment_free(const std::vector<SafeFlightSector>& sectors, int nB, int k) {
+  const int P = static_cast<int>(sectors.size()) / nB;
+  for (int p = 0; p < P; ++p)
+    if (!sectors[k * P + p].free_space) return false;
+  return true;
+}
+
 // Assembles Problem 3 for a linearization. Elastic: every inequality of a group (family, segment,
 // vehicle or pair) is relaxed by that group's slack s_g >= 0, and the objective becomes
 // cost / cost_scale + slack_weight sum_g s_g (always feasible; where the slacks are positive is
@@ -1127,7 +1220,7 @@ Socp build_socp(const TensionInput& in, const TensionSettings& st, const SocpBas
       for (int i = 0; i < n; ++i) {
         g_lower[k * n + i] = group_index(Family::LowerBound, k, i, -1);
         g_upper[k * n + i] = group_index(Family::UpperBound, k, i, -1);
-        g_sector[k * n + i] = sectors[k].free_space ? -1 : group_index(Family::Sector, k, i, -1);
+        g_sector[k * n + i] = segment_free(sectors, nB, k) ? -1 : group_index(Family::Sector, k, i, -1);
       }
     for (std::size_t q = 0; q < lin.relative.size(); ++q) {
       const auto& r = lin.relative[q];
@@ -1156,9 +1249,8 @@ Socp build_socp(const TensionInput& in, const TensionSettings& st, const SocpBas
   std::vector<Eigen::Triplet<double>> trip;
   std::vector<double> rhs;
   // Constraint point j of vehicle i in segment k: sum_m W(j, m) c_m (W = b.weights(i)).
-  auto add_ge = [&](int i, int k, int j, const Vec3& g, double lo, int grp) {
+  auto add_ge_w = [&](const Eigen::MatrixXd& W, int i, int k, int j, const Vec3& g, double lo, int grp) {
     const int r = static_cast<int>(rhs.size());
-    const Eigen::MatrixXd& W = b.weights(i);
     for (int m = 0; m < W.cols(); ++m)
       if (W(j, m) != 0.0)
         for (int a = 0; a < 3; ++a)
@@ -1166,11 +1258,11 @@ Socp build_socp(const TensionInput& in, const TensionSettings& st, const SocpBas
     if (grp >= 0) trip.emplace_back(r, out.slack0 + grp, -1.0);
     rhs.push_back(-lo);
   };
+  auto add_ge = [&](int i, int k, int j, const Vec3& g, double lo, int grp) { add_ge_w(b.weights(i), i, k, j, g, lo, grp); };
   // Second-order cone  scale |c| <= g . c + g0 (+ s).
-  auto add_soc = [&](int i, int k, int j, const Vec3& g, double g0, double scale, int grp) {
+  auto add_soc_w = [&](const Eigen::MatrixXd& W, int i, int k, int j, const Vec3& g, double g0, double scale, int grp) {
     std::vector<Eigen::Triplet<double>> t;
     Eigen::VectorXd bb = Eigen::VectorXd::Zero(4);
-    const Eigen::MatrixXd& W = b.weights(i);
     for (int m = 0; m < W.cols(); ++m) {
       if (W(j, m) == 0.0) continue;
       for (int a = 0; a < 3; ++a) {
@@ -1184,15 +1276,29 @@ Socp build_socp(const TensionInput& in, const TensionSettings& st, const SocpBas
     A.setFromTriplets(t.begin(), t.end());
     prob.add_second_order_cone(A, bb);
   };
+  auto add_soc = [&](int i, int k, int j, const Vec3& g, double g0, double scale, int grp) {
+    add_soc_w(b.weights(i), i, k, j, g, g0, scale, grp);
+  };
   const double Tmin = in.bounds.tension_min * (1.0 + st.tension_margin);
   const double Tmax = in.bounds.tension_max * (1.0 - st.tension_margin);
   for (int k = 0; k < nB; ++k)
     for (int i = 0; i < n; ++i)
-      for (int j = 0; j < b.weights(i).rows(); ++j) {
+      for (int j = 0; j < b.weights(i).rows(); ++j)
         add_ge(i, k, j, lin.lower_dir[i][k], Tmin, elastic ? g_lower[k * n + i] : -1);  // |T| >= u . T >= T_min
-        if (!sectors[k].free_space)
-          for (const auto& h : sectors[k].normals) add_ge(i, k, j, h, 0.0, elastic ? g_sector[k * n + i] : -1);
-      }
+  // sectors: per part of the segment (sector_pieces), on that part's control points
+  const int P = static_cast<int>(sectors.size()) / nB;
+  for (int q = 0; q < static_cast<int>(sectors.size()); ++q) {
+    if (sectors[q].free_space) continue;
+    const int k = q / P;
+    for (int i = 0; i < n; ++i) {
+      const Eigen::MatrixXd W = P == 1 ? b.weights(i)
+                                       : Eigen::MatrixXd(bernstein::subdivision_matrix(b.ncp(i) - 1, static_cast<double>(q % P) / P,
+                                                                                       static_cast<double>(q % P + 1) / P));
+      for (int j = 0; j < W.rows(); ++j)
+        for (const auto& h : lin.sector_normals.empty() ? sectors[q].normals : lin.sector_normals[i][q])
+          add_ge_w(W, i, k, j, h, 0.0, elastic ? g_sector[k * n + i] : -1);
+    }
+  }
   for (std::size_t q = 0; q < lin.relative.size(); ++q) {
     const auto& r = lin.relative[q];
     const int grp = elastic ? g_rel[q] : -1;
@@ -1216,7 +1322,8 @@ Socp build_socp(const TensionInput& in, const TensionSettings& st, const SocpBas
       if (lin.use_cone[q][side]) continue;
       const int i = side == 0 ? r.a : r.b;
       const Vec3 g = side == 0 ? r.normal : Vec3(-r.normal);
-      for (int j = 0; j < b.weights(i).rows(); ++j) add_ge(i, r.segment, j, g, r.sine * Tmax, grp);
+      const Eigen::MatrixXd W = b.relative_weights(i, r);
+      for (int j = 0; j < W.rows(); ++j) add_ge_w(W, i, r.segment, j, g, r.sine * Tmax, grp);
     }
   }
   {
@@ -1240,7 +1347,8 @@ Socp build_socp(const TensionInput& in, const TensionSettings& st, const SocpBas
       const auto& r = lin.relative[q];
       const int i = side == 0 ? r.a : r.b;
       const Vec3 g = side == 0 ? r.normal : Vec3(-r.normal);
-      for (int j = 0; j < b.weights(i).rows(); ++j) add_soc(i, r.segment, j, g, 0.0, r.sine, elastic ? g_rel[q] : -1);
+      const Eigen::MatrixXd W = b.relative_weights(i, r);
+      for (int j = 0; j < W.rows(); ++j) add_soc_w(W, i, r.segment, j, g, 0.0, r.sine, elastic ? g_rel[q] : -1);
     }
   return out;
 }
@@ -1380,23 +1488,24 @@ TensionResult plan_tensions(const TensionInput& in, const TensionSettings& st) {
           }
       }
   }
-  res.sectors.resize(nB);
-  std::vector<char> sector_ok(nB, 1);
-  auto sector_job = [&](int k) {
-    auto& s = res.sectors[k];
-    s.segment = k;
-    s.t0 = k * Tseg;
-    s.t1 = (k + 1) * Tseg;
+  const int P = std::max(1, st.sector_pieces);
+  res.sectors.resize(static_cast<std::size_t>(nB * P));
+  std::vector<char> sector_ok(res.sectors.size(), 1);
+  auto sector_job = [&](int q) {
+    auto& s = res.sectors[q];
+    s.segment = q / P;
+    s.t0 = (s.segment + static_cast<double>(q % P) / P) * Tseg;
+    s.t1 = (s.segment + static_cast<double>(q % P + 1) / P) * Tseg;
     const auto ob = relative_obstacles(surface, in.load, s.t0, s.t1, in, st);
     s.free_space = ob.direction.empty();
-    sector_ok[k] = build_safe_flight_sector(ob, st.sector_vertices, in.bounds.beta_min, st.sector_dbeta, s) ? 1 : 0;
+    sector_ok[q] = build_safe_flight_sector(ob, st.sector_vertices, in.bounds.beta_min, st.sector_dbeta, s) ? 1 : 0;
   };
-  parallel_for(nB, st.threads, sector_job);
-  for (int k = 0; k < nB; ++k)
-    if (!sector_ok[k]) {
+  parallel_for(static_cast<int>(res.sectors.size()), st.threads, sector_job);
+  for (std::size_t q = 0; q < res.sectors.size(); ++q)
+    if (!sector_ok[q]) {
       res.status = Status::Infeasible;
       res.failed_stage = TensionStage::Sectors;
-      res.message = fmt::format("safe flight sector of segment {}: obstacle directly above the load", k);
+      res.message = fmt::format("safe flight sector of segment {}: obstacle directly above the load", res.sectors[q].segment);
       res.timing.sectors_ms = ms_since(t0);
       res.timing.total_ms = ms_since(t_start);
       return res;
@@ -1431,7 +1540,7 @@ TensionResult plan_tensions(const TensionInput& in, const TensionSettings& st) {
     // Linearization point: Algorithm 5's result (its feasible sample, or its sampling centres);
     // when that has no feasible sample and Problem 3 is infeasible around the centres, the
     // formation carried rigidly along the load (rigid_reference) is tried next.
-    Linearization lin = linearize(in, st, base, init.best, st.max_margin_linearization && init.feasible, sphere);
+    Linearization lin = linearize(in, st, base, r.sectors, init.best, st.max_margin_linearization && init.feasible, sphere);
     r.timing.sectors_ms += ms_since(t);
     const double cost_scale = std::max(1e-9, history_cost(init.best, st.cost_order));
     auto keep = [&](const ConvexResult& sol) {  // the last solve and its linearization
@@ -1462,7 +1571,7 @@ TensionResult plan_tensions(const TensionInput& in, const TensionSettings& st) {
     }
     if (!init.feasible && st.rigid_reference) {
       t = Clock::now();
-      lin = linearize(in, st, base, rigid_formation(in, base), st.max_margin_linearization, sphere);
+      lin = linearize(in, st, base, r.sectors, rigid_formation(in, base), st.max_margin_linearization, sphere);
       r.timing.sectors_ms += ms_since(t);
       t = Clock::now();
       const ConvexResult rs = build_socp(in, st, base, r.sectors, lin, false, cost_scale).prob.solve(st.socp);
@@ -1484,7 +1593,7 @@ TensionResult plan_tensions(const TensionInput& in, const TensionSettings& st) {
       if (!er.ok()) break;
       const auto ref = extract_tensions(in, base, er.x);
       t = Clock::now();
-      lin = linearize(in, st, base, ref, true, sphere);
+      lin = linearize(in, st, base, r.sectors, ref, true, sphere);
       r.timing.sectors_ms += ms_since(t);
       if (r.diagnosis.total_slack > st.elastic_tolerance) continue;
       // relaxation gone: the real problem around the elastic solution

@@ -107,10 +107,10 @@ TEST_P(GoldenTeam, PlansKeepTheirCosts) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Examples, GoldenTeam,
-                         ::testing::Values(// re-recorded when the load map's column rule learned the world's ceiling (team_narrow and
-                                           // team_four have a 3 m ceiling)
-                                           TeamGolden{"team_cluttered", 16.781549, 2.037209, 0.0, 1},
-                                           TeamGolden{"team_narrow", 0.167497, 1.477866, 0.2707, 1},
-                                           TeamGolden{"team_four", 12.184751, 0.029995, 0.2789, 1}),
+                         ::testing::Values(// tension costs re-recorded with the safe flight sectors per half
+                                           // segment and per-vehicle sector windows (load costs unchanged)
+                                           TeamGolden{"team_cluttered", 16.781549, 2.315878, 0.0, 1},
+                                           TeamGolden{"team_narrow", 0.167497, 1.170335, 0.2707, 1},
+                                           TeamGolden{"team_four", 12.184751, 0.029115, 0.2789, 1}),
                          [](const auto& info) { return std::string(info.param.name); });
 #endif

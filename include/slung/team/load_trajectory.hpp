@@ -63,6 +63,14 @@ struct LoadPlannerSettings {
   double inflation_margin = 0.05;   // [m] added to load.radius for the grid inflation
   double column_height = -1.0;      // [m] free height above the load; < 0 -> cable.length
   double corridor_max_extent = 3.0; // [m] cap on how far a corridor grows from its seed box
+  // Polytope corridors (docs/team_load.md), when Problem 2 is infeasible on boxes: the segment's
+  // chord (joint to joint of the best sample) wrapped in half-spaces tangent to the nearest
+  // occupied cells, inside a box of +-polytope_extent around the chord. Unlike boxes they follow
+  // diagonal passages, and consecutive ones share a ball around their joint. A segment whose
+  // chord is not free keeps its box. Boxes come first: they keep the load further from the
+  // obstacles, which leaves the team more room (measured: team_cluttered fails on polytopes).
+  bool polytope_corridors = true;
+  double polytope_extent = 2.0;     // [m]
   bool clearance_constraints = true;  // (3.19)
   bool acceleration_constraints = true;  // (3.18)
   double boundary_speed_tol = 1e-6; // internal
@@ -80,14 +88,28 @@ enum class LoadStage { None, AStarNoPath, SamplingInfeasible, LoadQpInfeasible }
 /// "none" | "astar_no_path" | "sampling_infeasible" | "load_qp_infeasible"
 const char* to_string(LoadStage s);
 
-/// Axis-aligned safe flight corridor of one segment: every point inside is free.
+/// Safe flight corridor of one segment: every point inside is free. The box [lower, upper],
+/// intersected (polytope corridors) with the half-spaces normals[r] . x <= offsets[r].
 struct Corridor {
   Vec3 lower = Vec3::Zero();        // [m]
   Vec3 upper = Vec3::Zero();        // [m]
+  std::vector<Vec3> normals;        // unit; empty for a box corridor
+  std::vector<double> offsets;      // [m]
+  bool polytope() const { return !normals.empty(); }
   bool contains(const Vec3& p, double tol = 0.0) const {
-    return (p.array() >= lower.array() - tol).all() && (p.array() <= upper.array() + tol).all();
+    if ((p.array() < lower.array() - tol).any() || (p.array() > upper.array() + tol).any()) return false;
+    for (std::size_t r = 0; r < normals.size(); ++r)
+      if (normals[r].dot(p) > offsets[r] + tol) return false;
+    return true;
   }
 };
+
+/// Polytope corridor around the chord [p0, p1] on the grid: the box [p0, p1] +- extent (inside
+/// the grid), cut by a half-space for every occupied cell with a free face neighbour that is not
+/// already outside, nearest first: the plane through the cell's point closest to the chord,
+/// normal to the closest pair. The cells' cubes lie outside, the chord inside. Returns false
+/// (corridor untouched) when the chord touches an occupied cell.
+bool polytope_corridor(const OccupancyGrid& map, const Vec3& p0, const Vec3& p1, double extent, Corridor& out);
 
 struct LoadStageTimings {
   double map_ms = 0.0;              // grid + inflation + distance transform
@@ -105,6 +127,9 @@ struct LoadTrajectoryResult {
   bernstein::PiecewiseBernstein trajectory;   // x_L(t), dim 3, degree d_L (valid when Solved)
   bernstein::PiecewiseBernstein initial;      // best sample of Algorithm 4 (valid after sampling)
   std::vector<Corridor> corridors;            // one per segment
+  bool polytope_corridors = false;            // the QP was infeasible on boxes and solved (or
+                                              // failed) on polytopes (a segment whose chord is not
+                                              // free keeps its box)
   std::vector<Vec3> astar_path;               // [m]
   std::vector<Vec3> joints;                   // [m] n_B + 1 interpolated joints
   std::vector<double> sampling_radius;        // [m] epsilon^k per joint

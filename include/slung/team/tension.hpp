@@ -57,6 +57,16 @@ struct TensionSettings {
   double fit_azimuth_step = 0.0872664625997165;  // [rad] (5 deg) rotation grid of the fit
   // Safe flight sectors
   int sector_vertices = 8;          // n_nu
+  // Safe flight sectors per equal part of each segment (the obstacles relative to the load over
+  // that part only), imposed on the part's control points (de Casteljau subdivision): a load that
+  // moves 1 m in a segment past an obstacle no longer needs one direction free for all of it.
+  int sector_pieces = 2;
+  // Per-vehicle sectors (docs/team_tension.md): each vehicle's tension in a segment is kept in
+  // the convex cone cut from the star-shaped sector (before Algorithm 6) by the wedges around its
+  // reference azimuth, +-sector_window (0 = auto: pi/n + 15 deg, below 90 deg). false: the seed's
+  // one convex sector (Algorithm 6 over the full circle) shared by every vehicle.
+  bool per_vehicle_sectors = true;
+  double sector_window = 0.0;       // [rad] half-width of a vehicle's azimuth window
   double sector_dbeta = 0.0349065850398866;  // [rad] Delta beta (2 deg) of expansion/shrinking
   double sector_time_step = 0.05;   // [s] time step of the relative obstacle set X_O^k (3.22);
                                     // half the load displacement per step is added as slack
@@ -72,6 +82,10 @@ struct TensionSettings {
   bool retry_seed_relative_sectors = true;  // 3 vehicles, Planes: when every attempt above leaves
                                     // Problem 3 infeasible, one more with the seed's Sphere form
                                     // around the shifted start formation
+  // Plane-form relative sectors per equal part of each segment (de Casteljau subdivision of the
+  // tension control points): each part gets its own plane, so a formation that turns or tilts
+  // within a segment keeps its neighbours apart (docs/team_tension.md).
+  int relative_pieces = 1;
   double linear_separation_slack = 0.75;  // linear form when s T_max <= slack * min_j n . c_j(init)
   bool max_margin_linearization = true;  // lower-bound direction and relative-sector planes: the
                                     // max-min plane of the initialization's control points (false:
@@ -134,10 +148,19 @@ struct SafeFlightSector {
   std::vector<double> beta;         // [rad] elevation of each vertex
   std::vector<Vec3> vertices;       // unit vectors nu_gamma, (3.23)
   std::vector<Vec3> normals;        // h_gamma = nu_gamma x nu_gamma+1 / |.|, (3.24), inward
+  std::vector<double> star_beta;    // [rad] elevations of the star-shaped sector before Algorithm 6
+  std::vector<Vec3> star_normals;   // its face normals (wedge gamma: azimuths alpha_gamma..alpha_gamma+1)
   bool free_space = false;          // no obstacle within reach of the team in this segment: the
                                     // SOCP skips the (redundant) sector constraints
   bool contains(const Vec3& direction, double tol = 0.0) const;  // h . d >= -tol for all faces
   bool convex() const;              // every vertex outside the plane of its neighbours
+  /// Inward normals of a convex cone inside the star-shaped sector: the faces of the wedges that
+  /// overlap azimuths [azimuth - half_width, azimuth + half_width] and the two vertical planes
+  /// bounding them (half_width is reduced so that the wedges span less than pi). Every direction
+  /// in the cone lies in one of those wedges above its face, so the cone is free.
+  std::vector<Vec3> window(double azimuth, double half_width) const;
+  /// True when direction lies in the star-shaped sector (above the face of its wedge).
+  bool star_contains(const Vec3& direction, double margin = 0.0) const;
 };
 
 /// Relative safe flight sector of a pair (a, b) in segment k: q_a . n >= s and q_b . n <= -s,
@@ -149,6 +172,7 @@ struct RelativeSector {
   int a = 0, b = 1;                 // vehicle indices (0-based)
   Vec3 normal = Vec3::UnitX();      // unit, from b toward a (sphere form: h of (3.30) for T_a - T_b)
   double sine = 0.0;                // s
+  double u0 = 0.0, u1 = 1.0;        // the part of the segment (plane form: relative_pieces per segment)
   bool sphere = false;              // seed form (3.31): h . (T_a - T_b) >= delta on the control points
   double delta = 0.0;               // [N] delta_RSFS (sphere form)
 };
@@ -194,7 +218,8 @@ struct TensionResult {
   int improving_samples = 0;        // candidates that passed the cost filter and were checked
   double initial_cost = 0.0;        // J_T = 1/2 sum_{i>=2} int |T_i^(4)|^2 dt of the initialization
   double cost = 0.0;                // same for the result
-  std::vector<SafeFlightSector> sectors;    // one per segment (shared by all vehicles)
+  std::vector<SafeFlightSector> sectors;    // one per part of a segment (sector_pieces per segment,
+                                            // index segment * sector_pieces + part)
   std::vector<RelativeSector> relative;     // per segment and pair
   double separation_angle = 0.0;    // [rad] theta_sep used by the relative sectors
   double relative_sphere_radius = 0.0;  // [N] delta_RSFS when the seed's form was used, else 0

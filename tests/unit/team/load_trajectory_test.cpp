@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "slung/core/error.hpp"
+#include "slung/core/random.hpp"
 #include "slung/geometry/shapes.hpp"
 #include "slung/team/load_trajectory.hpp"
 
@@ -61,11 +62,8 @@ void check_solution(const Scenario& sc, const LoadTrajectoryResult& r, const Loa
     const Eigen::MatrixXd ac = acc.segment_control_points(k);
     EXPECT_LE(ac.leftCols(2).cwiseAbs().maxCoeff(), r.bounds.accel_max * (1 + 1e-6));
     const Eigen::MatrixXd cl = clearance_curve(k);
-    for (int j = 0; j <= d; ++j)
-      for (int a = 0; a < 2; ++a) {
-        EXPECT_GE(cl(j, a), c.lower(a) - 1e-6);
-        EXPECT_LE(cl(j, a), c.upper(a) + 1e-6);
-      }
+    for (int j = 0; j <= d; ++j)  // (3.19): horizontally offset, vertically as is
+      EXPECT_TRUE(c.contains(Vec3(cl(j, 0), cl(j, 1), cp(j, 2)), 1e-6)) << "segment " << k << " point " << j;
   }
   // Boundary conditions (3.13): at rest at start and goal.
   EXPECT_LT((p.evaluate3(0.0) - sc.start_load).norm(), 1e-6);
@@ -289,4 +287,46 @@ TEST(LoadTrajectory, AutoTimeAllocationFollowsThePathLength) {
     EXPECT_EQ(r5.segments, 5);
     EXPECT_GE(r5.trajectory.duration(), expect - 1e-9);
   }
+}
+
+// Polytope corridors on seeded random grids: the chord is inside, and no point of the polytope
+// (dense random points, checked on the grid itself) lies in an occupied cell.
+TEST(PolytopeCorridor, ContainsTheChordAndNoOccupiedPoint) {
+  int built = 0, cases = 0;
+  for (std::uint64_t seed = 1; seed <= 40; ++seed) {
+    Random rng(seed, 11);
+    OccupancyGrid g(Vec3(0, 0, 0), Vec3(4, 4, 2), 0.1);
+    for (int o = 0; o < 6; ++o) {  // random blobs
+      const Vec3 c(rng.uniform(0, 4), rng.uniform(0, 4), rng.uniform(0, 2));
+      const double r = rng.uniform(0.1, 0.6);
+      for (int z = 0; z < g.nz(); ++z)
+        for (int y = 0; y < g.ny(); ++y)
+          for (int x = 0; x < g.nx(); ++x)
+            if ((g.center_of(Index3(x, y, z)) - c).norm() < r) g.set_occupied(Index3(x, y, z));
+    }
+    Vec3 p0, p1;
+    int tries = 0;
+    do {
+      p0 = Vec3(rng.uniform(0.2, 3.8), rng.uniform(0.2, 3.8), rng.uniform(0.2, 1.8));
+      p1 = p0 + Vec3(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-0.3, 0.3));
+    } while ((g.occupied(p0) || g.occupied(p1)) && ++tries < 100);
+    if (g.occupied(p0) || g.occupied(p1)) continue;
+    ++cases;
+    Corridor c;
+    if (!polytope_corridor(g, p0, p1, 1.5, c)) continue;
+    ++built;
+    EXPECT_TRUE(c.polytope() || c.normals.empty());
+    for (int q = 0; q <= 50; ++q) EXPECT_TRUE(c.contains(p0 + (p1 - p0) * (q / 50.0), 1e-9)) << seed;
+    int inside = 0;
+    for (int q = 0; q < 20000; ++q) {
+      const Vec3 x(rng.uniform(c.lower.x(), c.upper.x()), rng.uniform(c.lower.y(), c.upper.y()),
+                   rng.uniform(c.lower.z(), c.upper.z()));
+      if (!c.contains(x)) continue;
+      ++inside;
+      ASSERT_FALSE(g.occupied(x)) << "seed " << seed << " point " << x.transpose();
+    }
+    EXPECT_GT(inside, 0);
+  }
+  EXPECT_GE(cases, 30);
+  EXPECT_GE(built, cases * 8 / 10);  // the chord was free in most cases
 }

@@ -62,7 +62,8 @@ void expect_solved(const std::string& name) {
     EXPECT_TRUE(st.contains(k)) << k;
   EXPECT_TRUE(r.result.timing.contains("total_ms"));
   EXPECT_EQ(r.result.extras.at("corridors").size(), static_cast<std::size_t>(sc.team_planner.segments));
-  EXPECT_EQ(r.result.extras.at("sectors").size(), static_cast<std::size_t>(n * sc.team_planner.segments));
+  EXPECT_EQ(r.result.extras.at("sectors").size(),
+            static_cast<std::size_t>(n * sc.team_planner.segments * TensionSettings{}.sector_pieces));
   EXPECT_EQ(r.result.extras.at("sectors")[0].at("vertices").size(),
             static_cast<std::size_t>(sc.team_planner.sector_vertices));
   EXPECT_NEAR(r.result.extras.at("tension_bounds").at("max").get<double>(), r.tension_max, 1e-12);
@@ -90,6 +91,8 @@ TEST(TeamPlanner, SectorFittedCentresPassTheGap) {
   never.tension.centre_fit = CentreFit::Never;
   never.team_room = false;
   never.physical_tension_bounds = false;
+  never.tension.sector_pieces = 1;              // one sector per segment,
+  never.tension.per_vehicle_sectors = false;    // shared by all vehicles
   const auto a = plan_team(sc, never);
   EXPECT_EQ(a.failed_stage, "tension_socp") << a.result.message;
   EXPECT_FALSE(a.tension.centres_fitted);

@@ -212,19 +212,23 @@ TEST(Tension, SolvesWithObstaclesForThreeFourFiveVehicles) {
     const auto r = plan_tensions(in, st);
     ASSERT_EQ(r.status, Status::Solved) << "n " << n << ": " << r.message;
     ASSERT_EQ(static_cast<int>(r.tensions.size()), n);
-    EXPECT_EQ(static_cast<int>(r.sectors.size()), 15);
-    EXPECT_EQ(static_cast<int>(r.relative.size()), 15 * n * (n - 1) / 2);
+    const int P = st.sector_pieces;
+    EXPECT_EQ(static_cast<int>(r.sectors.size()), 15 * P);
+    EXPECT_EQ(static_cast<int>(r.relative.size()), 15 * n * (n - 1) / 2 * st.relative_pieces);
     // constraints on the control points (convex hull property)
     const double tol = 1e-5;
     for (int i = 0; i < n; ++i)
       for (int k = 0; k < 15; ++k) {
         const Eigen::MatrixXd c = r.tensions[i].segment_control_points(k);
-        for (int j = 0; j < c.rows(); ++j) {
-          const Vec3 p = c.row(j).transpose();
-          EXPECT_LE(p.norm(), in.bounds.tension_max + tol);
-          if (!r.sectors[k].free_space) {
-            EXPECT_TRUE(r.sectors[k].contains(p, tol));
-          }
+        for (int j = 0; j < c.rows(); ++j) EXPECT_LE(Vec3(c.row(j).transpose()).norm(), in.bounds.tension_max + tol);
+        // each part's control points (de Casteljau) in that part's free (star-shaped) sector
+        for (int q = 0; q < P; ++q) {
+          const auto& sec = r.sectors[static_cast<std::size_t>(k * P + q)];
+          EXPECT_EQ(sec.segment, k);
+          if (sec.free_space) continue;
+          const Eigen::MatrixXd cq =
+              bernstein::subdivision_matrix(static_cast<int>(c.rows()) - 1, double(q) / P, double(q + 1) / P) * c;
+          for (int j = 0; j < cq.rows(); ++j) EXPECT_TRUE(sec.star_contains(cq.row(j).transpose(), -tol)) << i << " " << k;
         }
       }
     for (const auto& rs : r.relative) {
