@@ -2,7 +2,7 @@
 //   slung_team_scenes [--family NAME|all] [--count N] [--first SEED] [--vehicles N]
 //                     [--failures DIR] [--jsonl FILE]
 //                     [--no-room] [--seed-bounds] [--passes N] [--pieces N] [--tension-degree N]
-//                     [--no-rigid] [--cruise V] [--boxes] [--shared-sector]
+//                     [--no-rigid] [--no-fixed-direction] [--cruise V] [--boxes] [--shared-sector]
 //                     [--sector-vertices N] [--relative-pieces N]
 //                     [--sector-pieces N]   (ablations)
 // Every scene is planned with plan_team (dense checker on: a success passed it). Prints one table
@@ -65,6 +65,7 @@ int main(int argc, char** argv) {
     else if (a == "--pieces") settings.tension.first_tension_pieces = std::stoi(next());
     else if (a == "--tension-degree") settings.tension.degree = std::stoi(next());
     else if (a == "--no-rigid") settings.tension.rigid_reference = false;
+    else if (a == "--no-fixed-direction") settings.tension.fixed_direction_reference = false;
     else if (a == "--cruise") settings.load.cruise_speed = std::stod(next());
     else if (a == "--relative-pieces") settings.tension.relative_pieces = std::stoi(next());
     else if (a == "--sector-pieces") settings.tension.sector_pieces = std::stoi(next());

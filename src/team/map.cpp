@@ -113,6 +113,19 @@ OccupancyGrid OccupancyGrid::from_scenario(const Scenario& sc, const MapSettings
         for (int i = 0; i < g.dims_.x(); ++i) g.occ_[g.linear(Index3(i, j, k))] = 1;
     }
   }
+  if (sc.world.has_bounds) {
+    // The world's side walls are obstacles too (outside the grid, so the inflation above never
+    // saw them): every cell within the inflation of a side wall is blocked, like the floor
+    // (measured: load paths 0.4 m from a wall whose sectors then had no room above the load).
+    for (int k = 0; k < g.dims_.z(); ++k)
+      for (int j = 0; j < g.dims_.y(); ++j)
+        for (int i = 0; i < g.dims_.x(); ++i) {
+          const Vec3 c = g.center_of(Index3(i, j, k));
+          const double wall = std::min({c.x() - sc.world.lower.x(), sc.world.upper.x() - c.x(), c.y() - sc.world.lower.y(),
+                                        sc.world.upper.y() - c.y()});
+          if (wall <= thr) g.occ_[g.linear(Index3(i, j, k))] = 1;
+        }
+  }
   if (s.column_height > 0.0) {
     g.extrude_down(s.column_height);
     // The world's ceiling lies outside the grid, so extrude_down does not see it: block every

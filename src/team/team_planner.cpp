@@ -123,10 +123,82 @@ TeamPlanResult plan_team(const Scenario& sc, const TeamPlanSettings& settings) {
   ts.threads = sc.team_planner.threads;
   ts.seed = sc.team_planner.seed;
 
+  // ---- flatness: sampled states and inputs, then the dense checker ----
+  struct Outcome {
+    Status status = Status::Solved;
+    std::string stage, message;
+  };
+  const Mat3 J = sc.vehicle.inertia.asDiagonal();
+  const flatness::TeamFlatness fl(
+      flatness::TeamFlatnessParams::uniform(n, sc.vehicle.mass, sc.load.mass, sc.cable.length, J, sc.gravity));
+  double flatness_ms = 0.0, checker_ms = 0.0;
+  auto sample_and_check = [&]() -> Outcome {
+  auto tf0 = Clock::now();
+  const double tf = out.load.trajectory.duration();
+  const int steps = static_cast<int>(std::ceil(tf / settings.sample_dt - 1e-9));
+  Trajectory& tr = res.trajectory;
+  tr = Trajectory{};
+  tr.vehicles.resize(n);
+  tr.cables.resize(n);
+  flatness::FlatOutputs z;
+  z.tension.resize(n - 1);
+  flatness::TeamFlatState fs;
+  double max_moment = 0.0, max_rate = 0.0;
+  // derivative curves once (evaluate3(t, k) would rebuild them at every call)
+  std::vector<bernstein::PiecewiseBernstein> dload, dten;
+  for (int k = 0; k < flatness::kLoadDerivatives; ++k) dload.push_back(out.load.trajectory.derivative(k));
+  for (int i = 1; i < n; ++i)
+    for (int k = 0; k < flatness::kTensionDerivatives; ++k) dten.push_back(out.tension.tensions[i].derivative(k));
+  for (int s = 0; s <= steps; ++s) {
+    const double t = std::min(tf, s * settings.sample_dt);
+    for (int k = 0; k < flatness::kLoadDerivatives; ++k) z.load[k] = dload[k].evaluate3(t);
+    for (int i = 1; i < n; ++i)
+      for (int k = 0; k < flatness::kTensionDerivatives; ++k)
+        z.tension[i - 1][k] = dten[(i - 1) * flatness::kTensionDerivatives + k].evaluate3(t);
+    fl.evaluate(z, fs);
+    if (!flatness::all_finite(fs)) {
+      flatness_ms += ms_since(tf0);
+      return {Status::NumericalError, "flatness", fmt::format("flatness: non-finite state at t = {:.2f} s", t)};
+    }
+    tr.t.push_back(t);
+    tr.load_position.push_back(fs.load[0]);
+    tr.load_velocity.push_back(fs.load[1]);
+    for (int i = 0; i < n; ++i) {
+      const auto& v = fs.vehicles[i];
+      tr.vehicles[i].position.push_back(v.position[0]);
+      tr.vehicles[i].velocity.push_back(v.position[1]);
+      tr.vehicles[i].attitude.push_back(v.attitude);
+      tr.vehicles[i].thrust.push_back(v.thrust);
+      tr.cables[i].tension.push_back(v.tension[0]);
+      max_moment = std::max(max_moment, v.moment.norm());
+      max_rate = std::max(max_rate, v.omega.norm());
+    }
+  }
+  flatness_ms += ms_since(tf0);
+  res.metrics["duration_s"] = tf;
+  res.metrics["max_moment_nm"] = max_moment;
+  res.metrics["max_body_rate_rad_s"] = max_rate;
+
+  // ---- dense checker ----
+  if (settings.run_checker) {
+    const auto tc0 = Clock::now();
+    out.check = check_team_trajectory(sc, tr, out.tension_min, out.tension_max, settings.checker);
+    checker_ms += ms_since(tc0);
+    res.metrics["check"] = out.check.metrics;
+    if (!out.check.ok()) {
+      std::string msg = "checker:";
+      for (std::size_t q = 0; q < out.check.failures.size(); ++q) msg += (q ? "; " : " ") + out.check.failures[q];
+      return {out.check.status, "checker", msg};
+    }
+  }
+  return {};
+  };
+
   LoadStageTimings lsum;
   TensionTimings tsum;
   int room_attempts = 0;
   std::string room_messages;
+  Outcome outcome;
   for (std::size_t q = 0; q < levels.size(); ++q) {
     const double e = levels[q];
     const bool last = q + 1 == levels.size();
@@ -164,9 +236,22 @@ TeamPlanResult plan_team(const Scenario& sc, const TeamPlanSettings& settings) {
     tsum.sampling_ms += out.tension.timing.sampling_ms;
     tsum.sectors_ms += out.tension.timing.sectors_ms;
     tsum.socp_ms += out.tension.timing.socp_ms;
-    if (out.tension.ok()) break;
+    if (out.tension.ok()) {
+      // a plan the flatness map or the dense checker rejects (e.g. a vehicle tilt over the
+      // limit) is not final either while another level is left
+      outcome = sample_and_check();
+      if (outcome.status == Status::Solved || last) break;
+      room_messages += fmt::format("{}room {:.2f} m: {}", room_messages.empty() ? "" : "; ", e, outcome.message);
+      continue;
+    }
     room_messages += fmt::format("{}room {:.2f} m: {}", room_messages.empty() ? "" : "; ", e, out.tension.message);
   }
+  if (!out.tension.ok() && !res.trajectory.t.empty()) {  // an earlier level's rejected plan: not this one
+    res.trajectory = Trajectory{};
+    for (const char* k : {"check", "duration_s", "max_moment_nm", "max_body_rate_rad_s"}) res.metrics.erase(k);
+  }
+  stages["flatness"] = flatness_ms;
+  if (settings.run_checker && checker_ms > 0.0) stages["checker"] = checker_ms;
   stages["map"] = map_ms;
   stages["astar"] = lsum.astar_ms;
   stages["load_sampling"] = lsum.sampling_ms;
@@ -243,68 +328,11 @@ TeamPlanResult plan_team(const Scenario& sc, const TeamPlanSettings& settings) {
   }
   res.metrics["tension_cost"] = out.tension.cost;
   res.metrics["socp_iterations"] = out.tension.socp.iterations;
-
-  // ---- flatness: sampled states and inputs ----
-  t0 = Clock::now();
-  const Mat3 J = sc.vehicle.inertia.asDiagonal();
-  const flatness::TeamFlatness fl(
-      flatness::TeamFlatnessParams::uniform(n, sc.vehicle.mass, sc.load.mass, sc.cable.length, J, sc.gravity));
-  const double tf = out.load.trajectory.duration();
-  const int steps = static_cast<int>(std::ceil(tf / settings.sample_dt - 1e-9));
-  Trajectory& tr = res.trajectory;
-  tr.vehicles.resize(n);
-  tr.cables.resize(n);
-  flatness::FlatOutputs z;
-  z.tension.resize(n - 1);
-  flatness::TeamFlatState fs;
-  double max_moment = 0.0, max_rate = 0.0;
-  // derivative curves once (evaluate3(t, k) would rebuild them at every call)
-  std::vector<bernstein::PiecewiseBernstein> dload, dten;
-  for (int k = 0; k < flatness::kLoadDerivatives; ++k) dload.push_back(out.load.trajectory.derivative(k));
-  for (int i = 1; i < n; ++i)
-    for (int k = 0; k < flatness::kTensionDerivatives; ++k) dten.push_back(out.tension.tensions[i].derivative(k));
-  for (int s = 0; s <= steps; ++s) {
-    const double t = std::min(tf, s * settings.sample_dt);
-    for (int k = 0; k < flatness::kLoadDerivatives; ++k) z.load[k] = dload[k].evaluate3(t);
-    for (int i = 1; i < n; ++i)
-      for (int k = 0; k < flatness::kTensionDerivatives; ++k)
-        z.tension[i - 1][k] = dten[(i - 1) * flatness::kTensionDerivatives + k].evaluate3(t);
-    fl.evaluate(z, fs);
-    if (!flatness::all_finite(fs)) {
-      stages["flatness"] = ms_since(t0);
-      return finish(Status::NumericalError, "flatness", fmt::format("flatness: non-finite state at t = {:.2f} s", t));
-    }
-    tr.t.push_back(t);
-    tr.load_position.push_back(fs.load[0]);
-    tr.load_velocity.push_back(fs.load[1]);
-    for (int i = 0; i < n; ++i) {
-      const auto& v = fs.vehicles[i];
-      tr.vehicles[i].position.push_back(v.position[0]);
-      tr.vehicles[i].velocity.push_back(v.position[1]);
-      tr.vehicles[i].attitude.push_back(v.attitude);
-      tr.vehicles[i].thrust.push_back(v.thrust);
-      tr.cables[i].tension.push_back(v.tension[0]);
-      max_moment = std::max(max_moment, v.moment.norm());
-      max_rate = std::max(max_rate, v.omega.norm());
-    }
-  }
-  stages["flatness"] = ms_since(t0);
-  res.metrics["duration_s"] = tf;
-  res.metrics["max_moment_nm"] = max_moment;
-  res.metrics["max_body_rate_rad_s"] = max_rate;
-
-  // ---- dense checker ----
-  if (settings.run_checker) {
-    t0 = Clock::now();
-    out.check = check_team_trajectory(sc, tr, out.tension_min, out.tension_max, settings.checker);
-    stages["checker"] = ms_since(t0);
-    res.metrics["check"] = out.check.metrics;
-    if (!out.check.ok()) {
-      std::string msg = "checker:";
-      for (const auto& f : out.check.failures) msg += " " + f + ";";
-      return finish(out.check.status, "checker", msg);
-    }
-  }
+  if (outcome.status != Status::Solved)
+    return finish(outcome.status, outcome.stage,
+                  room_messages.empty() ? outcome.message
+                                        : fmt::format("{}; room {:.2f} m: {}", room_messages,
+                                                      out.load.team_clearance, outcome.message));
   return finish(Status::Solved, "", "solved");
 }
 

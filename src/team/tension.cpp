@@ -766,6 +766,7 @@ SectorObstacles relative_obstacles(const std::vector<Vec3>& points, const Piecew
         phi = std::acos(std::clamp(c, -1.0, 1.0));
       }
       if (rho <= l + rc) phi = std::max(phi, std::asin(std::min(1.0, rc / rho)));
+
       out.direction.push_back(r / rho);
       out.angle.push_back(std::min(phi, M_PI / 2));
     }
@@ -1405,6 +1406,48 @@ std::vector<PiecewiseBernstein> rigid_formation(const TensionInput& in, const So
   return out;
 }
 
+// The start formation's directions kept fixed and only the magnitudes changed, by the least
+// change that makes the tensions sum to f = m_L (a_L + g e3) (t = t0 + Q'(QQ')^-1 (f - Q t0),
+// Q the unit directions), clamped to the tension range. Every pairwise angle and every
+// elevation stays the formation's; the load's inertia is shared by all cables. Fitted per
+// segment like rigid_formation. A linearization point for Problem 3 when the team cannot tilt
+// (the formation's elevation near beta_min, or sectors at beta_min next to obstacles).
+std::vector<PiecewiseBernstein> fixed_direction_formation(const TensionInput& in, const SocpBase& b, double tmin,
+                                                          double tmax) {
+  const int n = b.n, nB = b.nB, m = 24;
+  const double Tseg = b.lay.segment_duration;
+  Eigen::MatrixXd Q(3, n);
+  Eigen::VectorXd t0(n);
+  for (int i = 0; i < n; ++i) {
+    t0(i) = in.start_tension[i].norm();
+    Q.col(i) = in.start_tension[i] / t0(i);
+  }
+  const Eigen::Matrix3d G = Q * Q.transpose();
+  const Eigen::LDLT<Eigen::Matrix3d> Gf(G);
+  std::vector<Eigen::VectorXd> mags(static_cast<std::size_t>(nB * m));
+  for (int k = 0; k < nB; ++k)
+    for (int r = 0; r < m; ++r) {
+      const Vec3 f = in.load_mass * (in.load.evaluate3((k + static_cast<double>(r) / (m - 1)) * Tseg, 2) +
+                                     in.gravity * Vec3::UnitZ());
+      Eigen::VectorXd t = t0 + Q.transpose() * Gf.solve(f - Q * t0);
+      mags[k * m + r] = t.cwiseMax(tmin).cwiseMin(tmax);
+    }
+  std::vector<PiecewiseBernstein> out(n);
+  for (int i = 0; i < n; ++i) {
+    const PiecewiseLayout& lay = i == 0 ? b.lay1 : b.lay;
+    const int d = lay.degree;
+    Eigen::MatrixXd B(m, d + 1), Y(m, 3), cp(lay.coeffs_per_axis(), 3);
+    for (int r = 0; r < m; ++r) B.row(r) = bernstein::basis(d, static_cast<double>(r) / (m - 1)).transpose();
+    const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(B);
+    for (int k = 0; k < nB; ++k) {
+      for (int r = 0; r < m; ++r) Y.row(r) = (mags[k * m + r](i) * Q.col(i)).transpose();
+      cp.middleRows(lay.index(k, 0), d + 1) = qr.solve(Y);
+    }
+    out[i] = PiecewiseBernstein(lay, cp);
+  }
+  return out;
+}
+
 ElasticDiagnosis diagnose(const Socp& e, const ConvexResult& r) {
   ElasticDiagnosis d;
   d.ran = true;
@@ -1570,16 +1613,23 @@ TensionResult plan_tensions(const TensionInput& in, const TensionSettings& st) {
       return r;
     }
     if (!init.feasible && st.rigid_reference) {
-      t = Clock::now();
-      lin = linearize(in, st, base, r.sectors, rigid_formation(in, base), st.max_margin_linearization, sphere);
-      r.timing.sectors_ms += ms_since(t);
-      t = Clock::now();
-      const ConvexResult rs = build_socp(in, st, base, r.sectors, lin, false, cost_scale).prob.solve(st.socp);
-      r.timing.socp_ms += ms_since(t);
-      ++r.socp_passes;
-      if (rs.ok()) {
-        finish_solved(rs);
-        return r;
+      // formation references: fixed directions with shared magnitudes, then rigidly tilted
+      const double tlo = in.bounds.tension_min * (1.0 + st.tension_margin);
+      const double thi = in.bounds.tension_max * (1.0 - st.tension_margin);
+      for (int which = st.fixed_direction_reference ? 0 : 1; which < 2; ++which) {
+        t = Clock::now();
+        lin = linearize(in, st, base, r.sectors,
+                        which == 0 ? fixed_direction_formation(in, base, tlo, thi) : rigid_formation(in, base),
+                        st.max_margin_linearization, sphere);
+        r.timing.sectors_ms += ms_since(t);
+        t = Clock::now();
+        const ConvexResult rs = build_socp(in, st, base, r.sectors, lin, false, cost_scale).prob.solve(st.socp);
+        r.timing.socp_ms += ms_since(t);
+        ++r.socp_passes;
+        if (rs.ok()) {
+          finish_solved(rs);
+          return r;
+        }
       }
     }
     std::string first_message = sol.message;

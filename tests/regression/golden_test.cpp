@@ -107,10 +107,10 @@ TEST_P(GoldenTeam, PlansKeepTheirCosts) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Examples, GoldenTeam,
-                         ::testing::Values(// tension costs re-recorded with the safe flight sectors per half
-                                           // segment and per-vehicle sector windows (load costs unchanged)
-                                           TeamGolden{"team_cluttered", 16.781549, 2.315878, 0.0, 1},
-                                           TeamGolden{"team_narrow", 0.167497, 1.170335, 0.2707, 1},
-                                           TeamGolden{"team_four", 12.184751, 0.029115, 0.2789, 1}),
+                         ::testing::Values(// re-recorded when the load map learned the world's side walls
+                                           // (team_cluttered now plans at half room, team_four at full room)
+                                           TeamGolden{"team_cluttered", 41.572041, 10.583635, 0.2707, 1},
+                                           TeamGolden{"team_narrow", 0.167478, 1.021697, 0.2707, 1},
+                                           TeamGolden{"team_four", 47.726865, 1.905427, 0.5578, 1}),
                          [](const auto& info) { return std::string(info.param.name); });
 #endif

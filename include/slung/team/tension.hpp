@@ -49,6 +49,8 @@ struct TensionSettings {
   // fitted centres are used when Problem 3 is infeasible around the shifted ones.
   CentreFit centre_fit = CentreFit::Retry;
   bool tilt_with_acceleration = false;
+  bool fixed_direction_reference = true;  // before the rigid one: the formation's directions kept,
+                                    // the magnitudes shared so that they carry the load's inertia
   bool rigid_reference = true;      // no feasible sample: linearize Problem 3 around the start
                                     // formation carried rigidly along the load (docs/team_tension.md)  // centres: the formation rotated so that its axis follows
                                     // a_L + g at each joint (the team shares the load's inertia)

@@ -92,7 +92,8 @@ TEST(TeamPlanner, SectorFittedCentresPassTheGap) {
   never.team_room = false;
   never.physical_tension_bounds = false;
   never.tension.sector_pieces = 1;              // one sector per segment,
-  never.tension.per_vehicle_sectors = false;    // shared by all vehicles
+  never.tension.per_vehicle_sectors = false;    // shared by all vehicles,
+  never.tension.rigid_reference = false;        // no formation references
   const auto a = plan_team(sc, never);
   EXPECT_EQ(a.failed_stage, "tension_socp") << a.result.message;
   EXPECT_FALSE(a.tension.centres_fitted);

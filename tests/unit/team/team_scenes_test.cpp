@@ -173,3 +173,71 @@ TEST(TeamScenes, CeilingLeavesRoomAboveTheLoad) {
     for (const auto& p : v.position) vmax = std::max(vmax, p.z());
   EXPECT_LE(vmax + sc.vehicle.radius, sc.world.upper.z());
 }
+
+// Failure cause found on family (a), room for the team: the load path on the map inflated by the
+// formation's footprint runs through a diagonal passage, where axis-aligned corridors of
+// consecutive segments do not overlap (segments 8-10 of cylinders seed 18) and Problem 2 is
+// infeasible. Polytope corridors (tried when the boxes fail) follow the passage.
+TEST(TeamScenes, PolytopeCorridorsFollowADiagonalPassage) {
+  const auto g = scenes::generate_team_scene(TeamFamily::Cylinders, 18);
+  ASSERT_EQ(g.vehicles, 4);
+  const Scenario& sc = g.scenario;
+  const TeamPlanSettings ts;
+  LoadPlannerSettings ls = ts.load;
+  ls.column_height = sc.cable.length + sc.vehicle.radius + ts.tension.clearance_margin;  // as plan_team
+  const OccupancyGrid room = team_room_map(sc, load_map(sc, ls), 0.56);
+  ls.polytope_corridors = false;
+  const auto boxes = plan_load_trajectory(sc, room, ls);
+  EXPECT_EQ(boxes.failed_stage, LoadStage::LoadQpInfeasible) << boxes.message;
+  ls.polytope_corridors = true;
+  const auto poly = plan_load_trajectory(sc, room, ls);
+  ASSERT_TRUE(poly.ok()) << poly.message;
+  EXPECT_TRUE(poly.polytope_corridors);
+  // every control point in its corridor, and the curve clear of the obstacles by the load's radius
+  for (int k = 0; k < poly.trajectory.segments(); ++k) {
+    const Eigen::MatrixXd cp = poly.trajectory.segment_control_points(k);
+    for (int j = 0; j < cp.rows(); ++j) EXPECT_TRUE(poly.corridors[k].contains(cp.row(j).transpose(), 1e-6));
+  }
+  for (double t = 0; t <= poly.trajectory.duration(); t += 0.01)
+    for (const auto& ob : sc.obstacles)
+      EXPECT_GE(geometry::signed_distance(ob, poly.trajectory.evaluate3(t)), sc.load.radius) << t;
+}
+
+// Failure cause found on family (c), six vehicles: the formation's elevation is 4 deg above
+// beta_min, so the team cannot tilt with the load's acceleration, and the rigid formation leaves
+// the sectors; Algorithm 5's centres leave the inertia to T_1. Linearized around the formation
+// with fixed directions and shared magnitudes, Problem 3 solves.
+TEST(TeamScenes, FixedDirectionReferenceSharesTheInertia) {
+  const auto g = scenes::generate_team_scene(TeamFamily::Six, 1);
+  ASSERT_EQ(g.vehicles, 6);
+  TeamPlanSettings off;
+  off.tension.fixed_direction_reference = false;
+  const auto a = plan_team(g.scenario, off);
+  EXPECT_FALSE(a.ok());
+  EXPECT_EQ(a.failed_stage, "tension_socp") << a.result.message;
+  const auto b = plan_team(g.scenario);
+  ASSERT_TRUE(b.ok()) << b.result.message;
+  EXPECT_FALSE(b.tension.initial_feasible);
+  EXPECT_TRUE(b.check.ok());
+}
+
+// Failure cause found on family (b): the world's side walls lie outside the occupancy grid, so
+// the load map did not inflate them; at a room level the load flew 0.4 m from a wall, where even
+// the narrowest sector hit it ("obstacle directly above the load", cylinders_tight seed 4). The
+// load map now blocks the walls' inflation like the floor's.
+TEST(TeamScenes, SideWallsAreInflatedLikeObstacles) {
+  const auto g = scenes::generate_team_scene(TeamFamily::CylindersTight, 4);
+  const Scenario& sc = g.scenario;
+  const TeamPlanSettings ts;
+  const OccupancyGrid map = load_map(sc, ts.load);
+  const double inflation = sc.load.radius + ts.load.inflation_margin;
+  for (double y : {sc.world.lower.y() + 0.5 * inflation, sc.world.upper.y() - 0.5 * inflation})
+    EXPECT_TRUE(map.occupied(Vec3(6.0, y, 1.0))) << y;
+  EXPECT_FALSE(map.occupied(Vec3(6.0, sc.world.lower.y() + inflation + 0.2, 1.0)));
+  const auto r = plan_team(sc);
+  ASSERT_TRUE(r.ok()) << r.result.message;
+  for (const auto& p : r.result.trajectory.load_position) {
+    EXPECT_GE(p.y() - sc.world.lower.y(), inflation - 1e-6);
+    EXPECT_GE(sc.world.upper.y() - p.y(), inflation - 1e-6);
+  }
+}

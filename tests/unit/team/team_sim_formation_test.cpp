@@ -219,7 +219,11 @@ TEST(TeamFormationBaselineQp, Team4FliesWithoutCollision) {
   EXPECT_NE(b.status, Status::Collision) << b.message;
   EXPECT_NE(b.status, Status::Diverged) << b.message;
   EXPECT_GT(b.metrics["min_clearance"]["vehicle"].get<double>(), 0.0);
-  EXPECT_GT(b.metrics["min_clearance"]["cable"].get<double>(), 0.0);
+  // null: no obstacle ever within a cable's reach of the load
+  const auto& cable = b.metrics["min_clearance"]["cable"];
+  if (!cable.is_null()) {
+    EXPECT_GT(cable.get<double>(), 0.0);
+  }
   EXPECT_GT(b.metrics["min_inter_vehicle_distance"].get<double>(), 2 * sc.vehicle.radius);
   EXPECT_GT(b.metrics["load_rmse"].get<double>(), 2.0 * p.metrics["load_rmse"].get<double>());
 }
