@@ -186,7 +186,10 @@ Corridor grow_corridor(const OccupancyGrid& g, Index3 lo, Index3 hi, int max_cel
       changed = true;
     }
   }
-  return Corridor{g.cell_min(lo), g.cell_max(hi)};
+  Corridor c;
+  c.lower = g.cell_min(lo);
+  c.upper = g.cell_max(hi);
+  return c;
 }
 
 Vec3 closest_on_segment(const Vec3& p0, const Vec3& p1, const Vec3& x) {
