@@ -10,21 +10,28 @@
 namespace slung::team {
 
 TeamBounds team_bounds(int n, double m_L, double g, double l, double delta_I, double beta_min) {
-  if (n < 2) throw InvalidInput("team.count", fmt::format("need at least 2 vehicles, got {}", n));
+  if (n < 2) throw InvalidInput("vehicles.count", fmt::format("need at least 2 vehicles, got {}", n));
   if (!(m_L > 0.0)) throw InvalidInput("load.mass", fmt::format("must be > 0, got {}", m_L));
   if (!(g > 0.0)) throw InvalidInput("gravity", fmt::format("must be > 0, got {}", g));
   if (!(l > 0.0)) throw InvalidInput("cable.length", fmt::format("must be > 0, got {}", l));
-  if (!(delta_I > 0.0)) throw InvalidInput("team.min_separation", fmt::format("must be > 0, got {}", delta_I));
+  if (!(delta_I > 0.0)) throw InvalidInput("vehicles.min_separation", fmt::format("must be > 0, got {}", delta_I));
   TeamBounds b;
   b.vehicles = n;
   b.beta_min = beta_min;
   // Most upright formation (Fig. 3.3(a)): regular n-gon of side delta_I, circumradius R.
   b.hover_radius = delta_I / (2.0 * std::sin(M_PI / n));
   if (b.hover_radius >= l)
-    throw InvalidInput("team.min_separation",
+    throw InvalidInput("vehicles.min_separation",
                        fmt::format("{} vehicles {} m apart need a formation radius {:.3f} m >= cable length {} m", n,
                                    delta_I, b.hover_radius, l));
   b.beta_max = std::acos(b.hover_radius / l);
+  if (beta_min > 0.0 && beta_min < 0.5 * M_PI && !(beta_min < b.beta_max))  // the team, not the setting
+    throw InvalidInput("vehicles.count",
+                       fmt::format("{} vehicles {} m apart on {} m cables: even their most upright formation "
+                                   "(radius {:.3f} m) holds the cables only {:.1f} deg above horizontal, below the "
+                                   "minimum cable elevation {:.1f} deg; use fewer vehicles, a smaller "
+                                   "vehicles.min_separation or longer cables",
+                                   n, delta_I, l, b.hover_radius, b.beta_max * 180.0 / M_PI, beta_min * 180.0 / M_PI));
   if (!(beta_min > 0.0) || !(beta_min < b.beta_max))
     throw InvalidInput("team_planner.beta_min",
                        fmt::format("must be in (0, beta_max = {:.4f} rad), got {}", b.beta_max, beta_min));

@@ -53,6 +53,17 @@ TeamPlanResult plan_team(const Scenario& sc, const TeamPlanSettings& settings) {
   // ---- bounds and formation ----
   out.bounds = team_bounds(sc, settings.load.beta_min);  // throws InvalidInput
   out.formation_elevation = formation_elevation(out.bounds, sc.load.mass, sc.gravity);
+  {  // the widest regular formation (cables at beta_min) must keep the planner's separation
+    const double widest = 2.0 * sc.cable.length * std::cos(out.bounds.beta_min) * std::sin(M_PI / n);
+    const double need = sc.team.min_separation + settings.tension.separation_margin;
+    if (widest < need)
+      return finish(Status::Infeasible, "formation",
+                    fmt::format("formation: {} vehicles on {} m cables are at most {:.3f} m apart (regular formation "
+                                "at the minimum cable elevation {:.1f} deg), less than vehicles.min_separation {} m "
+                                "+ the planner's margin {} m; use fewer vehicles, a smaller separation or longer cables",
+                                n, sc.cable.length, widest, out.bounds.beta_min * 180.0 / M_PI,
+                                sc.team.min_separation, settings.tension.separation_margin));
+  }
   const Vec3 d = sc.goal_load - sc.start_load;
   out.formation_heading = d.head<2>().norm() > 1e-9 ? std::atan2(d.y(), d.x()) : 0.0;
   // Tension range of Problem 3 and the checker (docs/team_tension.md, "Tension bounds"): the

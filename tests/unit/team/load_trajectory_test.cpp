@@ -133,7 +133,14 @@ TEST(LoadBounds, BadInputNamesField) {
     team_bounds(6, 1.0, 9.81, 0.5, 0.6);  // hexagon of side 0.6 needs radius 0.6 > l
     FAIL();
   } catch (const InvalidInput& e) {
-    EXPECT_EQ(e.field(), "team.min_separation");
+    EXPECT_EQ(e.field(), "vehicles.min_separation");
+  }
+  try {  // 8 seed vehicles 0.6 m apart on 1 m cables: the formation cannot stay above 45 deg
+    team_bounds(8, 0.976, 9.81, 1.0, 0.6);
+    FAIL();
+  } catch (const InvalidInput& e) {
+    EXPECT_EQ(e.field(), "vehicles.count");
+    EXPECT_NE(std::string(e.what()).find("fewer vehicles"), std::string::npos) << e.what();
   }
   EXPECT_THROW(team_bounds(1, 1.0, 9.81, 1.2, 0.6), InvalidInput);
   EXPECT_THROW(team_bounds(3, 1.0, 9.81, 1.2, 0.6, 1.5), InvalidInput);

@@ -241,3 +241,15 @@ TEST(TeamScenes, SideWallsAreInflatedLikeObstacles) {
     EXPECT_GE(sc.world.upper.y() - p.y(), inflation - 1e-6);
   }
 }
+
+// Found measuring the growth with the vehicle count: seven of the seed's vehicles on 1 m cables
+// are at most 0.614 m apart in a regular formation at beta_min, under the 0.62 m Problem 3
+// needs; the planner spent 11 s in Problem 3 before saying "infeasible". It now says so first.
+TEST(TeamScenes, TooManyVehiclesForTheSeparationFailFast) {
+  const auto g = scenes::generate_team_scene(TeamFamily::Free, 1, 7);
+  const auto r = plan_team(g.scenario);
+  EXPECT_EQ(r.failed_stage, "formation");
+  EXPECT_EQ(r.result.status, Status::Infeasible);
+  EXPECT_NE(r.result.message.find("vehicles.min_separation"), std::string::npos) << r.result.message;
+  EXPECT_LT(r.result.timing.value("total_ms", 1e9), 1000.0);
+}
