@@ -63,7 +63,7 @@ int main(int argc, char** argv) {
     else if (a == "--seed-bounds") settings.physical_tension_bounds = false;
     else if (a == "--passes") settings.tension.sequential_passes = std::stoi(next());
     else if (a == "--pieces") settings.tension.first_tension_pieces = std::stoi(next());
-    else if (a == "--tension-degree") settings.tension.degree = std::stoi(next());
+    else if (a == "--tension-degree") settings.tension.degree = std::stoi(next()), settings.large_team_tension_degree = 0;
     else if (a == "--no-rigid") settings.tension.rigid_reference = false;
     else if (a == "--no-fixed-direction") settings.tension.fixed_direction_reference = false;
     else if (a == "--cruise") settings.load.cruise_speed = std::stod(next());

@@ -129,6 +129,7 @@ TeamPlanResult plan_team(const Scenario& sc, const TeamPlanSettings& settings) {
   tin.obstacles = sc.obstacles;
   tin.world = sc.world;
   TensionSettings ts = settings.tension;
+  if (settings.large_team_tension_degree > 0 && n >= settings.large_team) ts.degree = settings.large_team_tension_degree;
   ts.samples = sc.team_planner.samples;
   ts.sector_vertices = sc.team_planner.sector_vertices;
   ts.threads = sc.team_planner.threads;

@@ -42,6 +42,11 @@ struct TeamPlanSettings {
   double thrust_reserve = 0.15;     // T_max = (1 - reserve) * thrust_max - m_V g
   TensionSettings tension;          // Problem 3; samples/sector_vertices/threads/seed are taken
                                     // from scenario.team_planner
+  // Teams of large_team vehicles or more plan their tensions at this degree instead of
+  // tension.degree (measured on family (c), six vehicles: degree 9 solved 58/60 scenes against
+  // 53/60 at 7; on 3-5 vehicles it was no better). 0 = tension.degree for every team.
+  int large_team = 6;
+  int large_team_tension_degree = 9;
   double sample_dt = 0.01;          // [s] output sampling
   bool run_checker = true;
   CheckerSettings checker;

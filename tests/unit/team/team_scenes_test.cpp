@@ -253,3 +253,20 @@ TEST(TeamScenes, TooManyVehiclesForTheSeparationFailFast) {
   EXPECT_NE(r.result.message.find("vehicles.min_separation"), std::string::npos) << r.result.message;
   EXPECT_LT(r.result.timing.value("total_ms", 1e9), 1000.0);
 }
+
+// Failure cause found on family (c): at the tension degree 7 the six cables' histories solved
+// Problem 3 at full room only by swinging a vehicle past its tilt limit (53 deg at t = 0.16 s,
+// six seed 43; the checker rejected it and no other room level solved). Six vehicles and more
+// plan their tensions at degree 9.
+TEST(TeamScenes, LargeTeamsPlanTensionsAtDegreeNine) {
+  const auto g = scenes::generate_team_scene(TeamFamily::Six, 43);
+  TeamPlanSettings seven;
+  seven.large_team_tension_degree = 0;
+  const auto a = plan_team(g.scenario, seven);
+  EXPECT_FALSE(a.ok());
+  EXPECT_NE(a.result.message.find("tilt"), std::string::npos) << a.result.message;
+  const auto b = plan_team(g.scenario);
+  ASSERT_TRUE(b.ok()) << b.result.message;
+  EXPECT_EQ(b.tension.tensions[1].degree(), 9);
+  EXPECT_TRUE(b.check.ok());
+}
