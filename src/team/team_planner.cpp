@@ -145,65 +145,65 @@ TeamPlanResult plan_team(const Scenario& sc, const TeamPlanSettings& settings) {
       flatness::TeamFlatnessParams::uniform(n, sc.vehicle.mass, sc.load.mass, sc.cable.length, J, sc.gravity));
   double flatness_ms = 0.0, checker_ms = 0.0;
   auto sample_and_check = [&]() -> Outcome {
-  auto tf0 = Clock::now();
-  const double tf = out.load.trajectory.duration();
-  const int steps = static_cast<int>(std::ceil(tf / settings.sample_dt - 1e-9));
-  Trajectory& tr = res.trajectory;
-  tr = Trajectory{};
-  tr.vehicles.resize(n);
-  tr.cables.resize(n);
-  flatness::FlatOutputs z;
-  z.tension.resize(n - 1);
-  flatness::TeamFlatState fs;
-  double max_moment = 0.0, max_rate = 0.0;
-  // derivative curves once (evaluate3(t, k) would rebuild them at every call)
-  std::vector<bernstein::PiecewiseBernstein> dload, dten;
-  for (int k = 0; k < flatness::kLoadDerivatives; ++k) dload.push_back(out.load.trajectory.derivative(k));
-  for (int i = 1; i < n; ++i)
-    for (int k = 0; k < flatness::kTensionDerivatives; ++k) dten.push_back(out.tension.tensions[i].derivative(k));
-  for (int s = 0; s <= steps; ++s) {
-    const double t = std::min(tf, s * settings.sample_dt);
-    for (int k = 0; k < flatness::kLoadDerivatives; ++k) z.load[k] = dload[k].evaluate3(t);
+    auto tf0 = Clock::now();
+    const double tf = out.load.trajectory.duration();
+    const int steps = static_cast<int>(std::ceil(tf / settings.sample_dt - 1e-9));
+    Trajectory& tr = res.trajectory;
+    tr = Trajectory{};
+    tr.vehicles.resize(n);
+    tr.cables.resize(n);
+    flatness::FlatOutputs z;
+    z.tension.resize(n - 1);
+    flatness::TeamFlatState fs;
+    double max_moment = 0.0, max_rate = 0.0;
+    // derivative curves once (evaluate3(t, k) would rebuild them at every call)
+    std::vector<bernstein::PiecewiseBernstein> dload, dten;
+    for (int k = 0; k < flatness::kLoadDerivatives; ++k) dload.push_back(out.load.trajectory.derivative(k));
     for (int i = 1; i < n; ++i)
-      for (int k = 0; k < flatness::kTensionDerivatives; ++k)
-        z.tension[i - 1][k] = dten[(i - 1) * flatness::kTensionDerivatives + k].evaluate3(t);
-    fl.evaluate(z, fs);
-    if (!flatness::all_finite(fs)) {
-      flatness_ms += ms_since(tf0);
-      return {Status::NumericalError, "flatness", fmt::format("flatness: non-finite state at t = {:.2f} s", t)};
+      for (int k = 0; k < flatness::kTensionDerivatives; ++k) dten.push_back(out.tension.tensions[i].derivative(k));
+    for (int s = 0; s <= steps; ++s) {
+      const double t = std::min(tf, s * settings.sample_dt);
+      for (int k = 0; k < flatness::kLoadDerivatives; ++k) z.load[k] = dload[k].evaluate3(t);
+      for (int i = 1; i < n; ++i)
+        for (int k = 0; k < flatness::kTensionDerivatives; ++k)
+          z.tension[i - 1][k] = dten[(i - 1) * flatness::kTensionDerivatives + k].evaluate3(t);
+      fl.evaluate(z, fs);
+      if (!flatness::all_finite(fs)) {
+        flatness_ms += ms_since(tf0);
+        return {Status::NumericalError, "flatness", fmt::format("flatness: non-finite state at t = {:.2f} s", t)};
+      }
+      tr.t.push_back(t);
+      tr.load_position.push_back(fs.load[0]);
+      tr.load_velocity.push_back(fs.load[1]);
+      for (int i = 0; i < n; ++i) {
+        const auto& v = fs.vehicles[i];
+        tr.vehicles[i].position.push_back(v.position[0]);
+        tr.vehicles[i].velocity.push_back(v.position[1]);
+        tr.vehicles[i].attitude.push_back(v.attitude);
+        tr.vehicles[i].thrust.push_back(v.thrust);
+        tr.cables[i].tension.push_back(v.tension[0]);
+        max_moment = std::max(max_moment, v.moment.norm());
+        max_rate = std::max(max_rate, v.omega.norm());
+      }
     }
-    tr.t.push_back(t);
-    tr.load_position.push_back(fs.load[0]);
-    tr.load_velocity.push_back(fs.load[1]);
-    for (int i = 0; i < n; ++i) {
-      const auto& v = fs.vehicles[i];
-      tr.vehicles[i].position.push_back(v.position[0]);
-      tr.vehicles[i].velocity.push_back(v.position[1]);
-      tr.vehicles[i].attitude.push_back(v.attitude);
-      tr.vehicles[i].thrust.push_back(v.thrust);
-      tr.cables[i].tension.push_back(v.tension[0]);
-      max_moment = std::max(max_moment, v.moment.norm());
-      max_rate = std::max(max_rate, v.omega.norm());
-    }
-  }
-  flatness_ms += ms_since(tf0);
-  res.metrics["duration_s"] = tf;
-  res.metrics["max_moment_nm"] = max_moment;
-  res.metrics["max_body_rate_rad_s"] = max_rate;
+    flatness_ms += ms_since(tf0);
+    res.metrics["duration_s"] = tf;
+    res.metrics["max_moment_nm"] = max_moment;
+    res.metrics["max_body_rate_rad_s"] = max_rate;
 
-  // ---- dense checker ----
-  if (settings.run_checker) {
-    const auto tc0 = Clock::now();
-    out.check = check_team_trajectory(sc, tr, out.tension_min, out.tension_max, settings.checker);
-    checker_ms += ms_since(tc0);
-    res.metrics["check"] = out.check.metrics;
-    if (!out.check.ok()) {
-      std::string msg = "checker:";
-      for (std::size_t q = 0; q < out.check.failures.size(); ++q) msg += (q ? "; " : " ") + out.check.failures[q];
-      return {out.check.status, "checker", msg};
+    // ---- dense checker ----
+    if (settings.run_checker) {
+      const auto tc0 = Clock::now();
+      out.check = check_team_trajectory(sc, tr, out.tension_min, out.tension_max, settings.checker);
+      checker_ms += ms_since(tc0);
+      res.metrics["check"] = out.check.metrics;
+      if (!out.check.ok()) {
+        std::string msg = "checker:";
+        for (std::size_t q = 0; q < out.check.failures.size(); ++q) msg += (q ? "; " : " ") + out.check.failures[q];
+        return {out.check.status, "checker", msg};
+      }
     }
-  }
-  return {};
+    return {};
   };
 
   LoadStageTimings lsum;
@@ -258,12 +258,12 @@ TeamPlanResult plan_team(const Scenario& sc, const TeamPlanSettings& settings) {
     }
     room_messages += fmt::format("{}room {:.2f} m: {}", room_messages.empty() ? "" : "; ", e, out.tension.message);
   }
-  if (!out.tension.ok() && !res.trajectory.t.empty()) {  // an earlier level's rejected plan: not this one
-    res.trajectory = Trajectory{};
+  if ((!out.load.ok() || !out.tension.ok()) && !res.trajectory.t.empty()) {  // an earlier level's
+    res.trajectory = Trajectory{};                                               // rejected plan
     for (const char* k : {"check", "duration_s", "max_moment_nm", "max_body_rate_rad_s"}) res.metrics.erase(k);
   }
-  stages["flatness"] = flatness_ms;
-  if (settings.run_checker && checker_ms > 0.0) stages["checker"] = checker_ms;
+  if (flatness_ms > 0.0) stages["flatness"] = flatness_ms;
+  if (checker_ms > 0.0) stages["checker"] = checker_ms;
   stages["map"] = map_ms;
   stages["astar"] = lsum.astar_ms;
   stages["load_sampling"] = lsum.sampling_ms;

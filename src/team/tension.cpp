@@ -608,6 +608,7 @@ bool SafeFlightSector::convex() const {
 
 std::vector<Vec3> SafeFlightSector::window(double azimuth, double half_width) const {
   const int nv = static_cast<int>(alpha.size());
+  if (nv == 0 || star_normals.size() != alpha.size()) return normals;  // not built: the convex sector
   const double da = 2 * M_PI / nv;
   const double w = std::clamp(half_width, 0.0, M_PI / 2);
   int lo = static_cast<int>(std::floor((azimuth - w) / da));
@@ -626,6 +627,7 @@ std::vector<Vec3> SafeFlightSector::window(double azimuth, double half_width) co
 }
 
 bool SafeFlightSector::star_contains(const Vec3& d, double margin) const {
+  if (star_normals.size() != alpha.size() || alpha.empty()) return contains(d, -margin);  // not built
   const int g = wedge_of(std::atan2(d.y(), d.x()), static_cast<int>(alpha.size()));
   return star_normals[g].dot(d.normalized()) >= margin;
 }
