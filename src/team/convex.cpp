@@ -24,6 +24,8 @@ struct SlungClarabelSettings {
   int verbose;
   int equilibrate;
   int presolve;
+  std::uint32_t refine_max_iter;
+  double refine_reltol;
 };
 struct SlungClarabelInfo {
   std::uint32_t status;
@@ -255,6 +257,8 @@ ConvexResult solve_conic(const SpMat& P_upper, const Eigen::VectorXd& q, const S
   s.verbose = settings.verbose ? 1 : 0;
   s.equilibrate = settings.equilibrate ? 1 : 0;
   s.presolve = settings.presolve ? 1 : 0;
+  s.refine_max_iter = static_cast<std::uint32_t>(std::max(0, settings.refine_max_iter));
+  s.refine_reltol = settings.refine_reltol;
 
   ConvexResult r;
   r.x = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(n));

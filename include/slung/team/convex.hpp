@@ -38,6 +38,8 @@ struct ConvexSettings {
   bool accept_almost_solved = true; // Clarabel "AlmostSolved" (reduced accuracy) -> Status::Solved
   bool equilibrate = true;
   bool presolve = true;
+  int refine_max_iter = 10;         // Clarabel's iterative refinement per KKT solve (its defaults)
+  double refine_reltol = 1e-13;
   bool verbose = false;
 };
 

@@ -29,6 +29,8 @@ pub struct SlungClarabelSettings {
     pub verbose: c_int,
     pub equilibrate: c_int,
     pub presolve: c_int,
+    pub refine_max_iter: u32, // iterative refinement steps per KKT solve (Clarabel default 10)
+    pub refine_reltol: f64,   // its relative stopping tolerance (default 1e-13)
 }
 
 #[repr(C)]
@@ -165,6 +167,8 @@ pub unsafe extern "C" fn slung_clarabel_solve(
         s.verbose = st.verbose != 0;
         s.equilibrate_enable = st.equilibrate != 0;
         s.presolve_enable = st.presolve != 0;
+        s.iterative_refinement_max_iter = st.refine_max_iter;
+        s.iterative_refinement_reltol = st.refine_reltol;
         let mut solver = match DefaultSolver::new(&pm, &qv, &am, &bv, &cones, s) {
             Ok(sv) => sv,
             Err(_) => return -6,
