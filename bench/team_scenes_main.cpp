@@ -2,7 +2,7 @@
 //   slung_team_scenes [--family NAME|all] [--count N] [--first SEED] [--vehicles N]
 //                     [--failures DIR] [--jsonl FILE]
 //                     [--no-room] [--seed-bounds] [--passes N] [--pieces N] [--tension-degree N]
-//                     [--no-rigid] [--no-fixed-direction] [--tension-min-share S] [--refine N] [--cruise V] [--boxes] [--shared-sector]
+//                     [--no-rigid] [--no-fixed-direction] [--tension-min-share S] [--refine N] [--large-team N] [--cruise V] [--boxes] [--shared-sector]
 //                     [--sector-vertices N] [--relative-pieces N]
 //                     [--sector-pieces N]   (ablations)
 // Every scene is planned with plan_team (dense checker on: a success passed it). Prints one table
@@ -71,6 +71,7 @@ int main(int argc, char** argv) {
     else if (a == "--sector-pieces") settings.tension.sector_pieces = std::stoi(next());
     else if (a == "--tension-min-share") settings.tension_min_share = std::stod(next());
     else if (a == "--refine") settings.tension.socp.refine_max_iter = settings.load.qp.refine_max_iter = std::stoi(next());
+    else if (a == "--large-team") settings.large_team = std::stoi(next());
     else if (a == "--boxes") settings.load.polytope_corridors = false;
     else if (a == "--shared-sector") settings.tension.per_vehicle_sectors = false;
     else if (a == "--sector-vertices") sector_vertices = std::stoi(next());

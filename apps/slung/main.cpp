@@ -3,6 +3,7 @@
 // 2 invalid input (nothing written); 3 an I/O or internal error.
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <charconv>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -83,7 +84,8 @@ int main(int argc, char** argv) {
   auto* simulate = app.add_subcommand("simulate", "fly the closed loop against the truth model");
   simulate->add_option("scenario", scenario, "scenario YAML")->required();
   simulate->add_option("-o,--output", out, "result JSON");
-  simulate->add_option("--seed", seed, "random seed for noise, wind and mass mismatch (default: scenario's)")
+  std::string seed_text;
+  simulate->add_option("--seed", seed_text, "random seed for noise, wind and mass mismatch, 0 .. 2^64-1 (default: scenario's)")
       ->each([&](const std::string&) { seed_given = true; });
   simulate->add_option("--html", html, "also write a self-contained HTML viewer page");
   simulate->add_option("--baseline", baseline, "team only: 'formation' flies the formation baseline (seed 4.2.4, after its ref. [45]); 'formation_static' the simplified stand-in");
@@ -115,6 +117,13 @@ int main(int argc, char** argv) {
       return finish(r, out, html, r.status == slung::Status::Solved);
     }
     if (*simulate) {
+      if (seed_given) {  // digits only: CLI11 would wrap -1 to 2^64 - 1 and cut larger values
+        const char* b = seed_text.data();
+        const char* e = b + seed_text.size();
+        const auto [p, ec] = std::from_chars(b, e, seed);
+        if (seed_text.empty() || seed_text.front() == '-' || seed_text.front() == '+' || ec != std::errc{} || p != e)
+          throw slung::InvalidInput("--seed", fmt::format("must be an integer in [0, 2^64 - 1], got '{}'", seed_text));
+      }
       slung::Scenario sc = slung::io::load_scenario(scenario);
       require_output_dir(out, "--output");
       if (!html.empty()) require_output_dir(html, "--html");

@@ -660,7 +660,14 @@ Scenario parse_scenario(const std::string& yaml_text, const std::string& source)
   const Ctx ctx{source};
   YAML::Node root;
   try {
-    root = YAML::Load(yaml_text);
+    // every document is read (a broken or silently ignored second one is an error too)
+    const std::vector<YAML::Node> docs = YAML::LoadAll(yaml_text);
+    if (docs.size() > 1) {
+      const int line = docs[1].Mark().line;
+      ctx.fail("", fmt::format("the file holds {} YAML documents{}; a scenario is a single document", docs.size(),
+                               line >= 0 ? fmt::format(" (the second at line {})", line + 1) : std::string()));
+    }
+    if (!docs.empty()) root = docs.front();
   } catch (const YAML::Exception& e) {
     ctx.fail("", fmt::format("YAML syntax error at line {}, column {}: {}", e.mark.line + 1, e.mark.column + 1, e.msg));
   }

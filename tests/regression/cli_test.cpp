@@ -160,6 +160,12 @@ TEST(Cli, MissingFileAndBadOptions) {
   EXPECT_EQ(run("plan " + example("gap.yaml") + " -o /nonexistent/dir/out.json").code, 2);
   EXPECT_EQ(run("frobnicate").code, 2);
   EXPECT_EQ(run("simulate " + example("gap.yaml") + " --baseline formation -o /tmp/x.json").code, 2);
+  // seeds are 0 .. 2^64 - 1: no wrap-around of negative or too large values
+  for (const char* bad : {"-1", "18446744073709551616", "7x", "+3"}) {
+    const auto r = run("simulate " + example("gap.yaml") + " --seed " + bad + " -o /tmp/x.json");
+    EXPECT_EQ(r.code, 2) << bad;
+    EXPECT_NE(r.output.find("--seed"), std::string::npos) << r.output;
+  }
 }
 
 TEST(Cli, ViewRejectsNonResults) {

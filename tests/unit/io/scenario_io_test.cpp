@@ -472,6 +472,21 @@ TEST(ScenarioIo, EmptyDocument) {
   EXPECT_THROW(parse_scenario("- 1\n- 2\n", "list.yaml"), InvalidInput);
 }
 
+// A second YAML document is an error, not ignored (valid or broken).
+TEST(ScenarioIo, SecondDocumentIsRejected) {
+  std::string one = kMinimalSingle;
+  if (one.back() != '\n') one += '\n';
+  EXPECT_NO_THROW(parse_scenario(one, "one.yaml"));
+  try {
+    parse_scenario(one + "---\nname: other\n", "two.yaml");
+    FAIL();
+  } catch (const InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find("2 YAML documents"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("two.yaml"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(parse_scenario(one + "---\nfoo: [1\n", "broken.yaml"), InvalidInput);
+}
+
 TEST(ScenarioIo, QuotedNumberIsAString) {
   const std::string text = std::string(kMinimalSingle) + "gravity: \"9.81\"\n";
   try {
