@@ -43,6 +43,34 @@ std::string join(const std::string& path, std::string_view key) {
   return path.empty() ? std::string(key) : path + "." + std::string(key);
 }
 
+// Position of the first byte that is not part of a well-formed UTF-8 sequence (no overlong
+// forms, no surrogates, at most U+10FFFF), or npos.
+std::size_t invalid_utf8_at(const std::string& s) {
+  const auto* p = reinterpret_cast<const unsigned char*>(s.data());
+  const std::size_t n = s.size();
+  for (std::size_t i = 0; i < n;) {
+    const unsigned c = p[i];
+    int len = 0;
+    unsigned lo = 0x80, hi = 0xBF;  // allowed range of the second byte
+    if (c < 0x80) len = 1;
+    else if (c >= 0xC2 && c <= 0xDF) len = 2;
+    else if (c == 0xE0) len = 3, lo = 0xA0;
+    else if ((c >= 0xE1 && c <= 0xEC) || c == 0xEE || c == 0xEF) len = 3;
+    else if (c == 0xED) len = 3, hi = 0x9F;
+    else if (c == 0xF0) len = 4, lo = 0x90;
+    else if (c >= 0xF1 && c <= 0xF3) len = 4;
+    else if (c == 0xF4) len = 4, hi = 0x8F;
+    else return i;
+    if (i + static_cast<std::size_t>(len) > n) return i;
+    for (int k = 1; k < len; ++k) {
+      const unsigned b = p[i + static_cast<std::size_t>(k)];
+      if (k == 1 ? (b < lo || b > hi) : (b < 0x80 || b > 0xBF)) return i;
+    }
+    i += static_cast<std::size_t>(len);
+  }
+  return std::string::npos;
+}
+
 std::string describe(const YAML::Node& n) {
   switch (n.Type()) {
     case YAML::NodeType::Null: return "null";
@@ -117,7 +145,10 @@ struct Ctx {
 
   std::string string(const YAML::Node& n, const std::string& path) const {
     if (!n.IsScalar()) fail(path, fmt::format("expected a string, got {}", describe(n)));
-    return n.Scalar();
+    const std::string& v = n.Scalar();
+    const std::size_t bad = invalid_utf8_at(v);  // results are JSON (UTF-8): refuse it here, not at write time
+    if (bad != std::string::npos) fail(path, fmt::format("not valid UTF-8 (byte {} of the string)", bad + 1));
+    return v;
   }
 
   template <std::size_t N>

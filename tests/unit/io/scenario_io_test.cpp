@@ -740,4 +740,20 @@ TEST(ScenarioIo, ClearanceThresholdIsTheRadius) {
 }
 
 }  // namespace
+// Strings are UTF-8 (results are JSON): invalid bytes are refused by the reader, naming the key.
+TEST(ScenarioIo, InvalidUtf8InANameIsRejected) {
+  std::string base = kMinimalSingle;
+  if (base.back() != '\n') base += '\n';
+  EXPECT_EQ(parse_scenario(base + "name: \"gr\xC3\xBC\xC3\x9F" "e \xE2\x9C\x93\"\n", "ok.yaml").name, "gr\xC3\xBC\xC3\x9F" "e \xE2\x9C\x93");
+  for (const char* bad : {"\xFF", "\xC0\xAF", "\xED\xA0\x80", "\xE2\x9C", "\xF4\x90\x80\x80"}) {
+    try {
+      parse_scenario(base + "name: \"a" + std::string(bad) + "b\"\n", "bad.yaml");
+      ADD_FAILURE() << "accepted";
+    } catch (const InvalidInput& e) {
+      EXPECT_EQ(e.field(), "name");
+      EXPECT_NE(std::string(e.what()).find("UTF-8"), std::string::npos) << e.what();
+    }
+  }
+}
+
 }  // namespace slung::io
