@@ -80,19 +80,9 @@ struct IneqBuilder {
   std::vector<double> b;
   int rows = 0;
   void add(const Eigen::MatrixXd& M, int col0, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi) {
-    for (Eigen::Index r = 0; r < M.rows(); ++r) {
-      const double s = 1.0 / std::max(M.row(r).cwiseAbs().maxCoeff(), 1e-300);
-      for (int sign : {1, -1}) {
-        const double bound = sign > 0 ? hi(r) : -lo(r);
-        if (!std::isfinite(bound)) continue;
-        for (Eigen::Index j = 0; j < M.cols(); ++j)
-          if (M(r, j) != 0.0) t.emplace_back(rows, col0 + static_cast<int>(j), sign * s * M(r, j));
-        b.push_back(s * bound);
-        ++rows;
-      }
-    }
+    add_split(M, static_cast<int>(M.cols()), {col0}, lo, hi);
   }
-  /// Same for a matrix whose column blocks of `width` columns start at cols[0], cols[1], ...
+  /// A matrix whose column blocks of `width` columns start at cols[0], cols[1], ...
   void add_split(const Eigen::MatrixXd& M, int width, const std::vector<int>& cols, const Eigen::VectorXd& lo,
                  const Eigen::VectorXd& hi) {
     for (Eigen::Index r = 0; r < M.rows(); ++r) {

@@ -1371,41 +1371,57 @@ std::vector<PiecewiseBernstein> extract_tensions(const TensionInput& in, const S
   return T;
 }
 
+// Formation references for Problem 3 are fitted per segment at kFitPoints equally spaced points.
+constexpr int kFitPoints = 24;
+
+// f = m_L (a_L + g e3) at the fit points (index k * kFitPoints + r for segment k, point r).
+std::vector<Vec3> load_force_at_fit_points(const TensionInput& in, const SocpBase& b) {
+  std::vector<Vec3> f(static_cast<std::size_t>(b.nB * kFitPoints));
+  for (int k = 0; k < b.nB; ++k)
+    for (int r = 0; r < kFitPoints; ++r)
+      f[static_cast<std::size_t>(k * kFitPoints + r)] =
+          in.load_mass * (in.load.evaluate3((k + static_cast<double>(r) / (kFitPoints - 1)) * b.lay.segment_duration, 2) +
+                          in.gravity * Vec3::UnitZ());
+  return f;
+}
+
+// Least-squares fit, per segment and at each vehicle's degree, of target(i, q) -> the tension of
+// vehicle i at fit point q (indexed as in load_force_at_fit_points).
+template <class Target>
+std::vector<PiecewiseBernstein> fit_reference(const SocpBase& b, Target&& target) {
+  std::vector<PiecewiseBernstein> out(static_cast<std::size_t>(b.n));
+  for (int i = 0; i < b.n; ++i) {
+    const PiecewiseLayout& lay = i == 0 ? b.lay1 : b.lay;
+    const int d = lay.degree;
+    Eigen::MatrixXd B(kFitPoints, d + 1), Y(kFitPoints, 3), cp(lay.coeffs_per_axis(), 3);
+    for (int r = 0; r < kFitPoints; ++r)
+      B.row(r) = bernstein::basis(d, static_cast<double>(r) / (kFitPoints - 1)).transpose();
+    const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(B);
+    for (int k = 0; k < b.nB; ++k) {
+      for (int r = 0; r < kFitPoints; ++r) Y.row(r) = target(i, static_cast<std::size_t>(k * kFitPoints + r)).transpose();
+      cp.middleRows(lay.index(k, 0), d + 1) = qr.solve(Y);
+    }
+    out[static_cast<std::size_t>(i)] = PiecewiseBernstein(lay, cp);
+  }
+  return out;
+}
+
 // The start formation carried rigidly along the load: at every instant rotated so that its axis
 // follows f = m_L (a_L + g e3) and scaled so that the tensions sum to f (the load equation holds
 // exactly, every pairwise angle is the formation's). Fitted per segment by least squares at the
 // degree of each vehicle's history; a linearization point for Problem 3 when Algorithm 5 found no
 // feasible sample (the sampling centres leave all of the load's inertia to T_1).
 std::vector<PiecewiseBernstein> rigid_formation(const TensionInput& in, const SocpBase& b) {
-  const int n = b.n, nB = b.nB, m = 24;  // m fit points per segment
-  const double Tseg = b.lay.segment_duration;
   double sin_sum = 0.0;  // sum_i q_i . e3 of the formation (its sum is vertical by symmetry)
   for (const auto& T : in.start_tension) sin_sum += T.normalized().z();
-  // f and the rotation e3 -> f / |f| at the fit points (shared by all vehicles)
-  std::vector<double> fnorm(static_cast<std::size_t>(nB * m));
-  std::vector<Eigen::Quaterniond> rot(fnorm.size(), Eigen::Quaterniond::Identity());
-  for (int k = 0; k < nB; ++k)
-    for (int r = 0; r < m; ++r) {
-      const Vec3 f = in.load_mass * (in.load.evaluate3((k + static_cast<double>(r) / (m - 1)) * Tseg, 2) +
-                                     in.gravity * Vec3::UnitZ());
-      fnorm[k * m + r] = f.norm();
-      if (f.z() > 0.0) rot[k * m + r] = Eigen::Quaterniond::FromTwoVectors(Vec3::UnitZ(), f.normalized());
-    }
-  std::vector<PiecewiseBernstein> out(n);
-  for (int i = 0; i < n; ++i) {
-    const PiecewiseLayout& lay = i == 0 ? b.lay1 : b.lay;
-    const int d = lay.degree;
-    Eigen::MatrixXd B(m, d + 1), Y(m, 3), cp(lay.coeffs_per_axis(), 3);
-    for (int r = 0; r < m; ++r) B.row(r) = bernstein::basis(d, static_cast<double>(r) / (m - 1)).transpose();
-    const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(B);
-    const Vec3 q = in.start_tension[i].normalized();
-    for (int k = 0; k < nB; ++k) {
-      for (int r = 0; r < m; ++r) Y.row(r) = (fnorm[k * m + r] / sin_sum * (rot[k * m + r] * q)).transpose();
-      cp.middleRows(lay.index(k, 0), d + 1) = qr.solve(Y);
-    }
-    out[i] = PiecewiseBernstein(lay, cp);
-  }
-  return out;
+  // |f| and the rotation e3 -> f / |f| at the fit points (shared by all vehicles)
+  const std::vector<Vec3> f = load_force_at_fit_points(in, b);
+  std::vector<Eigen::Quaterniond> rot(f.size(), Eigen::Quaterniond::Identity());
+  for (std::size_t q = 0; q < f.size(); ++q)
+    if (f[q].z() > 0.0) rot[q] = Eigen::Quaterniond::FromTwoVectors(Vec3::UnitZ(), f[q].normalized());
+  return fit_reference(b, [&](int i, std::size_t q) {
+    return Vec3(f[q].norm() / sin_sum * (rot[q] * in.start_tension[i].normalized()));
+  });
 }
 
 // The start formation's directions kept fixed and only the magnitudes changed, by the least
@@ -1416,38 +1432,19 @@ std::vector<PiecewiseBernstein> rigid_formation(const TensionInput& in, const So
 // (the formation's elevation near beta_min, or sectors at beta_min next to obstacles).
 std::vector<PiecewiseBernstein> fixed_direction_formation(const TensionInput& in, const SocpBase& b, double tmin,
                                                           double tmax) {
-  const int n = b.n, nB = b.nB, m = 24;
-  const double Tseg = b.lay.segment_duration;
+  const int n = b.n;
   Eigen::MatrixXd Q(3, n);
   Eigen::VectorXd t0(n);
   for (int i = 0; i < n; ++i) {
     t0(i) = in.start_tension[i].norm();
     Q.col(i) = in.start_tension[i] / t0(i);
   }
-  const Eigen::Matrix3d G = Q * Q.transpose();
-  const Eigen::LDLT<Eigen::Matrix3d> Gf(G);
-  std::vector<Eigen::VectorXd> mags(static_cast<std::size_t>(nB * m));
-  for (int k = 0; k < nB; ++k)
-    for (int r = 0; r < m; ++r) {
-      const Vec3 f = in.load_mass * (in.load.evaluate3((k + static_cast<double>(r) / (m - 1)) * Tseg, 2) +
-                                     in.gravity * Vec3::UnitZ());
-      Eigen::VectorXd t = t0 + Q.transpose() * Gf.solve(f - Q * t0);
-      mags[k * m + r] = t.cwiseMax(tmin).cwiseMin(tmax);
-    }
-  std::vector<PiecewiseBernstein> out(n);
-  for (int i = 0; i < n; ++i) {
-    const PiecewiseLayout& lay = i == 0 ? b.lay1 : b.lay;
-    const int d = lay.degree;
-    Eigen::MatrixXd B(m, d + 1), Y(m, 3), cp(lay.coeffs_per_axis(), 3);
-    for (int r = 0; r < m; ++r) B.row(r) = bernstein::basis(d, static_cast<double>(r) / (m - 1)).transpose();
-    const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(B);
-    for (int k = 0; k < nB; ++k) {
-      for (int r = 0; r < m; ++r) Y.row(r) = (mags[k * m + r](i) * Q.col(i)).transpose();
-      cp.middleRows(lay.index(k, 0), d + 1) = qr.solve(Y);
-    }
-    out[i] = PiecewiseBernstein(lay, cp);
-  }
-  return out;
+  const Eigen::LDLT<Eigen::Matrix3d> Gf(Q * Q.transpose());
+  const std::vector<Vec3> f = load_force_at_fit_points(in, b);
+  std::vector<Eigen::VectorXd> mags(f.size());
+  for (std::size_t q = 0; q < f.size(); ++q)
+    mags[q] = (t0 + Q.transpose() * Gf.solve(f[q] - Q * t0)).cwiseMax(tmin).cwiseMin(tmax);
+  return fit_reference(b, [&](int i, std::size_t q) { return Vec3(mags[q](i) * Q.col(i)); });
 }
 
 ElasticDiagnosis diagnose(const Socp& e, const ConvexResult& r) {
