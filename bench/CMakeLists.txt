@@ -18,3 +18,9 @@ if(TARGET slung_team)
   target_compile_options(slung_team_scenes PRIVATE ${SLUNG_WARNINGS})
   target_link_libraries(slung_team_scenes PRIVATE slung::slung)
 endif()
+
+# Single-vehicle plan-to-goal rates on the seeded scene families (docs/planner.md).
+add_executable(slung_single_scenes single_scenes_main.cpp)
+target_compile_options(slung_single_scenes PRIVATE ${SLUNG_WARNINGS})
+target_link_libraries(slung_single_scenes PRIVATE slung::slung)
+target_compile_definitions(slung_single_scenes PRIVATE SLUNG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -270,8 +270,8 @@ MinkowskiMethod parse_minkowski(const Section& s, const YAML::Node& n) {
 void parse_planner(const Ctx& ctx, const YAML::Node& node, PlannerSettings& p) {
   const Section s(ctx, node, "planner");
   s.allow({"horizon", "dt", "max_outer_iter", "max_inner_iter", "max_total_iter", "time_budget_s", "constraint_tol",
-           "inner_tol", "penalty_init", "input_penalty_init", "penalty_scale", "penalty_max", "near_active", "margin", "constraint_substep", "minkowski",
-           "q_diag", "l_diag", "r_diag"});
+           "inner_tol", "penalty_init", "input_penalty_init", "penalty_scale", "penalty_max", "near_active", "margin", "min_tension_ratio", "huber_radius", "constraint_substep",
+           "minkowski", "goal_tolerance", "goal_speed_tolerance", "max_duration", "q_diag", "l_diag", "r_diag"});
   s.read("horizon", p.horizon);
   s.read("dt", p.dt);
   s.read("max_outer_iter", p.max_outer_iter);
@@ -286,8 +286,13 @@ void parse_planner(const Ctx& ctx, const YAML::Node& node, PlannerSettings& p) {
   s.read("penalty_max", p.penalty_max);
   s.read("near_active", p.near_active);
   s.read("margin", p.margin);
+  s.read("min_tension_ratio", p.min_tension_ratio);
+  s.read("huber_radius", p.huber_radius);
   s.read("constraint_substep", p.constraint_substep);
   if (s.has("minkowski")) p.minkowski = parse_minkowski(s, s.get("minkowski"));
+  s.read("goal_tolerance", p.goal_tolerance);
+  s.read("goal_speed_tolerance", p.goal_speed_tolerance);
+  s.read("max_duration", p.max_duration);
   s.read("q_diag", p.q_diag);
   s.read("l_diag", p.l_diag);
   s.read("r_diag", p.r_diag);
@@ -308,11 +313,23 @@ void parse_planner(const Ctx& ctx, const YAML::Node& node, PlannerSettings& p) {
   }
   s.non_negative("near_active", p.near_active);
   s.non_negative("margin", p.margin);
+  s.non_negative("min_tension_ratio", p.min_tension_ratio);
+  s.non_negative("huber_radius", p.huber_radius);
+  if (p.min_tension_ratio >= 1.0)
+    ctx.fail(s.key_path("min_tension_ratio"), fmt::format("must be < 1 (hover tension is 1 x m_L g), got {}", p.min_tension_ratio));
   s.positive("constraint_substep", p.constraint_substep);
   if (p.constraint_substep > p.dt) {
     ctx.fail(s.key_path("constraint_substep"),
              fmt::format("must be <= planner.dt ({} s), got {} s", p.dt, p.constraint_substep));
   }
+  s.positive("goal_tolerance", p.goal_tolerance);
+  s.positive("goal_speed_tolerance", p.goal_speed_tolerance);
+  s.positive("max_duration", p.max_duration);
+  if (p.max_duration > 3600.0)
+    ctx.fail(s.key_path("max_duration"), fmt::format("must be <= 3600 s, got {}", p.max_duration));
+  if (p.max_duration < p.horizon * p.dt)
+    ctx.fail(s.key_path("max_duration"),
+             fmt::format("must be >= horizon x dt ({} s), got {}", p.horizon * p.dt, p.max_duration));
   s.non_negative("q_diag", p.q_diag);
   s.non_negative("l_diag", p.l_diag);
   s.positive("r_diag", p.r_diag);
@@ -786,11 +803,18 @@ nlohmann::json scenario_to_json(const Scenario& sc) {
                   {"constraint_tol", p.constraint_tol},
                   {"inner_tol", p.inner_tol},
                   {"penalty_init", p.penalty_init},
+                  {"input_penalty_init", p.input_penalty_init},
                   {"penalty_scale", p.penalty_scale},
                   {"penalty_max", p.penalty_max},
+                  {"near_active", p.near_active},
                   {"margin", p.margin},
+                  {"huber_radius", p.huber_radius},
+                  {"min_tension_ratio", p.min_tension_ratio},
                   {"constraint_substep", p.constraint_substep},
                   {"minkowski", p.minkowski == MinkowskiMethod::TraceMin ? "trace_min" : "directional"},
+                  {"goal_tolerance", p.goal_tolerance},
+                  {"goal_speed_tolerance", p.goal_speed_tolerance},
+                  {"max_duration", p.max_duration},
                   {"q_diag", arr_json(p.q_diag)},
                   {"l_diag", arr_json(p.l_diag)},
                   {"r_diag", arr_json(p.r_diag)}};

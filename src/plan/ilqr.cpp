@@ -183,7 +183,13 @@ IlqrInfo Ilqr::solve(const State& x0, int N, double dt, const TrajectoryCost& co
     if (!accepted) {
       reg = std::max(reg * 10.0, 1e-4);
       if (reg > opt.reg_max) {
-        info.converged = true;  // no descent possible: a (local) minimum at this tolerance
+        // No step accepted even at the largest damping. A minimum if the least-damped Newton model
+        // predicts less decrease than the convergence tolerance (stationarity test); a stall otherwise.
+        double r = opt.reg_init, e1 = 0.0, e2 = 0.0;
+        while (!backward_pass(N, cost, r, e1, e2) && r <= opt.reg_max) r = std::max(r * 10.0, 1e-6);
+        const double predicted = -(e1 + e2);
+        if (r <= opt.reg_max && predicted <= opt.rel_tol * std::abs(J) + opt.abs_tol) info.converged = true;
+        else info.stalled = true;
         break;
       }
       continue;
@@ -199,7 +205,11 @@ IlqrInfo Ilqr::solve(const State& x0, int N, double dt, const TrajectoryCost& co
     x_[N] = xn_[N];
     const double dec = J - Jnew;
     J = Jnew;
-    if (dec < opt.rel_tol * std::abs(J) + opt.abs_tol) {
+    // Converged when the decrease is below the tolerance, unless it was a short step of a model
+    // that predicted much more for the full step (the quadratic model is poor there: iterate on,
+    // damped, instead of calling a slow start a minimum).
+    const double tol = opt.rel_tol * std::abs(J) + opt.abs_tol;
+    if (dec < tol && (opt.short_step_factor <= 0.0 || accepted_alpha >= 0.5 || -(dv1 + dv2) < opt.short_step_factor * tol)) {
       info.converged = true;
       break;
     }

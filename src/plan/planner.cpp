@@ -41,13 +41,15 @@ double ms_since(Clock::time_point t) {
 class Planner::AlCost final : public TrajectoryCost {
  public:
   AlCost(const model::SlungFirstOrder& m, const SafetyModel& safety, const PlannerSettings& s, int N)
-      : model_(m), safety_(safety), near_(s.near_active), N_(N), ns_(safety.num_state()), nu_(SafetyModel::num_input()),
+      : model_(m), safety_(safety), near_(s.near_active), N_(N), ns_(safety.num_state()), nu_(SafetyModel::num_input() + 1),
         dt_(s.dt) {
     for (int i = 0; i < model::kNx; ++i) {
       Q_(i) = s.q_diag[i];
       L_(i) = s.l_diag[i];
     }
     for (int i = 0; i < model::kNu; ++i) R_(i) = s.r_diag[i];
+    hq_ = s.huber_radius * std::sqrt(Q_.head<3>().maxCoeff());
+    hl_ = s.huber_radius * std::sqrt(L_.head<3>().maxCoeff());
     S_ = std::max(1, static_cast<int>(std::lround(s.dt / std::max(s.constraint_substep, 1e-6))));
     stride_ = S_ * ns_ + nu_;
     const std::size_t n = static_cast<std::size_t>((N + 1) * stride_);
@@ -96,17 +98,40 @@ class Planner::AlCost final : public TrajectoryCost {
     return (a * a - lam * lam) / (2.0 * mu);
   }
 
+  // Tracking terms of (2.14) with a Huber position term: 0.5 dx' W dx on the load position while
+  // its W-weighted norm r is below huber_w (huber_radius scaled by sqrt of the largest weight),
+  // huber_w (r - huber_w / 2) beyond, so that a far goal pulls like one at huber_radius (a 50 m
+  // move is not a 50 m spring; docs/planner.md). Value, gradient and (PSD) Hessian of that term.
+  static double huber(const Vec3& e, const Vec3& w, double hw, Vec3* g, Mat3* H) {
+    const Vec3 we = w.cwiseProduct(e);
+    const double s = e.dot(we);
+    if (hw <= 0.0 || s <= hw * hw) {
+      if (g) *g = we;
+      if (H) *H = w.asDiagonal();
+      return 0.5 * s;
+    }
+    const double r = std::sqrt(s);
+    if (g) *g = (hw / r) * we;
+    if (H) *H = (hw / r) * Mat3(w.asDiagonal()) - (hw / (r * r * r)) * we * we.transpose();
+    return hw * (r - 0.5 * hw);
+  }
   double quad_stage(const State& x, const Input& u) const {
     const State dx = x - xf_;
     const Input du = u - ud_;
-    return 0.5 * dt_ * (dx.dot(Q_.cwiseProduct(dx)) + du.dot(R_.cwiseProduct(du)));
+    const double rest = dx.tail<model::kNx - 3>().dot(Q_.tail<model::kNx - 3>().cwiseProduct(dx.tail<model::kNx - 3>()));
+    return dt_ * (huber(dx.head<3>(), Q_.head<3>(), hq_, nullptr, nullptr) + 0.5 * rest +
+                  0.5 * du.dot(R_.cwiseProduct(du)));
   }
   double quad_terminal(const State& x) const {
     const State dx = x - xf_;
-    return 0.5 * dx.dot(L_.cwiseProduct(dx));
+    const double rest = dx.tail<model::kNx - 3>().dot(L_.tail<model::kNx - 3>().cwiseProduct(dx.tail<model::kNx - 3>()));
+    return huber(dx.head<3>(), L_.head<3>(), hl_, nullptr, nullptr) + 0.5 * rest;
   }
   std::size_t off(int k, int b) const { return static_cast<std::size_t>(k * stride_ + b * ns_); }
   std::size_t off_input(int k) const { return static_cast<std::size_t>(k * stride_ + S_ * ns_); }
+  // The stage block after the node and inter-node blocks: the input constraints, then the
+  // minimum-tension constraint (state and input).
+  static constexpr int kTensionSlot = SafetyModel::num_input();
 
   // Constraint values at (x_k, u_k) of the node block, the inputs and, on first use, the
   // inter-node states, cached per stage. The accepted line-search rollout, the next expansion,
@@ -138,6 +163,7 @@ class Planner::AlCost final : public TrajectoryCost {
     s.clear = true;
     if (k < N_) {
       safety_.input_constraints(u, &cval_[off_input(k)], nullptr);
+      cval_[off_input(k) + kTensionSlot] = safety_.tension_constraint(x, u, nullptr, nullptr);
       if (S_ > 1) s.clear = safety_.certified_clear(x, u, dt_, s.c_lower);
     }
     return s;
@@ -252,6 +278,13 @@ class Planner::AlCost final : public TrajectoryCost {
     const State dx = x - xf_;
     e.lx = dt_ * Q_.cwiseProduct(dx);
     e.lxx = (dt_ * Q_).asDiagonal();
+    {
+      Vec3 g;
+      Mat3 H;
+      huber(dx.head<3>(), Q_.head<3>(), hq_, &g, &H);
+      e.lx.head<3>() = dt_ * g;
+      e.lxx.topLeftCorner<3, 3>() = dt_ * H;
+    }
     e.lu = dt_ * R_.cwiseProduct(u - ud_);
     e.luu = (dt_ * R_).asDiagonal();
     e.lux.setZero();
@@ -299,7 +332,7 @@ class Planner::AlCost final : public TrajectoryCost {
     double cu[3];
     safety_.input_constraints(u, cu, gu);
     const std::size_t o = off_input(k);
-    for (int j = 0; j < nu_; ++j) {
+    for (int j = 0; j < kTensionSlot; ++j) {
       const double a = lambda_[o + j] - mu_[o + j] * cu[j];
       if (a <= 0.0) {
         if (near_ > 0.0 && cu[j] < near_) e.luu.noalias() += mu_[o + j] * gu[j] * gu[j].transpose();
@@ -312,11 +345,37 @@ class Planner::AlCost final : public TrajectoryCost {
       // constraints.
       e.luu.diagonal().noalias() += a * safety_.input_curvature(j);
     }
+    // Minimum tension, a function of x and u: gradient and Gauss-Newton curvature mu g g' in both.
+    {
+      const std::size_t ot = o + kTensionSlot;
+      const double c = cval_[ot];
+      const double a = lambda_[ot] - mu_[ot] * c;
+      if (a > 0.0 || (near_ > 0.0 && c < near_)) {
+        State gx;
+        Input gt;
+        safety_.tension_constraint(x, u, &gx, &gt);
+        if (a > 0.0) {
+          e.lx.noalias() -= a * gx;
+          e.lu.noalias() -= a * gt;
+        }
+        const double m = mu_[ot];
+        e.lxx.noalias() += (m * gx) * gx.transpose();
+        e.lux.noalias() += (m * gt) * gx.transpose();
+        e.luu.noalias() += (m * gt) * gt.transpose();
+      }
+    }
   }
 
   void terminal_expansion(const State& x, State& vx, StateMatrix& vxx) const override {
     vx = L_.cwiseProduct(x - xf_);
     vxx = L_.asDiagonal();
+    {
+      Vec3 g;
+      Mat3 H;
+      huber(x.head<3>() - xf_.head<3>(), L_.head<3>(), hl_, &g, &H);
+      vx.head<3>() = g;
+      vxx.topLeftCorner<3, 3>() = H;
+    }
     values(N_, x, Input::Zero());
     if (!block_needed(off(N_, 0))) return;
     State g;
@@ -366,8 +425,13 @@ class Planner::AlCost final : public TrajectoryCost {
     if (debug_planner() && viol > 0)
       std::fprintf(stderr, "  worst: stage %zu slot %zu (ns %d S %d) lambda %.3g mu %.3g\n", worst / stride_,
                    worst % stride_, ns_, S_, lambda_[worst], mu_[worst]);
+    worst_mu_ = viol > 0 ? mu_[worst] : 0.0;
+    worst_stage_ = viol > 0 ? static_cast<int>(worst / stride_) : -1;
     return viol;
   }
+  /// Penalty and stage of the most violated constraint at the last violation() (0, -1: none).
+  double worst_penalty() const { return worst_mu_; }
+  int worst_stage() const { return worst_stage_; }
 
   double tracking(const std::vector<State>& x, const std::vector<Input>& u) const {
     double J = 0.0;
@@ -382,6 +446,7 @@ class Planner::AlCost final : public TrajectoryCost {
   int N_, ns_, nu_, S_ = 1, stride_ = 0;
   double dt_;
   State Q_, L_, xf_ = State::Zero();
+  double hq_ = 0.0, hl_ = 0.0;  // Huber thresholds of the position terms (weighted norm), 0: none
   Input R_, ud_ = Input::Zero();
   std::vector<double> lambda_, mu_;
   mutable std::vector<double> c_buf_;
@@ -399,6 +464,8 @@ class Planner::AlCost final : public TrajectoryCost {
   mutable std::vector<StageCache> cache_;  // per stage k = 0..N, see values()
   mutable std::vector<double> cval_;       // constraint values, multiplier layout
   std::vector<double> suffix_lb_;  // suffix_lower_bound(k), refreshed by refresh_bounds()
+  mutable double worst_mu_ = 0.0;  // see worst_penalty()
+  mutable int worst_stage_ = -1;
 };
 
 namespace {
@@ -468,6 +535,7 @@ Plan Planner::plan(const State& x0, const Vec3& goal_load, double t0, const Plan
   cost_->refresh_bounds();
   IlqrOptions opt;
   opt.rel_tol = settings_.inner_tol;
+  opt.short_step_factor = 10.0;
   if (settings_.time_budget_s > 0)
     opt.deadline = start + std::chrono::duration_cast<Clock::duration>(
                                std::chrono::duration<double>(settings_.time_budget_s));
@@ -476,7 +544,7 @@ Plan Planner::plan(const State& x0, const Vec3& goal_load, double t0, const Plan
   out.t0 = t0;
   PlanInfo& info = out.info;
   double viol = 0.0;
-  bool inner_converged = false;
+  bool inner_converged = false, inner_stalled = false;
   int total = 0;
   double prev_viol = std::numeric_limits<double>::infinity();
   for (int outer = 0; outer < settings_.max_outer_iter; ++outer) {
@@ -491,10 +559,11 @@ Plan Planner::plan(const State& x0, const Vec3& goal_load, double t0, const Plan
       break;
     }
     inner_converged = ii.converged;
+    inner_stalled = ii.stalled;
     viol = cost_->violation(ilqr_.x_, ilqr_.u_);
     if (debug_planner())
-      std::fprintf(stderr, "outer %d: inner %d conv %d cost %.2f viol %.4g t %.2f ms\n", outer, ii.iterations,
-                   int(ii.converged), ii.cost, viol, ms_since(start));
+      std::fprintf(stderr, "outer %d: inner %d conv %d stall %d cost %.2f viol %.4g t %.2f ms\n", outer, ii.iterations,
+                   int(ii.converged), int(ii.stalled), ii.cost, viol, ms_since(start));
     if (viol <= settings_.constraint_tol && inner_converged) break;
     if (ii.hit_deadline) break;
     // Penalties grow only when the violation did not shrink enough since the last update (the
@@ -517,6 +586,7 @@ Plan Planner::plan(const State& x0, const Vec3& goal_load, double t0, const Plan
   if (info.status != Status::NumericalError) {
     const bool feasible = viol <= settings_.constraint_tol;
     const bool timed_out = Clock::now() > opt.deadline;
+    const bool capped = cost_->worst_penalty() >= settings_.penalty_max;
     if (feasible && inner_converged) {
       info.status = Status::Solved;
       info.message = "converged; all constraints satisfied";
@@ -524,19 +594,137 @@ Plan Planner::plan(const State& x0, const Vec3& goal_load, double t0, const Plan
       info.status = Status::TimeLimit;
       info.message = fmt::format("time budget {:.0f} ms exhausted; max violation {:.3g}{}",
                                  1e3 * settings_.time_budget_s, viol, feasible ? " (feasible)" : "");
+    } else if (feasible && inner_stalled) {
+      info.status = Status::Stalled;
+      info.message = fmt::format(
+          "stalled: no descent step at maximum regularization and not a stationary point (feasible, violation "
+          "{:.3g}, after {} outer / {} inner iterations)",
+          viol, info.outer_iterations, total);
     } else if (feasible) {
       info.status = Status::MaxIterations;
       info.message = fmt::format("iteration budget exhausted with a feasible trajectory (violation {:.3g})", viol);
+    } else if (capped) {
+      info.status = Status::Infeasible;
+      info.message = fmt::format(
+          "infeasible: constraints violated by {:.3g} (stage {}, t = {:.2f} s) with the penalties at their cap {:.3g}, "
+          "after {} outer / {} inner iterations",
+          viol, cost_->worst_stage(), t0 + dt * cost_->worst_stage(), settings_.penalty_max, info.outer_iterations,
+          total);
     } else {
-      info.status = info.outer_iterations >= settings_.max_outer_iter ? Status::Infeasible : Status::MaxIterations;
-      info.message = fmt::format("constraints violated by {:.3g} after {} outer / {} inner iterations", viol,
-                                 info.outer_iterations, total);
+      info.status = Status::MaxIterations;
+      info.message = fmt::format(
+          "iteration budget exhausted: constraints still violated by {:.3g} (stage {}, t = {:.2f} s; penalty {:.3g}, "
+          "below its cap) after {} outer / {} inner iterations",
+          viol, cost_->worst_stage(), t0 + dt * cost_->worst_stage(), cost_->worst_penalty(), info.outer_iterations,
+          total);
     }
   } else if (info.message.empty()) {
     info.message = "non-finite state in the planned trajectory";
   }
   info.solve_ms = ms_since(start);
   return out;
+}
+
+}  // namespace slung::plan
+
+namespace slung::plan {
+
+int rest_index(const std::vector<State>& x, const Vec3& goal_load, double position_tol, double speed_tol) {
+  int k = -1;
+  for (int i = static_cast<int>(x.size()) - 1; i >= 0; --i) {
+    const State& s = x[static_cast<std::size_t>(i)];
+    const bool rest = (s.segment<3>(Idx::xL) - goal_load).norm() <= position_tol &&
+                      s.segment<3>(Idx::vL).norm() <= speed_tol &&
+                      model::SlungFirstOrder::vehicle_velocity(s).norm() <= speed_tol;
+    if (!rest) break;
+    k = i;
+  }
+  return k;
+}
+
+namespace {
+// End-of-plan residual in one number: distance [m] plus speed [m/s] x 1 s.
+double end_residual(const State& s, const Vec3& goal) {
+  return (s.segment<3>(Idx::xL) - goal).norm() +
+         std::max(s.segment<3>(Idx::vL).norm(), model::SlungFirstOrder::vehicle_velocity(s).norm());
+}
+}  // namespace
+
+Plan plan_to_goal(const Scenario& sc_in, const State& x0, const Vec3& goal_load) {
+  const auto start = Clock::now();
+  const PlannerSettings& ps = sc_in.planner;
+  const double dt = ps.dt;
+  const int n_max = std::max(ps.horizon, static_cast<int>(std::floor(ps.max_duration / dt + 1e-9)));
+  // First horizon: the receding one, or 4 s + 1 s per sqrt(m) of the move if longer (measured on
+  // the generated families: docs/planner.md).
+  const double d = (goal_load - x0.segment<3>(Idx::xL)).norm();
+  int N = std::clamp(static_cast<int>(std::ceil((4.0 + std::sqrt(d)) / dt)), ps.horizon, n_max);
+  Plan best, warm;
+  double prev_residual = std::numeric_limits<double>::infinity();
+  int attempts = 0, iterations = 0;
+  for (;;) {
+    Scenario sc = sc_in;
+    sc.planner.horizon = N;
+    Planner planner(sc);
+    planner.set_time_budget(0.0);
+    Plan p = planner.plan(x0, goal_load, 0.0, warm.valid() ? &warm : nullptr);
+    ++attempts;
+    iterations += p.info.iterations;
+    // An exhausted iteration budget: resume the augmented Lagrangian where it stopped (inputs,
+    // multipliers and penalties), twice at most.
+    for (int resume = 0; resume < 2 && p.info.status == Status::MaxIterations; ++resume) {
+      Plan q = planner.plan(x0, goal_load, 0.0, &p);
+      ++attempts;
+      iterations += q.info.iterations;
+      p = std::move(q);
+    }
+    const State& end = p.x.back();
+    const double residual = end_residual(end, goal_load);
+    // 0.9 x the tolerances at the nodes, so that the densely sampled trajectory (control::Reference,
+    // which interpolates between nodes) is within them too.
+    const int k = rest_index(p.x, goal_load, 0.9 * ps.goal_tolerance, 0.9 * ps.goal_speed_tolerance);
+    const bool usable = p.info.status == Status::Solved;
+    best = std::move(p);
+    if (k >= 0 || !usable || N >= n_max || residual > 0.7 * prev_residual) {
+      if (k >= 1) {  // cut the hover tail: the plan ends at its first node of rest
+        best.x.resize(static_cast<std::size_t>(k) + 1);
+        best.u.resize(static_cast<std::size_t>(k));
+        best.multipliers.clear();  // no longer aligned with a receding horizon
+        best.penalties.clear();
+      }
+      break;
+    }
+    prev_residual = residual;
+    // Grow the horizon by half; the new solve starts from this plan's inputs, hover after its end.
+    N = std::min(n_max, static_cast<int>(std::ceil(1.5 * N)));
+    warm = Plan{};
+    warm.dt = dt;
+    warm.u = best.u;
+    warm.u.resize(static_cast<std::size_t>(N), model::SlungFirstOrder(model::FirstOrderParams::from(sc_in)).hover_input());
+    warm.x.assign(1, x0);
+  }
+  PlanInfo& info = best.info;
+  info.attempts = attempts;
+  info.iterations = iterations;
+  const State& end = best.x.back();
+  info.final_distance = (end.segment<3>(Idx::xL) - goal_load).norm();
+  info.final_speed = std::max(end.segment<3>(Idx::vL).norm(), model::SlungFirstOrder::vehicle_velocity(end).norm());
+  const bool at_rest = info.final_distance <= ps.goal_tolerance && info.final_speed <= ps.goal_speed_tolerance;
+  const double duration = dt * static_cast<double>(best.u.size());
+  if (info.status == Status::Solved) {
+    if (at_rest) {
+      info.message = fmt::format("converged; all constraints satisfied; at rest at the goal after {:.2f} s", duration);
+    } else {
+      info.status = Status::GoalNotReached;
+      info.message = fmt::format(
+          "the plan ends {:.3f} m from the goal at {:.3f} m/s after {:.2f} s (tolerances {} m, {} m/s; {} solves{})",
+          info.final_distance, info.final_speed, duration, ps.goal_tolerance, ps.goal_speed_tolerance, attempts,
+          static_cast<int>(best.u.size()) >= n_max ? ", horizon at planner.max_duration"
+                                                   : ", a longer horizon no longer brought it closer");
+    }
+  }
+  info.solve_ms = ms_since(start);
+  return best;
 }
 
 }  // namespace slung::plan

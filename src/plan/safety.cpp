@@ -24,7 +24,9 @@ SafetyModel::SafetyModel(const Scenario& sc, const PlannerSettings& s)
       tilt_input_(sc.vehicle.max_tilt * std::min(1.0, -sc.vehicle.attitude_a / sc.vehicle.attitude_b)) {
   // The attitude settles at (-b/a) times its setpoint, so the setpoint bound is scaled by -a/b.
   m_vehicle_ = sc.vehicle.mass;
+  m_load_ = sc.load.mass;
   m_total_ = sc.vehicle.mass + sc.load.mass;
+  tension_min_ = s.min_tension_ratio * sc.load.mass * sc.gravity;
   cable_length_ = sc.cable.length;
   gravity_ = sc.gravity;
   const double z_lo = sc.world.floor_z();
@@ -54,6 +56,16 @@ SafetyModel::SafetyModel(const Scenario& sc, const PlannerSettings& s)
   if (!(f_max_ > f_min_)) {  // parser fills defaults; keep the model usable when built by hand
     f_min_ = 0.0;
     f_max_ = 2.0 * (sc.vehicle.mass + sc.load.mass) * sc.gravity;
+  }
+  // The planner accepts violations up to constraint_tol; the thrust range and the tilt bound are
+  // tightened by that much so that an accepted plan keeps the true limits (the dense check's).
+  {
+    const double back_off = s.constraint_tol * 0.5 * (f_min_ + f_max_);
+    if (f_max_ - f_min_ > 4.0 * back_off) {
+      f_min_ += back_off;
+      f_max_ -= back_off;
+    }
+    if (tilt_input_ > 2.0 * s.constraint_tol) tilt_input_ -= s.constraint_tol;
   }
 }
 
@@ -166,6 +178,39 @@ void SafetyModel::state_constraints(const State& x, double* c, State* grad, cons
     grad[j + 1](Idx::xL + 2) = 1.0;
     grad[j + 1](Idx::q + 2) = 1.0;
   }
+}
+
+double SafetyModel::tension(const model::State& x, const model::Input& u) const {
+  const Vec3 q = x.segment<3>(Idx::q), w = x.segment<3>(Idx::w);
+  const double l = q.norm(), wq = w.dot(q);
+  const Vec3 n = model::thrust_direction(x(Idx::roll), x(Idx::pitch));
+  return m_load_ / m_total_ * (u(0) * n.dot(q) / l + m_vehicle_ * (l * w.squaredNorm() - wq * wq / l));
+}
+
+double SafetyModel::tension_constraint(const model::State& x, const model::Input& u, model::State* gx,
+                                       model::Input* gu) const {
+  const double s = 1.0 / (m_load_ * gravity_);
+  const Vec3 q = x.segment<3>(Idx::q), w = x.segment<3>(Idx::w);
+  const double l = q.norm(), wq = w.dot(q), f = u(0);
+  const double r = x(Idx::roll), p = x(Idx::pitch);
+  const double cr = std::cos(r), sr = std::sin(r), cp = std::cos(p), sp = std::sin(p);
+  const Vec3 n(sp * cr, -sr, cp * cr);
+  const Vec3 qh = q / l;
+  const double k = m_load_ / m_total_;
+  const double T = k * (f * n.dot(qh) + m_vehicle_ * (l * w.squaredNorm() - wq * wq / l));
+  if (gx) {
+    gx->setZero();
+    const Vec3 dq = f * (n - n.dot(qh) * qh) / l +
+                    m_vehicle_ * (w.squaredNorm() * qh - 2.0 * wq * w / l + wq * wq * qh / (l * l));
+    const Vec3 dw = m_vehicle_ * (2.0 * l * w - 2.0 * wq * qh);
+    gx->segment<3>(Idx::q) = k * s * dq;
+    gx->segment<3>(Idx::w) = k * s * dw;
+    const Vec3 dn_r(-sp * sr, -cr, -cp * sr), dn_p(cp * cr, 0.0, -sp * cr);
+    (*gx)(Idx::roll) = k * s * f * dn_r.dot(qh);
+    (*gx)(Idx::pitch) = k * s * f * dn_p.dot(qh);
+  }
+  if (gu) *gu = model::Input(k * s * n.dot(qh), 0.0, 0.0);
+  return (T - tension_min_) * s;
 }
 
 void SafetyModel::input_constraints(const model::Input& u, double* c, model::Input* grad) const {

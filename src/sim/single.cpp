@@ -129,32 +129,44 @@ SingleCheck check_single(const Scenario& sc, const Trajectory& tr) {
 }
 
 Result plan_single(const Scenario& sc) {
-  plan::Planner planner(sc);
-  // Offline planning is governed by the iteration budgets only, so that the result does not depend
-  // on the machine's load; the wall-time budget guards real-time replanning (library use, bench).
-  planner.set_time_budget(0.0);
-  const State x0 = planner.model().rest_state(sc.start_load);
-  const plan::Plan p = planner.plan(x0, sc.goal_load);
-  const control::Reference ref = control::make_reference(planner.model(), p, 0.01);
+  // A complete plan (plan::plan_to_goal): horizon from the task, iteration budgets only, so that
+  // the result does not depend on the machine's load.
+  const model::SlungFirstOrder mdl(model::FirstOrderParams::from(sc));
+  const State x0 = mdl.rest_state(sc.start_load);
+  const plan::Plan p = plan::plan_to_goal(sc, x0, sc.goal_load);
+  const control::Reference ref = control::make_reference(mdl, p, 0.01);
   Result r;
   r.system = "single";
   r.command = "plan";
-  r.trajectory = to_trajectory(planner.model(), 0.0, ref.dt, ref.x, ref.u);
+  r.trajectory = to_trajectory(mdl, 0.0, ref.dt, ref.x, ref.u);
   const SingleCheck chk = check_single(sc, r.trajectory);
   r.status = p.info.status;
   r.message = p.info.message;
-  if (r.status == Status::Solved && !chk.ok) {
+  if ((r.status == Status::Solved || r.status == Status::GoalNotReached) && !chk.ok) {
     r.status = Status::Infeasible;
     r.message = "dense check failed: " + chk.failure;
+  }
+  // The goal test again on the trajectory as written (what a user flies).
+  const Vec3 end_p = r.trajectory.load_position.back();
+  const double end_dist = (end_p - sc.goal_load).norm();
+  const double end_speed =
+      std::max(r.trajectory.load_velocity.back().norm(), r.trajectory.vehicles[0].velocity.back().norm());
+  if (r.status == Status::Solved &&
+      (end_dist > sc.planner.goal_tolerance || end_speed > sc.planner.goal_speed_tolerance)) {
+    r.status = Status::GoalNotReached;
+    r.message = fmt::format("the trajectory ends {:.3f} m from the goal at {:.3f} m/s (tolerances {} m, {} m/s)",
+                            end_dist, end_speed, sc.planner.goal_tolerance, sc.planner.goal_speed_tolerance);
   }
   r.metrics = chk.metrics;
   r.metrics["planner"] = {{"outer_iterations", p.info.outer_iterations},
                           {"iterations", p.info.iterations},
                           {"cost", p.info.cost},
                           {"max_violation", p.info.max_violation},
-                          {"minkowski", method_name(planner.safety().method())}};
-  const Vec3 end = r.trajectory.load_position.back();
-  r.metrics["final_goal_distance"] = (end - sc.goal_load).norm();
+                          {"solves", p.info.attempts},
+                          {"horizon_s", p.dt * static_cast<double>(p.u.size())},
+                          {"minkowski", method_name(sc.planner.minkowski)}};
+  r.metrics["final_goal_distance"] = end_dist;
+  r.metrics["final_speed"] = end_speed;
   r.timing = {{"planner_ms", p.info.solve_ms}};
   r.extras["safety_ellipsoids"] = safety_extras(sc);
   r.extras["tension_bounds"] = {{"min", 0.0}, {"max", nullptr}};

@@ -99,6 +99,9 @@ TEST(Cli, PlanWritesADenselyCheckedResult) {
   EXPECT_EQ(j["command"], "plan");
   EXPECT_EQ(j["status"], "solved");
   EXPECT_EQ(j["metrics"]["dense_check"], "passed");
+  // A complete plan: it ends at the goal at rest (the default tolerances, 0.05 m and 0.05 m/s).
+  EXPECT_LE(j["metrics"]["final_goal_distance"].get<double>(), 0.05);
+  EXPECT_LE(j["metrics"]["final_speed"].get<double>(), 0.05);
 }
 
 TEST(Cli, SimulateIsReproduciblePerSeed) {

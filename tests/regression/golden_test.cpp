@@ -79,9 +79,13 @@ TEST_P(GoldenSingle, ColdAndWarmPlansKeepTheirIterates) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Examples, GoldenSingle,
-                         ::testing::Values(SingleGolden{"gap", 62, 15, 7574.627845, 35, 82},
-                                           SingleGolden{"zigzag", 47, 14, 10470.205833, 35, 93},
-                                           SingleGolden{"free", 20, 8, 3894.725507, 35, 57}),
+                         // Re-recorded when the position cost became Huber beyond 3 m (costs not
+                         // comparable with before), the planner got its minimum-tension constraint
+                         // and the thrust/tilt back-off, and iLQR stopped calling a short step's small
+                         // decrease convergence (docs/planner.md, "Plan to the goal").
+                         ::testing::Values(SingleGolden{"gap", 51, 13, 6299.836070, 35, 74},
+                                           SingleGolden{"zigzag", 47, 12, 8040.852851, 35, 124},
+                                           SingleGolden{"free", 20, 8, 3643.948146, 35, 57}),
                          [](const auto& info) { return std::string(info.param.name); });
 
 #ifdef SLUNG_HAVE_TEAM

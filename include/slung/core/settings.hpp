@@ -31,8 +31,16 @@ struct PlannerSettings {
                                     //     iLQR expansion (not their gradient): a step cannot switch on a
                                     //     stiff term unseen (docs/planner.md); 0 = off
   double margin = 0.05;             // [m] extra clearance added to every obstacle semi-axis (tracking errors)
+  double huber_radius = 3.0;        // [m] beyond this the goal's position cost grows linearly (0: never)
+  double min_tension_ratio = 0.2;   // planned cable tension >= this x m_L g (margin against slack)
   double constraint_substep = 0.01; // [s] state constraints also every this between nodes (<= dt)
   MinkowskiMethod minkowski = MinkowskiMethod::Directional;
+  // Complete plans (`slung plan`, plan::plan_to_goal): the trajectory must end with the load within
+  // goal_tolerance of the goal and load and vehicle slower than goal_speed_tolerance; the horizon
+  // is chosen from the task and may grow up to max_duration.
+  double goal_tolerance = 0.05;       // [m]
+  double goal_speed_tolerance = 0.05; // [m/s]
+  double max_duration = 120.0;        // [s] longest complete plan
   // Diagonal weights of (2.14), Table 4.1. State order [x_L q v_L w roll~ pitch~].
   std::array<double, 14> q_diag{300, 300, 90, 30, 30, 30, 60, 60, 60, 10, 10, 10, 1000, 1000};
   std::array<double, 14> l_diag{300, 300, 90, 30, 30, 30, 60, 60, 60, 10, 10, 10, 1000, 1000};

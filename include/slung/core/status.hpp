@@ -9,6 +9,8 @@ enum class Status {
   MaxIterations,   // iteration budget exhausted
   TimeLimit,       // wall-time budget exhausted
   Infeasible,      // constraints could not be satisfied / a stage found no feasible point
+  Stalled,         // no descent step at maximum regularization, and not a stationary point
+  GoalNotReached,  // complete plan: feasible, but it does not end at the goal at rest
   NumericalError,  // NaN/Inf or a failed factorization
   InvalidInput,    // rejected input (only used where an exception is not appropriate)
   Reached,         // closed loop: goal reached without collision, cable taut
@@ -24,6 +26,8 @@ constexpr std::string_view to_string(Status s) {
     case Status::MaxIterations: return "max_iterations";
     case Status::TimeLimit: return "time_limit";
     case Status::Infeasible: return "infeasible";
+    case Status::Stalled: return "stalled";
+    case Status::GoalNotReached: return "goal_not_reached";
     case Status::NumericalError: return "numerical_error";
     case Status::InvalidInput: return "invalid_input";
     case Status::Reached: return "reached";

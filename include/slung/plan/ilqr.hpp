@@ -55,13 +55,18 @@ struct IlqrOptions {
   double k_line = 3.0;             // alpha_i = 10^(-k_line (i-1)/(max_line-1)), seed Algorithm 2
   double reg_init = 1e-6;
   double reg_max = 1e8;
+  // A decrease below the tolerance after a step shorter than 0.5 counts as convergence only if
+  // the full step's predicted decrease is below this times the tolerance (<= 0: always).
+  double short_step_factor = 0.0;
   std::chrono::steady_clock::time_point deadline = std::chrono::steady_clock::time_point::max();
 };
 
 struct IlqrInfo {
   int iterations = 0;
   double cost = 0.0;
-  bool converged = false;
+  bool converged = false;          // relative decrease below rel_tol, or a stall at a stationary point
+  bool stalled = false;            // no step accepted at reg_max and the Newton model still predicted
+                                   // a decrease above the tolerance: not a verified minimum
   bool numerical_error = false;
   bool hit_deadline = false;
 };

@@ -21,6 +21,10 @@ struct PlanInfo {
   double cost = 0.0;            // J_T of (2.14) (without the augmented terms)
   double max_violation = 0.0;   // max over all constraints of max(0, -c)
   double solve_ms = 0.0;
+  // Complete plans (plan_to_goal) only: solves run, and where the trajectory ends.
+  int attempts = 1;
+  double final_distance = 0.0;  // [m] load to goal at the last node
+  double final_speed = 0.0;     // [m/s] max of the load's and the vehicle's speed there
 };
 
 struct Plan {
@@ -67,5 +71,20 @@ class Planner {
   std::unique_ptr<AlCost> cost_;
   Ilqr ilqr_;
 };
+
+/// Where a trajectory comes to rest at the goal: the first node k from which every node is within
+/// `position_tol` of the goal with load and vehicle slower than `speed_tol` (-1: none).
+int rest_index(const std::vector<State>& x, const Vec3& goal_load, double position_tol, double speed_tol);
+
+/// A complete plan: from x0 to rest at goal_load (load within planner.goal_tolerance and load and
+/// vehicle below planner.goal_speed_tolerance at the last node), with the horizon chosen from the
+/// task. The first solve's horizon is estimated from the distance (docs/planner.md, "Plan to the
+/// goal"); while the plan is feasible but does not come to rest at the goal, the horizon grows by
+/// half, warm-started from the last plan's inputs, up to planner.max_duration, and stops growing
+/// when an extension no longer brings the end closer (a local minimum behind an obstacle). The
+/// returned plan ends at the first node of rest (the hover tail is cut). Its status is the last
+/// solve's, except that a feasible converged plan that does not reach the goal is GoalNotReached,
+/// with the final distance and speed in the message. Iteration budgets only (no wall-time budget).
+Plan plan_to_goal(const Scenario& sc, const State& x0, const Vec3& goal_load);
 
 }  // namespace slung::plan

@@ -45,6 +45,13 @@ class SafetyModel {
   void state_constraints(const model::State& x, double* c, model::State* grad,
                          const double* lambda = nullptr, double skip_above = 0.0) const;
   void input_constraints(const model::Input& u, double* c, model::Input* grad) const;
+  /// Minimum cable tension, a constraint on state and input together (docs/planner.md):
+  /// c = (T(x, u) - T_min) / (m_L g) >= 0 with the taut-cable tension of the planning model,
+  /// T = m_L/(m_M + m_L) [f n.q^ + m_M (|q| |w|^2 - (w.q)^2/|q|)] (SlungFirstOrder::tension) and
+  /// T_min = planner.min_tension_ratio m_L g. Gradients with respect to x and u if non-null.
+  double tension_constraint(const model::State& x, const model::Input& u, model::State* gx, model::Input* gu) const;
+  /// Cable tension T(x, u) of the planning model [N].
+  double tension(const model::State& x, const model::Input& u) const;
   /// Diagonal of -Hess c_j of input constraint j (its Hessian is diagonal): zero for the linear
   /// thrust bounds, (0, 1/t, 1/t) for the concave tilt bound.
   model::Input input_curvature(int j) const {
@@ -70,6 +77,7 @@ class SafetyModel {
   double r_vehicle_, h_vehicle_, r_cable_, half_cable_, r_load_, floor_;
   double f_min_, f_max_, tilt_input_;
   double m_vehicle_ = 2.473, m_total_ = 2.625, cable_length_ = 1.2, gravity_ = 9.81;
+  double m_load_ = 0.152, tension_min_ = 0.0;
   // Semi-axes of the body spheroids (vehicle, cable, load): largest and smallest.
   double s_max_[3] = {0, 0, 0}, s_min_[3] = {0, 0, 0};
   /// Lower bound of ||p'||_{Qhat^-1} over every p' within `reach` of p (pt = V'p) and every body

@@ -140,8 +140,9 @@ struct PlannerMirror {
   double dt;
   int max_outer_iter, max_inner_iter, max_total_iter;
   double time_budget_s, constraint_tol, inner_tol, penalty_init, input_penalty_init, penalty_scale, penalty_max, near_active, margin,
-      constraint_substep;
+      huber_radius, min_tension_ratio, constraint_substep;
   MinkowskiMethod minkowski;
+  double goal_tolerance, goal_speed_tolerance, max_duration;
   std::array<double, 14> q_diag, l_diag;
   std::array<double, 3> r_diag;
 };
@@ -382,7 +383,7 @@ TEST(ScenarioIo, JsonIsNormalizedAndParsesBackToTheSameScenario) {
                             "planner", "controller", "simulation", "team_planner"})
       EXPECT_TRUE(j.contains(key)) << key;
     EXPECT_TRUE(j["vehicle"].contains("thrust_range"));
-    EXPECT_EQ(j["planner"].size(), 17u);     // every PlannerSettings field
+    EXPECT_EQ(j["planner"].size(), 24u);     // every PlannerSettings field
     EXPECT_EQ(j["controller"].size(), 12u);  // every ControllerSettings field
     EXPECT_EQ(j["simulation"].size(), 20u);  // every SimulationSettings field
     EXPECT_EQ(j["team_planner"].size(), 7u);
