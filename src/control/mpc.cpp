@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 
 #include "slung/core/error.hpp"
+#include "slung/plan/safety.hpp"
 
 namespace slung::control {
 
@@ -74,7 +75,20 @@ Mpc::Mpc(const Scenario& sc)
   f_min_ = sc.vehicle.thrust_min;
   f_max_ = sc.vehicle.thrust_max > sc.vehicle.thrust_min ? sc.vehicle.thrust_max
                                                          : 2.0 * (sc.vehicle.mass + sc.load.mass) * sc.gravity;
-  max_tilt_ = sc.vehicle.max_tilt;
+  max_tilt_ = plan::tilt_setpoint_limit(sc);
+  m_vehicle_ = sc.vehicle.mass;
+  m_load_ = sc.load.mass;
+  tension_min_ = s_.min_tension_ratio * sc.load.mass * sc.gravity;
+}
+
+const char* to_string(MpcStatus s) {
+  switch (s) {
+    case MpcStatus::Converged: return "converged";
+    case MpcStatus::IterationLimit: return "iteration_limit";
+    case MpcStatus::Stalled: return "stalled";
+    case MpcStatus::Fallback: return "fallback";
+  }
+  return "unknown";
 }
 
 Mpc::~Mpc() = default;
@@ -156,9 +170,19 @@ Input Mpc::step(double t_now, const State& x_now, MpcStepInfo* info) {
     t_prev_ = t;
     have_prev_ = true;
   }
-  // Actuator limits: thrust range and the tilt cone (a saturating low-level interface).
+  // Limits: the minimum cable tension (the thrust it needs at the state the input acts on; T is
+  // affine in f), the thrust range, and the planner's tilt cone r^2 + p^2 <= t^2 on the setpoints
+  // (plan::tilt_setpoint_limit), applied as a saturating low-level interface.
+  bool tension_floor = false;
+  if (tension_min_ > 0.0) {
+    const double f_t = plan::thrust_for_tension(x, tension_min_, m_vehicle_, m_load_);
+    if (u(0) < f_t) {
+      u(0) = f_t;
+      tension_floor = true;
+    }
+  }
   u(0) = std::clamp(u(0), f_min_, f_max_);
-  const double tilt = std::acos(std::clamp(std::cos(u(1)) * std::cos(u(2)), -1.0, 1.0));
+  const double tilt = std::hypot(u(1), u(2));
   if (tilt > max_tilt_) {
     const double s = max_tilt_ / tilt;
     u(1) *= s;
@@ -174,6 +198,11 @@ Input Mpc::step(double t_now, const State& x_now, MpcStepInfo* info) {
     info->cost = r.cost;
     info->warm = warm;
     info->fallback = fallback;
+    info->status = fallback ? MpcStatus::Fallback
+                   : r.stalled ? MpcStatus::Stalled
+                   : r.converged ? MpcStatus::Converged
+                                 : MpcStatus::IterationLimit;
+    info->tension_floor = tension_floor;
   }
   return u;
 }

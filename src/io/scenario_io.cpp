@@ -338,7 +338,7 @@ void parse_planner(const Ctx& ctx, const YAML::Node& node, PlannerSettings& p) {
 void parse_controller(const Ctx& ctx, const YAML::Node& node, ControllerSettings& c) {
   const Section s(ctx, node, "controller");
   s.allow({"dt", "horizon_min", "horizon_max", "k_adaptive", "max_iter", "input_delay", "max_line_search", "k_line",
-           "stop_tol", "q_diag", "l_diag", "r_diag"});
+           "stop_tol", "min_tension_ratio", "q_diag", "l_diag", "r_diag"});
   s.read("dt", c.dt);
   s.read("horizon_min", c.horizon_min);
   s.read("horizon_max", c.horizon_max);
@@ -348,6 +348,7 @@ void parse_controller(const Ctx& ctx, const YAML::Node& node, ControllerSettings
   s.read("max_line_search", c.max_line_search);
   s.read("k_line", c.k_line);
   s.read("stop_tol", c.stop_tol);
+  s.read("min_tension_ratio", c.min_tension_ratio);
   s.read("q_diag", c.q_diag);
   s.read("l_diag", c.l_diag);
   s.read("r_diag", c.r_diag);
@@ -363,6 +364,9 @@ void parse_controller(const Ctx& ctx, const YAML::Node& node, ControllerSettings
   s.at_least("max_line_search", c.max_line_search, 1);
   s.non_negative("k_line", c.k_line);
   s.positive("stop_tol", c.stop_tol);
+  s.non_negative("min_tension_ratio", c.min_tension_ratio);
+  if (c.min_tension_ratio >= 1.0)
+    ctx.fail(s.key_path("min_tension_ratio"), fmt::format("must be < 1 (hover tension is 1 x m_L g), got {}", c.min_tension_ratio));
   s.non_negative("q_diag", c.q_diag);
   s.non_negative("l_diag", c.l_diag);
   s.positive("r_diag", c.r_diag);
@@ -828,6 +832,7 @@ nlohmann::json scenario_to_json(const Scenario& sc) {
                      {"max_line_search", c.max_line_search},
                      {"k_line", c.k_line},
                      {"stop_tol", c.stop_tol},
+                     {"min_tension_ratio", c.min_tension_ratio},
                      {"q_diag", arr_json(c.q_diag)},
                      {"l_diag", arr_json(c.l_diag)},
                      {"r_diag", arr_json(c.r_diag)}};

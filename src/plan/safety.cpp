@@ -3,6 +3,7 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "slung/geometry/minkowski.hpp"
 
@@ -21,7 +22,7 @@ SafetyModel::SafetyModel(const Scenario& sc, const PlannerSettings& s)
       floor_(sc.world.floor_z()),
       f_min_(sc.vehicle.thrust_min),
       f_max_(sc.vehicle.thrust_max),
-      tilt_input_(sc.vehicle.max_tilt * std::min(1.0, -sc.vehicle.attitude_a / sc.vehicle.attitude_b)) {
+      tilt_input_(tilt_setpoint_limit(sc)) {
   // The attitude settles at (-b/a) times its setpoint, so the setpoint bound is scaled by -a/b.
   m_vehicle_ = sc.vehicle.mass;
   m_load_ = sc.load.mass;
@@ -178,6 +179,15 @@ void SafetyModel::state_constraints(const State& x, double* c, State* grad, cons
     grad[j + 1](Idx::xL + 2) = 1.0;
     grad[j + 1](Idx::q + 2) = 1.0;
   }
+}
+
+double thrust_for_tension(const model::State& x, double t_min, double mass_vehicle, double mass_load) {
+  const Vec3 q = x.segment<3>(Idx::q), w = x.segment<3>(Idx::w);
+  const double l = q.norm(), wq = w.dot(q);
+  const double nq = model::thrust_direction(x(Idx::roll), x(Idx::pitch)).dot(q) / l;
+  if (!(nq > 1e-6)) return -std::numeric_limits<double>::infinity();
+  const double k = mass_load / (mass_vehicle + mass_load);
+  return (t_min / k - mass_vehicle * (l * w.squaredNorm() - wq * wq / l)) / nq;
 }
 
 double SafetyModel::tension(const model::State& x, const model::Input& u) const {

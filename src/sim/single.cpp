@@ -210,6 +210,8 @@ Result simulate_single(const Scenario& sc_in, std::uint64_t seed) {
   Trajectory ref_tr = empty_single_trajectory();
   std::vector<double> plan_ms, mpc_ms, plan_t, mpc_t, clr_t, clr_v, clr_c, clr_l;
   std::map<std::string, int> plan_status;
+  std::map<std::string, int> mpc_status{{"converged", 0}, {"iteration_limit", 0}, {"stalled", 0}, {"fallback", 0}};
+  int mpc_tension_floor = 0;
   double min_tension = 1e9, min_floor = 1e9, err_l2 = 0.0, err_v2 = 0.0, max_cable_angle = 0.0;
   Vec3 err_l_axis2 = Vec3::Zero(), err_v_axis2 = Vec3::Zero();
   geometry::Clearance minc;
@@ -250,7 +252,10 @@ Result simulate_single(const Scenario& sc_in, std::uint64_t seed) {
     if (k % per_control == 0) {
       const State xm = sensor.measure(truth.state());
       const auto t0 = Clock::now();
-      u = mpc.step(t, xm);
+      control::MpcStepInfo mi;
+      u = mpc.step(t, xm, &mi);
+      mpc_status[control::to_string(mi.status)]++;
+      mpc_tension_floor += mi.tension_floor;
       mpc_ms.push_back(ms_between(t0, Clock::now()));
       mpc_t.push_back(t);
       truth.command(t, setpoint_from_tilt(u(0), u(1), u(2), 0.0));
@@ -347,6 +352,8 @@ Result simulate_single(const Scenario& sc_in, std::uint64_t seed) {
       {"flight_time", truth.time()},
       {"replans", plan_ms.size()},
       {"planner_status_counts", plan_status},
+      {"mpc_status_counts", mpc_status},
+      {"mpc_tension_floor_steps", mpc_tension_floor},
       {"seed", seed},
   };
   r.timing = {{"planner_ms", summary_stats(plan_ms)}, {"mpc_ms", summary_stats(mpc_ms)}};

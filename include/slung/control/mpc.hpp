@@ -11,12 +11,23 @@
 
 namespace slung::control {
 
+/// Outcome of one MPC step (counted in `slung simulate`'s metrics, `mpc_status`).
+enum class MpcStatus {
+  Converged,       // SLQ met stop_tol within max_iter iterations
+  IterationLimit,  // max_iter iterations done (the real-time design: a few warm iterations per tick)
+  Stalled,         // no descent step at maximum regularization, not a stationary point
+  Fallback,        // SLQ failed (non-finite); the geometric controller's input was used
+};
+const char* to_string(MpcStatus s);
+
 struct MpcStepInfo {
   int horizon = 0;        // H of Algorithm 3 (steps of ControllerSettings::dt)
   int iterations = 0;
   double cost = 0.0;
   bool warm = false;
   bool fallback = false;  // SLQ failed; the geometric controller's input was used
+  MpcStatus status = MpcStatus::IterationLimit;
+  bool tension_floor = false;  // the thrust was raised to keep the cable tension >= the margin
 };
 
 class Mpc {
@@ -48,7 +59,8 @@ class Mpc {
   double t_prev_ = 0.0;
   int h_prev_ = 0;
   std::vector<model::Input> u_prev_;
-  double f_min_ = 0.0, f_max_ = 0.0, max_tilt_ = 0.6;
+  double f_min_ = 0.0, f_max_ = 0.0, max_tilt_ = 0.6;  // max_tilt_: plan::tilt_setpoint_limit
+  double tension_min_ = 0.0, m_vehicle_ = 0.0, m_load_ = 0.0;
   // Commanded inputs (time, input) for the delay compensation, a fixed ring buffer.
   static constexpr int kHistory = 64;
   double hist_t_[kHistory] = {};

@@ -59,6 +59,8 @@ struct ControllerSettings {
   int max_line_search = 6;
   double k_line = 3.0;              // alpha = 10^(-k_line (i-1)/(max_line-1))
   double stop_tol = 1e-6;           // stop_SLQ, relative
+  double min_tension_ratio = 0.1;   // the thrust is raised so that the model's cable tension stays
+                                    //     >= this x m_L g (0: off; the planner plans with 0.2)
   std::array<double, 14> q_diag{300, 300, 300, 30, 30, 30, 60, 60, 60, 10, 10, 10, 100, 100};
   std::array<double, 14> l_diag{300, 300, 300, 30, 30, 30, 60, 60, 60, 10, 10, 10, 100, 100};
   std::array<double, 3> r_diag{1, 20, 20};

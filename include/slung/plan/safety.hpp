@@ -2,6 +2,7 @@
 // Safety constraints of the single-vehicle planner: vehicle/cable/load safety ellipsoids against
 // obstacle ellipsoids (seed (2.16)-(2.22)), floor, thrust range and tilt limit. Every constraint
 // is written c >= 0. Conventions: docs/collision.md.
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -26,6 +27,18 @@ struct ObstacleEllipsoid {
   Vec3 inv_w[3] = {Vec3::Zero(), Vec3::Zero(), Vec3::Zero()};
   double inv_sqrt_wmin[3] = {0, 0, 0};
 };
+
+/// The tilt limit on the attitude setpoints [rad], shared by the planner and the MPC: the cone
+/// roll~_des^2 + pitch~_des^2 <= t^2 with t = max_tilt min(1, -A_h/B_h) (the attitude settles at
+/// -B_h/A_h times its setpoint, so this keeps the attitude itself within max_tilt).
+inline double tilt_setpoint_limit(const Scenario& sc) {
+  return sc.vehicle.max_tilt * std::min(1.0, -sc.vehicle.attitude_a / sc.vehicle.attitude_b);
+}
+
+/// Smallest thrust [N] for which the planning model's cable tension at state x is >= t_min:
+/// T is affine in f, T = m_L/(m_M + m_L) [f n.q^ + m_M (|q| |w|^2 - (w.q)^2/|q|)]; -inf when the
+/// thrust direction does not pull the cable (n.q^ <= 0: no thrust gives the tension).
+double thrust_for_tension(const model::State& x, double t_min, double mass_vehicle, double mass_load);
 
 class SafetyModel {
  public:

@@ -9,6 +9,7 @@
 #include "slung/control/reference.hpp"
 #include "slung/io/scenario_io.hpp"
 #include "slung/plan/planner.hpp"
+#include "slung/plan/safety.hpp"
 #include "slung/sim/attitude_controller.hpp"
 #include "slung/sim/disturbance.hpp"
 #include "slung/sim/truth_model.hpp"
@@ -120,4 +121,43 @@ TEST(Mpc, AdaptiveHorizonWithinLimits) {
   mpc.step(0.01, m.rest_state(sc.goal_load), &info);
   EXPECT_EQ(info.horizon, sc.controller.horizon_min);
   EXPECT_TRUE(info.warm);
+}
+
+// The MPC's limits are the planner's: the tilt cone r^2 + p^2 <= t^2 with t of
+// plan::tilt_setpoint_limit (a far goal saturates it), and the tension floor.
+TEST(Mpc, SaturatesOnThePlannersTiltConeAndTheTensionFloor) {
+  Scenario sc = example("free.yaml");
+  control::Mpc mpc(sc);
+  mpc.set_goal(sc.goal_load);
+  control::MpcStepInfo info;
+  model::SlungFirstOrder m{model::FirstOrderParams::from(sc)};
+  const double t_lim = plan::tilt_setpoint_limit(sc);
+  const model::Input u = mpc.step(0.0, m.rest_state(sc.goal_load + Vec3(15, -10, 0)), &info);
+  EXPECT_LE(std::hypot(u(1), u(2)), t_lim + 1e-12);
+  EXPECT_GT(std::hypot(u(1), u(2)), 0.9 * t_lim) << "a 18 m error should saturate the tilt";
+  EXPECT_NE(info.status, control::MpcStatus::Fallback);
+  // Well above the goal, at rest: the MPC wants to drop (thrust down); the floor keeps the model's
+  // tension at min_tension_ratio m_L g.
+  mpc.reset();
+  const model::State high = m.rest_state(sc.goal_load + Vec3(0, 0, 3));
+  const model::Input ud = mpc.step(0.0, high, &info);
+  const double t_min = sc.controller.min_tension_ratio * sc.load.mass * sc.gravity;
+  EXPECT_TRUE(info.tension_floor);
+  const plan::SafetyModel safety(sc, sc.planner);
+  EXPECT_GE(safety.tension(high, ud), t_min - 1e-9);
+}
+
+TEST(Mpc, ThrustForTensionGivesThatTension) {
+  Scenario sc = example("free.yaml");
+  model::SlungFirstOrder m{model::FirstOrderParams::from(sc)};
+  const plan::SafetyModel safety(sc, sc.planner);
+  model::State x = m.rest_state(Vec3(0, 0, 1));
+  x.segment<3>(Idx::q) = Vec3(0.3, -0.2, 1.0).normalized() * sc.cable.length;
+  x.segment<3>(Idx::w) = Vec3(0.5, 0.8, 0.0);
+  x(Idx::roll) = 0.2;
+  x(Idx::pitch) = 0.1;
+  for (double t_min : {0.1, 0.5, 2.0}) {
+    const double f = plan::thrust_for_tension(x, t_min, sc.vehicle.mass, sc.load.mass);
+    EXPECT_NEAR(safety.tension(x, model::Input(f, 0, 0)), t_min, 1e-9);
+  }
 }

@@ -153,7 +153,7 @@ struct ControllerMirror {
   int max_iter;
   double input_delay;
   int max_line_search;
-  double k_line, stop_tol;
+  double k_line, stop_tol, min_tension_ratio;
   std::array<double, 14> q_diag, l_diag;
   std::array<double, 3> r_diag;
 };
@@ -384,7 +384,7 @@ TEST(ScenarioIo, JsonIsNormalizedAndParsesBackToTheSameScenario) {
       EXPECT_TRUE(j.contains(key)) << key;
     EXPECT_TRUE(j["vehicle"].contains("thrust_range"));
     EXPECT_EQ(j["planner"].size(), 24u);     // every PlannerSettings field
-    EXPECT_EQ(j["controller"].size(), 12u);  // every ControllerSettings field
+    EXPECT_EQ(j["controller"].size(), 13u);  // every ControllerSettings field
     EXPECT_EQ(j["simulation"].size(), 20u);  // every SimulationSettings field
     EXPECT_EQ(j["team_planner"].size(), 7u);
     // JSON is YAML: the strict reader accepts the normalized form and gets the same values.
