@@ -659,24 +659,70 @@ Plan plan_to_goal(const Scenario& sc_in, const State& x0, const Vec3& goal_load)
   // the generated families: docs/planner.md).
   const double d = (goal_load - x0.segment<3>(Idx::xL)).norm();
   int N = std::clamp(static_cast<int>(std::ceil((4.0 + std::sqrt(d)) / dt)), ps.horizon, n_max);
-  Plan best, warm;
+  Plan best, warm, prev_solved;
   double prev_residual = std::numeric_limits<double>::infinity();
   int attempts = 0, iterations = 0;
-  for (;;) {
+  bool grow_failed = false;
+  // One solve at horizon n (from `w` if given), resuming an exhausted iteration budget where it
+  // stopped (inputs, multipliers and penalties), twice at most.
+  auto solve = [&](int n, const Plan* w) {
     Scenario sc = sc_in;
-    sc.planner.horizon = N;
+    sc.planner.horizon = n;
     Planner planner(sc);
     planner.set_time_budget(0.0);
-    Plan p = planner.plan(x0, goal_load, 0.0, warm.valid() ? &warm : nullptr);
+    Plan p = planner.plan(x0, goal_load, 0.0, w);
     ++attempts;
     iterations += p.info.iterations;
-    // An exhausted iteration budget: resume the augmented Lagrangian where it stopped (inputs,
-    // multipliers and penalties), twice at most.
-    for (int resume = 0; resume < 2 && p.info.status == Status::MaxIterations; ++resume) {
+    for (int resume = 0; resume < 2 && p.info.status == Status::MaxIterations &&
+                         p.info.max_violation < 100.0 * ps.constraint_tol;
+         ++resume) {
       Plan q = planner.plan(x0, goal_load, 0.0, &p);
       ++attempts;
       iterations += q.info.iterations;
       p = std::move(q);
+    }
+    return p;
+  };
+  const model::SlungFirstOrder mdl(model::FirstOrderParams::from(sc_in));
+  for (;;) {
+    Plan p = solve(N, warm.valid() ? &warm : nullptr);
+    // The first solve from hover can fail far from feasible (the straight rollout through an
+    // obstacle's core, where the penalties then blow up): start again with the first second's
+    // setpoints tilted to one side of the straight line, then to the other (docs/planner.md).
+    if (!warm.valid() && !prev_solved.valid() && p.info.status != Status::Solved &&
+        p.info.max_violation > 10.0 * ps.constraint_tol) {
+      const Vec3 dir = goal_load - x0.segment<3>(Idx::xL);
+      Vec3 side(-dir.y(), dir.x(), 0.0);
+      if (side.norm() < 1e-9) side = Vec3::UnitY();
+      side.normalize();
+      for (const double sign : {1.0, -1.0}) {
+        Plan guess;
+        guess.dt = dt;
+        guess.x.assign(1, x0);
+        guess.u.assign(static_cast<std::size_t>(N), mdl.hover_input());
+        const int n_side = std::min(N, static_cast<int>(std::lround(1.0 / dt)));
+        for (int k2 = 0; k2 < n_side; ++k2) {
+          // n ~ [pitch, -roll, 1] for small angles: tilt 0.15 rad towards sign * side.
+          guess.u[static_cast<std::size_t>(k2)](model::UIdx::pitch) = 0.15 * sign * side.x();
+          guess.u[static_cast<std::size_t>(k2)](model::UIdx::roll) = -0.15 * sign * side.y();
+        }
+        Plan q = solve(N, &guess);
+        if (q.info.status == Status::Solved) {
+          p = std::move(q);
+          break;
+        }
+      }
+    }
+    // A grown horizon that does not converge from the shorter plan is tried cold once; if that
+    // fails too, the shorter (converged, feasible) plan is the answer: goal_not_reached.
+    if (p.info.status != Status::Solved && warm.valid()) {
+      Plan c = solve(N, nullptr);
+      if (c.info.status == Status::Solved) p = std::move(c);
+    }
+    if (p.info.status != Status::Solved && prev_solved.valid()) {
+      best = std::move(prev_solved);
+      grow_failed = true;
+      break;
     }
     const State& end = p.x.back();
     const double residual = end_residual(end, goal_load);
@@ -695,13 +741,25 @@ Plan plan_to_goal(const Scenario& sc_in, const State& x0, const Vec3& goal_load)
       break;
     }
     prev_residual = residual;
-    // Grow the horizon by half; the new solve starts from this plan's inputs, hover after its end.
+    // Grow the horizon by half; the new solve starts from this plan: its inputs (hover after their
+    // end), its multipliers and penalties (zero multipliers and the last stage's penalties after).
+    const int n_old = N;
     N = std::min(n_max, static_cast<int>(std::ceil(1.5 * N)));
     warm = Plan{};
     warm.dt = dt;
     warm.u = best.u;
     warm.u.resize(static_cast<std::size_t>(N), model::SlungFirstOrder(model::FirstOrderParams::from(sc_in)).hover_input());
     warm.x.assign(1, x0);
+    const std::size_t stride = best.multipliers.size() / static_cast<std::size_t>(n_old + 1);
+    if (stride > 0 && best.penalties.size() == best.multipliers.size()) {
+      const std::size_t keep = stride * static_cast<std::size_t>(n_old);
+      warm.multipliers.assign(best.multipliers.begin(), best.multipliers.begin() + static_cast<std::ptrdiff_t>(keep));
+      warm.penalties.assign(best.penalties.begin(), best.penalties.begin() + static_cast<std::ptrdiff_t>(keep));
+      warm.multipliers.resize(stride * static_cast<std::size_t>(N + 1), 0.0);
+      for (int k2 = n_old; k2 <= N; ++k2)
+        for (std::size_t j = 0; j < stride; ++j) warm.penalties.push_back(best.penalties[keep - stride + j]);
+    }
+    prev_solved = std::move(best);
   }
   PlanInfo& info = best.info;
   info.attempts = attempts;
@@ -719,8 +777,9 @@ Plan plan_to_goal(const Scenario& sc_in, const State& x0, const Vec3& goal_load)
       info.message = fmt::format(
           "the plan ends {:.3f} m from the goal at {:.3f} m/s after {:.2f} s (tolerances {} m, {} m/s; {} solves{})",
           info.final_distance, info.final_speed, duration, ps.goal_tolerance, ps.goal_speed_tolerance, attempts,
-          static_cast<int>(best.u.size()) >= n_max ? ", horizon at planner.max_duration"
-                                                   : ", a longer horizon no longer brought it closer");
+          grow_failed                              ? ", a longer horizon did not converge"
+          : static_cast<int>(best.u.size()) >= n_max ? ", horizon at planner.max_duration"
+                                                     : ", a longer horizon no longer brought it closer");
     }
   }
   info.solve_ms = ms_since(start);
