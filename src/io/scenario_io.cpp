@@ -377,7 +377,7 @@ void parse_simulation(const Ctx& ctx, const YAML::Node& node, SimulationSettings
   s.allow({"duration", "truth_rate", "attitude_rate", "setpoint_delay", "replan_rate", "control_rate",
            "model_planner_delay", "planner_latency", "noise_position", "noise_velocity", "noise_attitude",
            "noise_cable_angle", "noise_cable_rate", "wind_mean", "wind_gust_std", "wind_gust_tau", "mass_mismatch",
-           "seed", "goal_tolerance", "goal_speed_tolerance"});
+           "seed", "goal_tolerance", "goal_speed_tolerance", "max_slack_duration"});
   s.read("duration", m.duration);
   s.read("truth_rate", m.truth_rate);
   s.read("attitude_rate", m.attitude_rate);
@@ -400,6 +400,7 @@ void parse_simulation(const Ctx& ctx, const YAML::Node& node, SimulationSettings
   s.read("seed", m.seed);
   s.read("goal_tolerance", m.goal_tolerance);
   s.read("goal_speed_tolerance", m.goal_speed_tolerance);
+  s.read("max_slack_duration", m.max_slack_duration);
 
   s.positive("duration", m.duration);
   s.positive("truth_rate", m.truth_rate);
@@ -423,6 +424,7 @@ void parse_simulation(const Ctx& ctx, const YAML::Node& node, SimulationSettings
   }
   s.positive("goal_tolerance", m.goal_tolerance);
   s.positive("goal_speed_tolerance", m.goal_speed_tolerance);
+  s.non_negative("max_slack_duration", m.max_slack_duration);
 }
 
 void parse_team_planner(const Ctx& ctx, const YAML::Node& node, TeamPlannerSettings& t) {
@@ -856,7 +858,8 @@ nlohmann::json scenario_to_json(const Scenario& sc) {
                      {"mass_mismatch", m.mass_mismatch},
                      {"seed", m.seed},
                      {"goal_tolerance", m.goal_tolerance},
-                     {"goal_speed_tolerance", m.goal_speed_tolerance}};
+                     {"goal_speed_tolerance", m.goal_speed_tolerance},
+                     {"max_slack_duration", m.max_slack_duration}};
   const TeamPlannerSettings& t = sc.team_planner;
   j["team_planner"] = {{"segments", t.segments > 0 ? json(t.segments) : json("auto")},
                        {"segment_duration", t.segment_duration > 0.0 ? json(t.segment_duration) : json("auto")},

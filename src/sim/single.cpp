@@ -177,7 +177,7 @@ Result simulate_single(const Scenario& sc_in, std::uint64_t seed) {
   Scenario sc = sc_in;
   sc.simulation.seed = seed;
   const SimulationSettings& ss = sc.simulation;
-  SlungTruthModel truth = SlungTruthModel::from(sc);
+  ElasticSlungTruthModel truth = ElasticSlungTruthModel::from(sc);
   plan::Planner planner(sc);
   planner.set_time_budget(0.0);
   control::Mpc mpc(sc);
@@ -223,10 +223,23 @@ Result simulate_single(const Scenario& sc_in, std::uint64_t seed) {
   ExternalForces ext;
   long long k = 0;
   double step_min_tension = 1e9;
+  // The planning model's cable has the nominal length: the measured cable direction at that length
+  // (the elastic truth cable is stretched by ~1 mm, and shorter while slack).
+  const double l_nom = sc.cable.length;
+  auto measured = [&]() {
+    State xm = sensor.measure(truth.state());
+    const double lq = xm.segment<3>(Idx::q).norm();
+    if (lq > 1e-9) xm.segment<3>(Idx::q) *= l_nom / lq;
+    return xm;
+  };
+  // Slack intervals of the elastic cable: counted, timed; a flight fails with `slack` only when
+  // one lasts longer than simulation.max_slack_duration (it did not recover).
+  int slack_events = 0;
+  double slack_total = 0.0, slack_longest = 0.0, slack_since = -1.0;
   for (; k <= max_steps; ++k) {
     const double t = truth.time();
     if (k % per_replan == 0) {
-      const State xm = sensor.measure(truth.state());
+      const State xm = measured();
       const auto t0 = Clock::now();
       plan::Plan p = planner.plan(xm, sc.goal_load, t, active_plan.valid() ? &active_plan : nullptr);
       const double ms = ms_between(t0, Clock::now());
@@ -250,7 +263,7 @@ Result simulate_single(const Scenario& sc_in, std::uint64_t seed) {
       pending_at = -1.0;
     }
     if (k % per_control == 0) {
-      const State xm = sensor.measure(truth.state());
+      const State xm = measured();
       const auto t0 = Clock::now();
       control::MpcStepInfo mi;
       u = mpc.step(t, xm, &mi);
@@ -304,9 +317,10 @@ Result simulate_single(const Scenario& sc_in, std::uint64_t seed) {
                               t, c.vehicle, c.cable, c.load, fl);
         break;
       }
-      if (step_min_tension < 0.0) {
+      if (slack_since >= 0.0 && t - slack_since > ss.max_slack_duration) {
         status = Status::Slack;
-        message = fmt::format("cable went slack at t = {:.2f} s (tension {:.3f} N)", t, step_min_tension);
+        message = fmt::format("cable slack from t = {:.2f} s for more than {:.2f} s (simulation.max_slack_duration)",
+                              slack_since, ss.max_slack_duration);
         break;
       }
       const bool at_goal = (ts.load_position - sc.goal_load).norm() < ss.goal_tolerance &&
@@ -322,7 +336,17 @@ Result simulate_single(const Scenario& sc_in, std::uint64_t seed) {
     ext.vehicle = wind.advance(h);
     const TruthStepInfo si = truth.step(ext);
     step_min_tension = std::min(step_min_tension, si.min_tension);
-    min_tension = std::min(min_tension, si.min_tension);
+    min_tension = std::min(min_tension, std::max(0.0, si.min_tension));
+    if (si.min_tension < 0.0) {
+      if (slack_since < 0.0) {
+        slack_since = truth.time() - h;
+        ++slack_events;
+      }
+      slack_total += h;
+      slack_longest = std::max(slack_longest, truth.time() - slack_since);
+    } else {
+      slack_since = -1.0;
+    }
   }
   if (status == Status::NotReached)
     message = fmt::format("goal not reached within {:.1f} s (load {:.2f} m from the goal)", ss.duration,
@@ -345,7 +369,10 @@ Result simulate_single(const Scenario& sc_in, std::uint64_t seed) {
                          {"load", opt_num(has_obs, minc.load)}, {"per_obstacle", per_obs}}},
       {"min_floor_clearance", min_floor},
       {"min_cable_tension", min_tension},
-      {"taut", min_tension > 0.0},
+      {"taut", slack_events == 0},
+      {"slack", {{"events", slack_events}, {"duration_s", slack_total}, {"longest_s", slack_longest}}},
+      {"cable_model", {{"stiffness_n_m", truth.cable().stiffness}, {"damping_n_s_m", truth.cable().damping},
+                       {"rest_length_m", truth.cable().rest_length}}},
       {"max_cable_angle_deg", max_cable_angle * 180.0 / M_PI},
       {"goal_reached", status == Status::Reached},
       {"final_goal_distance", (truth.state().load_position - sc.goal_load).norm()},

@@ -194,4 +194,112 @@ AttitudeSetpoint SlungTruthModel::hover_setpoint(double yaw) const {
   return sp;
 }
 
+// ---- elastic cable ---------------------------------------------------------------------------
+
+ElasticSlungTruthModel::ElasticSlungTruthModel(const TruthParams& p, const CableSpring& cable,
+                                               const AttitudeControllerParams& ctrl, const SimulationSettings& s)
+    : p_(p), cable_(cable), body_(p.mass_vehicle, p.inertia, p.gravity), fc_(ctrl, p.inertia, s), h_(0.0) {
+  require_positive(p.mass_load, "load.mass");
+  require_positive(p.cable_length, "cable.length");
+  require_positive(cable.rest_length, "cable");
+  require_positive(cable.stiffness, "cable");
+  if (!(cable.damping >= 0.0)) throw InvalidInput("cable", "damping must be non-negative");
+  if (!(s.truth_rate >= 1000.0) || !std::isfinite(s.truth_rate))
+    throw InvalidInput("simulation.truth_rate", fmt::format("must be >= 1000 Hz, got {}", s.truth_rate));
+  if (!(s.attitude_rate >= 250.0) || s.attitude_rate > s.truth_rate)
+    throw InvalidInput("simulation.attitude_rate",
+                       fmt::format("must be in [250, truth_rate = {}] Hz, got {}", s.truth_rate, s.attitude_rate));
+  h_ = 1.0 / s.truth_rate;
+  reset(TruthState::at_rest(Vec3::Zero(), p.cable_length), hover_setpoint());
+}
+
+ElasticSlungTruthModel ElasticSlungTruthModel::from(const Scenario& sc) {
+  AttitudeControllerParams c;
+  c.thrust_min = sc.vehicle.thrust_min;
+  c.thrust_max = sc.vehicle.thrust_max;
+  const TruthParams tp = TruthParams::from(sc, true);
+  const double mu = sc.load.mass * sc.vehicle.mass / (sc.load.mass + sc.vehicle.mass);
+  const CableSpring cable = cable_from_static_stretch(sc.cable.length, sc.load.mass * sc.gravity, mu,
+                                                      std::min(1e-3, 0.01 * sc.cable.length), 1.0);
+  return ElasticSlungTruthModel(tp, cable, c, sc.simulation);
+}
+
+void ElasticSlungTruthModel::reset(const TruthState& x0, const AttitudeSetpoint& initial, double t0) {
+  t0_ = t0;
+  k_ = 0;
+  const Quat q = x0.attitude.normalized();
+  xv_.segment<3>(0) = x0.load_position;
+  xv_.segment<3>(3) = x0.load_velocity;
+  xv_.segment<3>(6) = x0.vehicle_position();
+  xv_.segment<3>(9) = x0.vehicle_velocity();
+  xv_.segment<4>(12) << q.w(), q.x(), q.y(), q.z();
+  xv_.segment<3>(16) = x0.body_rate;
+  fc_.reset(initial, t0);
+  u_ = fc_.held();
+  refresh_state();
+}
+
+void ElasticSlungTruthModel::refresh_state() {
+  x_.load_position = xv_.segment<3>(0);
+  x_.load_velocity = xv_.segment<3>(3);
+  const Vec3 q = xv_.segment<3>(6) - x_.load_position;
+  x_.cable = q;
+  x_.cable_rate = q.cross(Vec3(xv_.segment<3>(9)) - x_.load_velocity) / std::max(q.squaredNorm(), 1e-12);
+  x_.attitude = Quat(xv_(12), xv_(13), xv_(14), xv_(15));
+  x_.body_rate = xv_.segment<3>(16);
+}
+
+void ElasticSlungTruthModel::derivative(const Vector& x, const ExternalForces& ext, Vector& xd,
+                                        double* signed_tension) const {
+  const Vec3 xl = x.segment<3>(0), vl = x.segment<3>(3);
+  RigidBodyState b;
+  b.position = x.segment<3>(6);
+  b.velocity = x.segment<3>(9);
+  b.attitude = Quat(x(12), x(13), x(14), x(15));
+  b.body_rate = x.segment<3>(16);
+  const Vec3 T = cable_force(cable_, b.position, b.velocity, xl, vl);
+  if (signed_tension) *signed_tension = cable_tension_signed(cable_, b.position, b.velocity, xl, vl);
+  const RigidBodyDerivative d = body_.derivative(b, u_, ext.vehicle - T);
+  xd.segment<3>(0) = vl;
+  xd.segment<3>(3) = (T + ext.load) / p_.mass_load - p_.gravity * Vec3::UnitZ();
+  xd.segment<3>(6) = d.velocity;
+  xd.segment<3>(9) = d.acceleration;
+  xd.segment<4>(12) = d.attitude_rate;
+  xd.segment<3>(16) = d.angular_acceleration;
+}
+
+TruthStepInfo ElasticSlungTruthModel::step(const ExternalForces& ext) {
+  TruthStepInfo info;
+  u_ = fc_.actuation(time(), x_.attitude, x_.body_rate, &info.controller_updated);
+  info.actuation = u_;
+  Vector k1, k2, k3, k4, tmp;
+  double T1 = 0, T2 = 0, T3 = 0, T4 = 0;
+  derivative(xv_, ext, k1, &T1);
+  tmp = xv_ + 0.5 * h_ * k1;
+  derivative(tmp, ext, k2, &T2);
+  tmp = xv_ + 0.5 * h_ * k2;
+  derivative(tmp, ext, k3, &T3);
+  tmp = xv_ + h_ * k3;
+  derivative(tmp, ext, k4, &T4);
+  info.tension = T1;
+  info.min_tension = std::min(std::min(T1, T2), std::min(T3, T4));
+  info.tension_force = cable_force(cable_, xv_.segment<3>(6), xv_.segment<3>(9), xv_.segment<3>(0), xv_.segment<3>(3));
+  xv_ += (h_ / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+  xv_.segment<4>(12).normalize();
+  ++k_;
+  refresh_state();
+  return info;
+}
+
+double ElasticSlungTruthModel::tension(const ExternalForces&) const {
+  return cable_force(cable_, xv_.segment<3>(6), xv_.segment<3>(9), xv_.segment<3>(0), xv_.segment<3>(3)).norm();
+}
+
+AttitudeSetpoint ElasticSlungTruthModel::hover_setpoint(double yaw) const {
+  AttitudeSetpoint sp;
+  sp.thrust = (p_.mass_vehicle + p_.mass_load) * p_.gravity;
+  sp.yaw = yaw;
+  return sp;
+}
+
 }  // namespace slung::sim

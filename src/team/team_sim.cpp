@@ -61,19 +61,6 @@ nlohmann::json rms_json(const Vec3& sum2, double n) {
 
 // ---- cable -----------------------------------------------------------------------------------
 
-Vec3 cable_force(const CableSpring& c, const Vec3& xv, const Vec3& vv, const Vec3& xl, const Vec3& vl, bool* taut) {
-  const Vec3 d = xv - xl;
-  const double len = d.norm();
-  if (len <= c.rest_length || len <= 0.0) {
-    if (taut) *taut = false;
-    return Vec3::Zero();
-  }
-  const Vec3 u = d / len;
-  const double T = c.stiffness * (len - c.rest_length) + c.damping * u.dot(vv - vl);
-  if (taut) *taut = T > 0.0;
-  return T > 0.0 ? Vec3(T * u) : Vec3::Zero();
-}
-
 // ---- truth model -----------------------------------------------------------------------------
 
 TeamTruthModel::TeamTruthModel(const TeamTruthParams& p, const sim::AttitudeControllerParams& ctrl,
@@ -137,7 +124,7 @@ sim::RigidBodyState TeamTruthModel::vehicle(int i) const { return unpack_vehicle
 
 Vec3 TeamTruthModel::cable_force(int i, bool* taut) const {
   const int o = kLoad + kNv * i;
-  return team::cable_force(p_.cable, x_.segment<3>(o), x_.segment<3>(o + 3), x_.segment<3>(0), x_.segment<3>(3), taut);
+  return sim::cable_force(p_.cable, x_.segment<3>(o), x_.segment<3>(o + 3), x_.segment<3>(0), x_.segment<3>(3), taut);
 }
 
 void TeamTruthModel::derivative(const Eigen::VectorXd& x, const Vec3* vf, const Vec3& lf, Eigen::VectorXd& xd) const {
@@ -147,7 +134,7 @@ void TeamTruthModel::derivative(const Eigen::VectorXd& x, const Vec3* vf, const 
   for (int i = 0; i < n; ++i) {
     const int o = kLoad + kNv * i;
     const sim::RigidBodyState s = unpack_vehicle(x, o);
-    const Vec3 T = team::cable_force(p_.cable, s.position, s.velocity, xl, vl);
+    const Vec3 T = sim::cable_force(p_.cable, s.position, s.velocity, xl, vl);
     fl += T;
     const Vec3 ext = vf[i] - T;
     const sim::RigidBodyDerivative d = bodies_[static_cast<std::size_t>(i)].derivative(s, u_[static_cast<std::size_t>(i)], ext);
@@ -335,9 +322,7 @@ Result fly_team(const Scenario& sc, const Trajectory& reference, std::uint64_t s
   tp.vehicle_mass.assign(static_cast<std::size_t>(n), sc.vehicle.mass * (1.0 + ss.mass_mismatch));
   tp.inertia = sc.vehicle.inertia;
   tp.gravity = sc.gravity;
-  tp.cable.stiffness = T0 / st.cable.static_stretch;
-  tp.cable.rest_length = sc.cable.length - st.cable.static_stretch;
-  tp.cable.damping = 2.0 * st.cable.damping_ratio * std::sqrt(tp.cable.stiffness * mu);
+  tp.cable = sim::cable_from_static_stretch(sc.cable.length, T0, mu, st.cable.static_stretch, st.cable.damping_ratio);
   sim::AttitudeControllerParams ac;
   ac.thrust_min = sc.vehicle.thrust_min;
   ac.thrust_max = sc.vehicle.thrust_max;

@@ -90,6 +90,7 @@ struct SimulationSettings {
   std::uint64_t seed = 1;
   double goal_tolerance = 0.15;     // [m] load distance to goal for `reached`
   double goal_speed_tolerance = 0.2;  // [m/s]
+  double max_slack_duration = 0.5;    // [s] single: a slack interval longer than this ends the flight (`slack`)
   // Set by the scenario reader when the key is present, so that an explicit 0 can be told from
   // "not given": the team simulator uses its realistic disturbance defaults only where the key is
   // absent (docs/team_control.md). Not written by scenario_to_json.

@@ -12,6 +12,7 @@
 #include "slung/core/scenario.hpp"
 #include "slung/core/types.hpp"
 #include "slung/sim/attitude_controller.hpp"
+#include "slung/sim/cable.hpp"
 #include "slung/sim/multirotor_body.hpp"
 
 namespace slung::sim {
@@ -137,6 +138,57 @@ class SlungTruthModel {
   long long k_ = 0;      // truth steps since reset
   TruthState x_;
   TruthVector xv_ = TruthVector::Zero();
+  Actuation u_;
+};
+
+/// Single-vehicle truth model with an elastic cable: the multirotor rigid body and the point-mass
+/// load joined by a unilateral spring-damper (CableSpring), so a cable can go slack and catch the
+/// load again; `slung simulate` flies this one (docs/truth_model.md). Same interface as
+/// SlungTruthModel; state() reports cable = x_M - x_L (its length is the stretched one) and
+/// cable_rate = q x (v_M - v_L) / |q|^2. Packed state [x_L v_L x_M v_M quat(w,x,y,z) Omega]; RK4 at
+/// SimulationSettings::truth_rate; no allocation in step().
+class ElasticSlungTruthModel {
+ public:
+  /// Throws InvalidInput like SlungTruthModel, and for a non-positive rest length or stiffness.
+  ElasticSlungTruthModel(const TruthParams& p, const CableSpring& cable, const AttitudeControllerParams& ctrl,
+                         const SimulationSettings& s);
+  /// From a scenario: true masses with mass_mismatch; the cable stretched by 1 mm under the nominal
+  /// load's weight (rest length l - 1 mm), critically damped (sim::cable_from_static_stretch).
+  static ElasticSlungTruthModel from(const Scenario& sc);
+
+  const TruthParams& params() const { return p_; }
+  const CableSpring& cable() const { return cable_; }
+  double dt() const { return h_; }
+  double time() const { return t0_ + static_cast<double>(k_) * h_; }
+  const TruthState& state() const { return x_; }
+  const Actuation& actuation() const { return u_; }
+  const FlightController& flight_controller() const { return fc_; }
+
+  /// Sets time and state (the vehicle at x0.load_position + x0.cable, its velocity
+  /// v_L + w x q) and the setpoint held before t0, and resets the controller.
+  void reset(const TruthState& x0, const AttitudeSetpoint& initial, double t0 = 0.0);
+  void command(double t, const AttitudeSetpoint& sp) { fc_.command(t, sp); }
+  /// Advances one truth period. TruthStepInfo::tension / min_tension are the signed spring
+  /// tension (cable_tension_signed) at the start and the smallest over the RK4 stages: < 0 means
+  /// the cable was slack during the step.
+  TruthStepInfo step(const ExternalForces& ext = {});
+  /// Cable tension now [N] (>= 0; 0 when slack). `ext` is accepted for interface parity.
+  double tension(const ExternalForces& ext = {}) const;
+  AttitudeSetpoint hover_setpoint(double yaw = 0.0) const;
+
+ private:
+  using Vector = Eigen::Matrix<double, 19, 1>;
+  void derivative(const Vector& x, const ExternalForces& ext, Vector& xd, double* signed_tension) const;
+  void refresh_state();
+  TruthParams p_;
+  CableSpring cable_;
+  MultirotorBody body_;
+  FlightController fc_;
+  double h_;
+  double t0_ = 0.0;
+  long long k_ = 0;
+  Vector xv_ = Vector::Zero();
+  TruthState x_;
   Actuation u_;
 };
 

@@ -14,23 +14,16 @@
 #include "slung/core/result.hpp"
 #include "slung/core/scenario.hpp"
 #include "slung/sim/attitude_controller.hpp"
+#include "slung/sim/cable.hpp"
 #include "slung/sim/multirotor_body.hpp"
 #include "slung/team/dob.hpp"
 #include "slung/team/formation_baseline.hpp"
 
 namespace slung::team {
 
-/// Unilateral spring-damper cable: tension on the load
-///   T = max(0, k (|d| - l0) + c d/dt|d|) d/|d|,  d = x_vehicle - x_load,
-/// and zero whenever |d| <= l0 (slack).
-struct CableSpring {
-  double rest_length = 1.0;  // [m] l0
-  double stiffness = 4.5e3;  // [N/m] k
-  double damping = 60.0;     // [N s/m] c
-};
-/// Tension force on the load [N]; `taut` (optional) tells whether the cable pulls.
-Vec3 cable_force(const CableSpring& c, const Vec3& x_vehicle, const Vec3& v_vehicle, const Vec3& x_load,
-                 const Vec3& v_load, bool* taut = nullptr);
+/// Unilateral spring-damper cable (shared with the single-vehicle truth model).
+using sim::CableSpring;
+using sim::cable_force;
 
 /// Cable model derived from the plan: k such that the planned initial tension stretches the cable by
 /// `static_stretch`, rest length l - static_stretch (the load hangs where planned), and

@@ -164,7 +164,7 @@ struct SimulationMirror {
   std::array<double, 3> wind_mean;
   double wind_gust_std, wind_gust_tau, mass_mismatch;
   std::uint64_t seed;
-  double goal_tolerance, goal_speed_tolerance;
+  double goal_tolerance, goal_speed_tolerance, max_slack_duration;
   bool wind_gust_std_given, mass_mismatch_given;
 };
 struct TeamPlannerMirror {
@@ -385,7 +385,7 @@ TEST(ScenarioIo, JsonIsNormalizedAndParsesBackToTheSameScenario) {
     EXPECT_TRUE(j["vehicle"].contains("thrust_range"));
     EXPECT_EQ(j["planner"].size(), 24u);     // every PlannerSettings field
     EXPECT_EQ(j["controller"].size(), 13u);  // every ControllerSettings field
-    EXPECT_EQ(j["simulation"].size(), 20u);  // every SimulationSettings field
+    EXPECT_EQ(j["simulation"].size(), 21u);  // every SimulationSettings field
     EXPECT_EQ(j["team_planner"].size(), 7u);
     // JSON is YAML: the strict reader accepts the normalized form and gets the same values.
     const Scenario b = parse_scenario(j.dump(), "b.json");

@@ -733,5 +733,80 @@ TEST(SlungTruthModel, FromScenarioUsesTrueMassesAndThrustLimits) {
   EXPECT_DOUBLE_EQ(m.step().actuation.thrust, 30.0);
 }
 
+// ---------------------------------------------------------------- elastic cable (slung simulate)
+
+ElasticSlungTruthModel elastic_model(const SimulationSettings& set) {
+  const TruthParams p;
+  const double mu = p.mass_load * p.mass_vehicle / (p.mass_load + p.mass_vehicle);
+  return ElasticSlungTruthModel(p, cable_from_static_stretch(p.cable_length, p.mass_load * p.gravity, mu, 1e-3, 1.0),
+                                AttitudeControllerParams{}, set);
+}
+
+TEST(ElasticSlungTruthModel, HoverHoldsRestWithTheStaticStretch) {
+  SimulationSettings set;
+  ElasticSlungTruthModel truth = elastic_model(set);
+  const TruthState s0 = TruthState::at_rest(Vec3(0, 0, 2), truth.params().cable_length);
+  truth.reset(s0, truth.hover_setpoint());
+  TruthStepInfo info;
+  for (int k = 0; k < 3000; ++k) {
+    if (k % 10 == 0) truth.command(truth.time(), truth.hover_setpoint());
+    info = truth.step();
+  }
+  // The cable is built so that the load's weight stretches it to exactly the nominal length.
+  EXPECT_LT((truth.state().load_position - s0.load_position).norm(), 1e-6);
+  EXPECT_NEAR(truth.state().cable.norm(), truth.params().cable_length, 1e-6);
+  EXPECT_NEAR(info.tension, truth.params().mass_load * truth.params().gravity, 1e-4);
+  EXPECT_NEAR(truth.tension(), truth.params().mass_load * truth.params().gravity, 1e-4);
+}
+
+// A taut-cable maneuver: the elastic and the rigid truth models agree to millimetres (the cable
+// stretches by about 1 mm under the load's weight).
+TEST(ElasticSlungTruthModel, AgreesWithTheRigidCableWhileTaut) {
+  SimulationSettings set;
+  ElasticSlungTruthModel elastic = elastic_model(set);
+  SlungTruthModel rigid(TruthParams{}, AttitudeControllerParams{}, set);
+  const TruthState s0 = TruthState::at_rest(Vec3(0, 0, 2), TruthParams{}.cable_length);
+  elastic.reset(s0, elastic.hover_setpoint());
+  rigid.reset(s0, rigid.hover_setpoint());
+  double min_tension = 1e9;
+  for (int k = 0; k < 2000; ++k) {
+    if (k % 10 == 0) {
+      const double t = 0.001 * k;
+      const AttitudeSetpoint sp = setpoint_from_tilt(26.0 + 2.0 * std::sin(3 * t), 0.15 * std::sin(2 * t), 0.1, 0.0);
+      elastic.command(elastic.time(), sp);
+      rigid.command(rigid.time(), sp);
+    }
+    min_tension = std::min(min_tension, elastic.step().min_tension);
+    rigid.step();
+  }
+  EXPECT_GT(min_tension, 0.0);
+  EXPECT_LT((elastic.state().load_position - rigid.state().load_position).norm(), 5e-3);
+  EXPECT_LT((elastic.state().vehicle_position() - rigid.state().vehicle_position()).norm(), 5e-3);
+}
+
+// Thrust off for 0.2 s with a downward push on the vehicle: the cable goes slack (signed tension
+// < 0), the load flies free, and when the thrust returns the cable catches it again: taut, finite,
+// the load hanging about a cable length below the vehicle.
+TEST(ElasticSlungTruthModel, SlackIsSimulatedAndTheCableCatchesTheLoad) {
+  SimulationSettings set;
+  ElasticSlungTruthModel truth = elastic_model(set);
+  truth.reset(TruthState::at_rest(Vec3(0, 0, 5), truth.params().cable_length), truth.hover_setpoint());
+  AttitudeSetpoint off;
+  truth.command(truth.time(), off);
+  bool went_slack = false;
+  ExternalForces push;
+  push.vehicle = Vec3(0, 0, -8.0);
+  for (int k = 0; k < 220; ++k) went_slack |= truth.step(push).min_tension < 0.0;
+  EXPECT_TRUE(went_slack);
+  EXPECT_LT(truth.state().cable.norm(), truth.cable().rest_length);
+  for (int k = 0; k < 3000; ++k) {
+    if (k % 10 == 0) truth.command(truth.time(), truth.hover_setpoint());
+    truth.step();
+  }
+  EXPECT_TRUE(truth.state().load_position.allFinite());
+  EXPECT_GT(truth.tension(), 0.0);
+  EXPECT_NEAR(truth.state().cable.norm(), truth.params().cable_length, 0.02);
+}
+
 }  // namespace
 }  // namespace slung::sim
