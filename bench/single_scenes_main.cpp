@@ -1,7 +1,11 @@
 // Plan-to-goal rates of the single-vehicle planner on the seeded scene families
 // (docs/planner.md, "Plan to the goal"):
 //   slung_single_scenes [--family NAME|all] [--count N] [--first SEED] [--failures DIR]
-//                       [--huber R] [--min-tension-ratio R]   (ablations: planner settings)
+//                       [--huber R] [--min-tension-ratio R] [--mpc-min-tension-ratio R]   (ablations)
+//   slung_single_scenes --simulate N   Monte Carlo of `slung simulate`: N seeded runs, half on the
+//                                   three examples (noise seeds 1..), half on generated obstacles /
+//                                   gap / free scenes (their own noise seeds); reached and no collision
+//                                   counts as a success; failures listed by cause; both cores.
 //   slung_single_scenes --lengths   cold complete-plan time of straight free moves of 1, 5, 10,
 //                                   20, 50 m (median of 7) and of the gap example
 // Every scene is planned with `slung plan`'s job (sim::plan_single). A scene counts as a success
@@ -21,6 +25,7 @@
 
 #include <fmt/format.h>
 
+#include "slung/core/parallel.hpp"
 #include "slung/io/scenario_io.hpp"
 #include "slung/scenes/single_scenes.hpp"
 #include "slung/sim/single.hpp"
@@ -46,8 +51,9 @@ int main(int argc, char** argv) {
   std::string family = "all", failures;
   int count = 100;
   std::uint64_t first = 1;
-  double huber = -1.0, min_tension = -1.0;  // < 0: the scene's (defaults)
+  double huber = -1.0, min_tension = -1.0, mpc_min_tension = -1.0;  // < 0: the scene's (defaults)
   bool lengths = false;
+  int simulate_runs = 0;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&]() -> std::string {
@@ -62,12 +68,64 @@ int main(int argc, char** argv) {
     else if (a == "--first") first = std::stoull(next());
     else if (a == "--failures") failures = next();
     else if (a == "--lengths") lengths = true;
+    else if (a == "--simulate") simulate_runs = std::stoi(next());
     else if (a == "--huber") huber = std::stod(next());
     else if (a == "--min-tension-ratio") min_tension = std::stod(next());
+    else if (a == "--mpc-min-tension-ratio") mpc_min_tension = std::stod(next());
     else {
       std::fprintf(stderr, "unknown argument %s\n", a.c_str());
       return 2;
     }
+  }
+  if (simulate_runs > 0) {
+    const char* names[] = {"gap", "zigzag", "free"};
+    const scenes::SingleFamily fams[] = {scenes::SingleFamily::Obstacles, scenes::SingleFamily::Gap,
+                                         scenes::SingleFamily::Free};
+    struct Run {
+      std::string name, status, message;
+      bool ok = false;
+      int slack_events = 0;
+      double slack_longest = 0.0, min_tension = 0.0;
+    };
+    std::vector<Run> runs(static_cast<std::size_t>(simulate_runs));
+    parallel_for(simulate_runs, 0, [&](int i) {
+      Scenario sc;
+      std::uint64_t seed = 0;
+      if (i % 2 == 0) {
+        sc = io::load_scenario(std::string(SLUNG_SOURCE_DIR) + "/examples/" + names[(i / 2) % 3] + ".yaml");
+        seed = first + static_cast<std::uint64_t>(i / 6);
+      } else {
+        sc = scenes::generate_single_scene(fams[(i / 2) % 3], first + static_cast<std::uint64_t>(i / 6)).scenario;
+        seed = first + static_cast<std::uint64_t>(i);
+      }
+      if (huber >= 0.0) sc.planner.huber_radius = huber;
+      if (min_tension >= 0.0) sc.planner.min_tension_ratio = min_tension;
+      if (mpc_min_tension >= 0.0) sc.controller.min_tension_ratio = mpc_min_tension;
+      const Result r = sim::simulate_single(sc, seed);
+      Run& o = runs[static_cast<std::size_t>(i)];
+      o.name = fmt::format("{} seed {}", sc.name, seed);
+      o.status = std::string(to_string(r.status));
+      o.message = r.message;
+      o.ok = r.status == Status::Reached;
+      o.slack_events = r.metrics["slack"]["events"].get<int>();
+      o.slack_longest = r.metrics["slack"]["longest_s"].get<double>();
+      o.min_tension = r.metrics["min_cable_tension"].get<double>();
+    });
+    int ok = 0, with_slack = 0;
+    std::map<std::string, int> causes;
+    for (const auto& o : runs) {
+      ok += o.ok;
+      with_slack += o.slack_events > 0;
+      causes[o.status]++;
+    }
+    std::printf("simulate: %d/%d reached without collision (%.2f %%); runs with a brief slack: %d\n", ok,
+                simulate_runs, 100.0 * ok / simulate_runs, with_slack);
+    for (const auto& [k, v] : causes) std::printf("  %s: %d\n", k.c_str(), v);
+    for (const auto& o : runs)
+      if (!o.ok || o.slack_events > 0)
+        std::printf("  %s: %s — %s (slack events %d, longest %.3f s, min tension %.3f N)\n", o.name.c_str(),
+                    o.status.c_str(), o.message.c_str(), o.slack_events, o.slack_longest, o.min_tension);
+    return 0;
   }
   if (lengths) {
     auto time_of = [](const Scenario& sc) {
