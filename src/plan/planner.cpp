@@ -492,6 +492,8 @@ Planner::Planner(const Scenario& sc)
 
 Planner::~Planner() = default;
 
+const TrajectoryCost& Planner::trajectory_cost() const { return *cost_; }
+
 double Planner::max_violation(const std::vector<State>& x, const std::vector<Input>& u) const {
   cost_->reset_cache();  // the safety model may have changed since the values were cached
   return cost_->violation(x, u);

@@ -62,6 +62,9 @@ class Planner {
   /// Max violation max(0, -c) of every planner constraint along a trajectory. Like plan(), it uses
   /// the planner's buffers: one planner per thread.
   double max_violation(const std::vector<State>& x, const std::vector<Input>& u) const;
+  /// The augmented-Lagrangian trajectory cost that plan() hands to iLQR, with the goal, multipliers
+  /// and penalties of the last plan() (tests check its derivatives against its values).
+  const TrajectoryCost& trajectory_cost() const;
 
  private:
   class AlCost;
