@@ -402,6 +402,14 @@ nlohmann::json bench_single(const Scenario& sc, int repeats) {
     p = planner.plan(x0, sc.goal_load);
     cold.push_back(p.info.solve_ms);
   }
+  // Complete plans (what `slung plan` runs), a few repeats.
+  std::vector<double> complete;
+  std::string complete_status;
+  for (int i = 0; i < std::min(repeats, 5); ++i) {
+    const plan::Plan c = plan::plan_to_goal(sc, x0, sc.goal_load);
+    complete.push_back(c.info.solve_ms);
+    complete_status = std::string(to_string(c.info.status));
+  }
   // Warm: replan every 0.1 s along the plan's own prediction, warm-started from the previous plan.
   control::Reference ref = control::make_reference(mdl, p, 0.01);
   plan::Plan prev = p;
@@ -435,7 +443,9 @@ nlohmann::json bench_single(const Scenario& sc, int repeats) {
           {"planner_cold_ms", summary_stats(cold)},
           {"planner_warm_ms", summary_stats(warm)},
           {"mpc_step_ms", summary_stats(mpc_ms)},
-          {"planner_status", std::string(to_string(p.info.status))}};
+          {"planner_status", std::string(to_string(p.info.status))},
+          {"complete_plan_ms", summary_stats(complete)},
+          {"complete_plan_status", complete_status}};
 }
 
 }  // namespace slung::sim
