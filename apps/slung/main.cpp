@@ -27,6 +27,8 @@ struct IoError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+bool same_file(const std::string& a, const std::string& b);
+
 void write_outputs(const slung::Result& r, const std::string& out, const std::string& html) {
   const nlohmann::json j = slung::io::result_to_json(r);
   try {
@@ -55,8 +57,11 @@ slung::Result run_simulate(const slung::Scenario& sc, std::uint64_t seed, const 
 
 int finish(const slung::Result& r, const std::string& out, const std::string& html, bool ok) {
   write_outputs(r, out, html);
-  std::cout << fmt::format("{}: {} — {}\nwrote {}\n", r.command, slung::to_string(r.status), r.message, out);
-  if (!html.empty()) std::cout << "wrote " << html << "\n";
+  // With -o /dev/stdout the JSON owns standard output: the summary goes to standard error.
+  const bool to_stdout = out == "/dev/stdout" || same_file(out, "/dev/stdout");
+  std::ostream& log = to_stdout ? std::cerr : std::cout;
+  log << fmt::format("{}: {} — {}\nwrote {}\n", r.command, slung::to_string(r.status), r.message, out);
+  if (!html.empty()) log << "wrote " << html << "\n";
   return ok ? kExitOk : kExitFailed;
 }
 
@@ -64,6 +69,28 @@ void require_output_dir(const std::string& path, const char* what) {
   const auto dir = std::filesystem::absolute(path).parent_path();
   if (!std::filesystem::is_directory(dir))
     throw slung::InvalidInput(what, fmt::format("folder '{}' does not exist", dir.string()));
+  if (std::filesystem::is_directory(path))
+    throw slung::InvalidInput(what, fmt::format("'{}' is a folder, not a file", path));
+}
+
+bool same_file(const std::string& a, const std::string& b) {
+  std::error_code ec;
+  if (std::filesystem::exists(a, ec) && std::filesystem::exists(b, ec)) return std::filesystem::equivalent(a, b, ec);
+  return std::filesystem::weakly_canonical(a, ec) == std::filesystem::weakly_canonical(b, ec);
+}
+
+/// Every output is checked before any work: its folder exists, it is not a folder, the outputs are
+/// different files, and none of them is the input (which it would overwrite).
+void check_outputs(const std::string& input, const std::string& out, const std::string& html) {
+  require_output_dir(out, "--output");
+  if (same_file(out, input))
+    throw slung::InvalidInput("--output", fmt::format("'{}' is the input file itself (it would be overwritten)", out));
+  if (html.empty()) return;
+  require_output_dir(html, "--html");
+  if (same_file(html, input))
+    throw slung::InvalidInput("--html", fmt::format("'{}' is the input file itself (it would be overwritten)", html));
+  if (same_file(html, out))
+    throw slung::InvalidInput("--html", fmt::format("'{}' is also the --output file", html));
 }
 
 }  // namespace
@@ -111,8 +138,7 @@ int main(int argc, char** argv) {
   try {
     if (*plan) {
       const slung::Scenario sc = slung::io::load_scenario(scenario);
-      require_output_dir(out, "--output");
-      if (!html.empty()) require_output_dir(html, "--html");
+      check_outputs(scenario, out, html);
       const slung::Result r = run_plan(sc);
       return finish(r, out, html, r.status == slung::Status::Solved);
     }
@@ -125,8 +151,7 @@ int main(int argc, char** argv) {
           throw slung::InvalidInput("--seed", fmt::format("must be an integer in [0, 2^64 - 1], got '{}'", seed_text));
       }
       slung::Scenario sc = slung::io::load_scenario(scenario);
-      require_output_dir(out, "--output");
-      if (!html.empty()) require_output_dir(html, "--html");
+      check_outputs(scenario, out, html);
       if (!baseline.empty() && baseline != "formation" && baseline != "formation_static")
         throw slung::InvalidInput("--baseline",
                                   fmt::format("unknown baseline '{}' (expected 'formation' or 'formation_static')", baseline));
@@ -172,9 +197,10 @@ int main(int argc, char** argv) {
       } catch (const nlohmann::json::parse_error& e) {
         throw slung::InvalidInput("result", fmt::format("{}: not valid JSON: {}", view_in, e.what()));
       }
-      if (!j.is_object() || j.value("format", "") != "slung-result/1")
+      if (!j.is_object() || !j.contains("format") || !j["format"].is_string() ||
+          j["format"].get<std::string>() != "slung-result/1")
         throw slung::InvalidInput("format", fmt::format("{}: format: expected 'slung-result/1'", view_in));
-      require_output_dir(view_out, "--output");
+      check_outputs(view_in, view_out, "");
       try {
         slung::io::write_file_atomic(view_out, slung::io::render_view_html(j));
       } catch (const std::exception& e) {

@@ -5,6 +5,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <cstring>
 #include <stdexcept>
 #include <string_view>
@@ -135,6 +136,22 @@ json result_to_json(const Result& r) {
 }
 
 void write_file_atomic(const std::string& path, const std::string& contents) {
+  // An existing file that is not a regular one (/dev/stdout, a pipe): written in place, there is
+  // nothing to replace atomically.
+  {
+    std::error_code ec;
+    const auto st = std::filesystem::status(path, ec);
+    if (!ec && std::filesystem::exists(st) && !std::filesystem::is_regular_file(st) &&
+        !std::filesystem::is_directory(st)) {
+      std::FILE* f = std::fopen(path.c_str(), "wb");
+      if (!f) throw std::runtime_error(fmt::format("cannot write '{}': {}", path, std::strerror(errno)));
+      const bool ok = (contents.empty() || std::fwrite(contents.data(), 1, contents.size(), f) == contents.size()) &&
+                      std::fflush(f) == 0;
+      const int err = errno;
+      if (std::fclose(f) != 0 || !ok) throw std::runtime_error(fmt::format("cannot write '{}': {}", path, std::strerror(err)));
+      return;
+    }
+  }
   const std::string tmp = fmt::format("{}.tmp.{}", path, static_cast<long>(SLUNG_GETPID()));
   std::FILE* f = std::fopen(tmp.c_str(), "wb");
   if (!f) {

@@ -179,3 +179,56 @@ TEST(Cli, ViewRejectsNonResults) {
   EXPECT_EQ(run("view " + (d / "broken.json").string() + " -o " + (d / "v.html").string()).code, 2);
   EXPECT_FALSE(fs::exists(d / "v.html"));
 }
+
+// Output paths are checked before any work (#12): -o equal to --html or to the input, a folder as
+// an output, are exit-2 errors naming the option, and nothing is written or overwritten.
+TEST(Cli, OutputPathsThatCannotWorkAreRejectedBeforeAnyWork) {
+  const fs::path d = tmpdir() / "outputs";
+  fs::create_directories(d);
+  const fs::path sc = d / "free.yaml";
+  fs::copy_file(example("free.yaml"), sc, fs::copy_options::overwrite_existing);
+  const std::string before = [&] {
+    std::ifstream in(sc);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  }();
+  const fs::path out = d / "r.json";
+  struct Case {
+    std::string args, option;
+  } cases[] = {
+      {"plan " + sc.string() + " -o " + out.string() + " --html " + out.string(), "--html"},
+      {"plan " + sc.string() + " -o " + sc.string(), "--output"},
+      {"simulate " + sc.string() + " -o " + out.string() + " --html " + sc.string(), "--html"},
+      {"plan " + sc.string() + " -o " + out.string() + " --html " + d.string(), "--html"},
+      {"plan " + sc.string() + " -o " + d.string(), "--output"},
+  };
+  for (const auto& c : cases) {
+    const CliRun r = run(c.args);
+    EXPECT_EQ(r.code, 2) << c.args << "\n" << r.output;
+    EXPECT_NE(r.output.find(c.option), std::string::npos) << r.output;
+    EXPECT_FALSE(fs::exists(out)) << c.args;
+  }
+  std::ifstream in(sc);
+  EXPECT_EQ(std::string(std::istreambuf_iterator<char>(in), {}), before) << "the scenario was overwritten";
+  // A result whose `format` is not a string is invalid input (exit 2), not an internal error.
+  const fs::path bad = d / "bad.json";
+  std::ofstream(bad) << R"({"format": 5})";
+  const CliRun v = run("view " + bad.string() + " -o " + (d / "v.html").string());
+  EXPECT_EQ(v.code, 2) << v.output;
+  EXPECT_NE(v.output.find("format"), std::string::npos) << v.output;
+}
+
+// -o /dev/stdout writes the JSON to standard output (no temporary file and rename) and the
+// summary to standard error.
+TEST(Cli, OutputToStdoutIsPureJson) {
+  const std::string cmd = std::string(SLUNG_CLI) + " plan " + example("free.yaml") + " -o /dev/stdout 2>/dev/null";
+  std::string out;
+  FILE* p = popen(cmd.c_str(), "r");
+  char buf[4096];
+  while (p && fgets(buf, sizeof buf, p)) out += buf;
+  const int status = p ? pclose(p) : -1;
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+  const auto j = nlohmann::json::parse(out);
+  EXPECT_EQ(j["format"], "slung-result/1");
+  EXPECT_EQ(j["status"], "solved");
+}
