@@ -112,6 +112,10 @@ struct Ctx {
       fail(path, fmt::format("{}expected a number, got {}", ctx, describe(n)));
     }
     if (!std::isfinite(v)) fail(path, fmt::format("{}must be finite, got '{}'", ctx, s));
+    // Every number of a scenario: 0 or a magnitude in [1e-12, 1e9] (docs/formats.md): values
+    // beyond make the numerics overflow or hang, denormals divide into infinities.
+    if (std::abs(v) > 1e9 || (v != 0.0 && std::abs(v) < 1e-12))
+      fail(path, fmt::format("{}must be 0 or of magnitude in [1e-12, 1e9], got '{}'", ctx, s));
     return v;
   }
 
@@ -237,6 +241,9 @@ class Section {
   void at_least(std::string_view key, double v, double lo) const {
     if (!(v >= lo)) ctx_.fail(key_path(key), fmt::format("must be >= {}, got {}", lo, v));
   }
+  void at_most(std::string_view key, double v, double hi) const {
+    if (!(v <= hi)) ctx_.fail(key_path(key), fmt::format("must be <= {}, got {}", hi, v));
+  }
   template <std::size_t N>
   void non_negative(std::string_view key, const std::array<double, N>& a) const {
     for (std::size_t i = 0; i < N; ++i)
@@ -298,7 +305,14 @@ void parse_planner(const Ctx& ctx, const YAML::Node& node, PlannerSettings& p) {
   s.read("r_diag", p.r_diag);
 
   s.at_least("horizon", p.horizon, 2);
+  s.at_most("horizon", p.horizon, 20000);
   s.positive("dt", p.dt);
+  s.at_most("dt", p.dt, 1.0);
+  s.at_most("max_outer_iter", p.max_outer_iter, 10000);
+  s.at_most("max_inner_iter", p.max_inner_iter, 10000);
+  s.at_most("max_total_iter", p.max_total_iter, 1000000);
+  s.at_most("near_active", p.near_active, 1.0);
+  s.at_most("margin", p.margin, 5.0);
   s.at_least("max_outer_iter", p.max_outer_iter, 1);
   s.at_least("max_inner_iter", p.max_inner_iter, 1);
   s.at_least("max_total_iter", p.max_total_iter, 1);
@@ -354,7 +368,12 @@ void parse_controller(const Ctx& ctx, const YAML::Node& node, ControllerSettings
   s.read("r_diag", c.r_diag);
 
   s.positive("dt", c.dt);
+  s.at_most("dt", c.dt, 1.0);
   s.at_least("horizon_min", c.horizon_min, 2);
+  s.at_most("horizon_max", c.horizon_max, 1000);
+  s.at_most("max_iter", c.max_iter, 1000);
+  s.at_most("max_line_search", c.max_line_search, 100);
+  s.at_most("input_delay", c.input_delay, 1.0);
   if (c.horizon_max < c.horizon_min) {
     ctx.fail(s.key_path("horizon_max"), fmt::format("must be >= horizon_min ({}), got {}", c.horizon_min, c.horizon_max));
   }
@@ -454,7 +473,11 @@ void parse_team_planner(const Ctx& ctx, const YAML::Node& node, TeamPlannerSetti
   s.read("seed", t.seed);
 
   s.at_least("samples", t.samples, 1);
+  s.at_most("samples", t.samples, 1000000);
   s.at_least("sector_vertices", t.sector_vertices, 3);
+  s.at_most("sector_vertices", t.sector_vertices, 256);
+  s.at_most("threads", t.threads, 256);
+  if (t.segments > 1000) ctx.fail(s.key_path("segments"), fmt::format("must be <= 1000, got {}", t.segments));
   s.positive("grid_resolution", t.grid_resolution);
   s.non_negative("threads", t.threads);
 }
@@ -617,7 +640,8 @@ Scenario parse_root(const Ctx& ctx, const YAML::Node& root) {
   }
   const bool team = sc.system == SystemKind::Team;
   s.read("gravity", sc.gravity);
-  s.positive("gravity", sc.gravity);
+  s.at_least("gravity", sc.gravity, 0.1);
+  s.at_most("gravity", sc.gravity, 100.0);
 
   bool has_thrust = false;
   parse_vehicle(ctx, s.require("vehicle"), sc.system, sc.vehicle, has_thrust);
@@ -635,6 +659,8 @@ Scenario parse_root(const Ctx& ctx, const YAML::Node& root) {
     sc.cable.length = c.required_number("length");
     sc.cable.radius = c.required_number("radius");
     c.positive("length", sc.cable.length);
+    c.at_least("length", sc.cable.length, 0.05);
+    c.at_most("length", sc.cable.length, 100.0);
     c.positive("radius", sc.cable.radius);
   }
   if (s.has("vehicles")) {
@@ -644,6 +670,7 @@ Scenario parse_root(const Ctx& ctx, const YAML::Node& root) {
     v.read("count", sc.team.count);
     v.read("min_separation", sc.team.min_separation);
     v.at_least("count", sc.team.count, 2);
+    v.at_most("count", sc.team.count, 64);
     v.positive("min_separation", sc.team.min_separation);
   }
   if (!has_thrust) {

@@ -145,6 +145,12 @@ IlqrInfo Ilqr::solve(const State& x0, int N, double dt, const TrajectoryCost& co
       }
     }
     ++info.iterations;
+    // Stationary already: the Newton model predicts no decrease worth a line search (e.g. a goal
+    // equal to the start, where J = 0 and no step can decrease it).
+    if (-(dv1 + dv2) <= opt.abs_tol) {
+      info.converged = true;
+      break;
+    }
     // Line search (seed Algorithm 2 schedule) with a sufficient-decrease test.
     bool accepted = false;
     double accepted_alpha = 0.0;

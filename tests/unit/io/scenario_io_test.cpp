@@ -757,4 +757,51 @@ TEST(ScenarioIo, InvalidUtf8InANameIsRejected) {
   }
 }
 
+// Finite ranges that rule out hangs, crashes and non-finite results (#12): each value is an exit-2
+// error naming its key.
+TEST(ScenarioIo, HugeAndTinyValuesAreRejectedNamingTheKey) {
+  struct Case {
+    const char* yaml_extra;
+    const char* key;
+  } cases[] = {
+      {"planner: {horizon: 100000}\n", "planner.horizon"},
+      {"planner: {near_active: 1e6}\n", "planner.near_active"},
+      {"planner: {margin: 100}\n", "planner.margin"},
+      {"controller: {dt: 1e6}\n", "controller.dt"},
+      {"team_planner: {sector_vertices: 100000}\n", "team_planner.sector_vertices"},
+      {"team_planner: {samples: 2147483647}\n", "team_planner.samples"},
+      {"gravity: 1e12\n", "gravity"},
+  };
+  for (const auto& c : cases) {
+    try {
+      parse_scenario(std::string(kMinimalSingle) + c.yaml_extra, "x.yaml");
+      ADD_FAILURE() << c.yaml_extra << " accepted";
+    } catch (const InvalidInput& e) {
+      EXPECT_EQ(e.field(), c.key) << e.what();
+    }
+  }
+  // A coordinate near 1e308 and a denormal cable length.
+  const std::string base(kMinimalSingle);
+  auto with = [&](const std::string& from, const std::string& to) {
+    std::string t = base;
+    const auto at = t.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    if (at != std::string::npos) t.replace(at, from.size(), to);
+    return t;
+  };
+  EXPECT_THROW(parse_scenario(with("load_position: [0, 0, 1.0]", "load_position: [1e308, 0, 1.0]")), InvalidInput);
+  try {
+    parse_scenario(with("length: 1.2", "length: 1e-310"));
+    ADD_FAILURE() << "denormal cable length accepted";
+  } catch (const InvalidInput& e) {
+    EXPECT_EQ(e.field(), "cable.length") << e.what();
+  }
+  try {
+    parse_scenario(with("length: 1.2", "length: 1000"));
+    ADD_FAILURE() << "1 km cable accepted";
+  } catch (const InvalidInput& e) {
+    EXPECT_EQ(e.field(), "cable.length") << e.what();
+  }
+}
+
 }  // namespace slung::io
