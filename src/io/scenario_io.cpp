@@ -305,7 +305,7 @@ void parse_planner(const Ctx& ctx, const YAML::Node& node, PlannerSettings& p) {
   s.read("r_diag", p.r_diag);
 
   s.at_least("horizon", p.horizon, 2);
-  s.at_most("horizon", p.horizon, 20000);
+  s.at_most("horizon", p.horizon, 2000);
   s.positive("dt", p.dt);
   s.at_most("dt", p.dt, 1.0);
   s.at_most("max_outer_iter", p.max_outer_iter, 10000);
@@ -475,7 +475,7 @@ void parse_team_planner(const Ctx& ctx, const YAML::Node& node, TeamPlannerSetti
   s.at_least("samples", t.samples, 1);
   s.at_most("samples", t.samples, 1000000);
   s.at_least("sector_vertices", t.sector_vertices, 3);
-  s.at_most("sector_vertices", t.sector_vertices, 256);
+  s.at_most("sector_vertices", t.sector_vertices, 64);
   s.at_most("threads", t.threads, 256);
   if (t.segments > 1000) ctx.fail(s.key_path("segments"), fmt::format("must be <= 1000, got {}", t.segments));
   s.positive("grid_resolution", t.grid_resolution);
@@ -670,7 +670,7 @@ Scenario parse_root(const Ctx& ctx, const YAML::Node& root) {
     v.read("count", sc.team.count);
     v.read("min_separation", sc.team.min_separation);
     v.at_least("count", sc.team.count, 2);
-    v.at_most("count", sc.team.count, 64);
+    v.at_most("count", sc.team.count, 16);
     v.positive("min_separation", sc.team.min_separation);
   }
   if (!has_thrust) {

@@ -232,3 +232,17 @@ TEST(Cli, OutputToStdoutIsPureJson) {
   EXPECT_EQ(j["format"], "slung-result/1");
   EXPECT_EQ(j["status"], "solved");
 }
+
+// A result nested 80,000 levels deep is invalid input (exit 2), not a stack overflow (#12).
+TEST(Cli, ViewRefusesDeeplyNestedJson) {
+  const fs::path d = tmpdir();
+  const fs::path deep = d / "deep.json";
+  {
+    std::ofstream f(deep);
+    f << R"({"format": "slung-result/1", "x": )" << std::string(80000, '[') << std::string(80000, ']') << "}";
+  }
+  const CliRun r = run("view " + deep.string() + " -o " + (d / "deep.html").string());
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("nested deeper"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(d / "deep.html"));
+}
