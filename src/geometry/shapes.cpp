@@ -263,16 +263,28 @@ Ellipsoid enclosing_ellipsoid(const Obstacle& ob, double z_lo, double z_hi) {
     }
     case Obstacle::Shape::Box: {
       // Minimum-volume enclosing ellipsoid of a box: same centre, semi-axes sqrt(3) * half extents.
-      const Vec3 half = 0.5 * (ob.max - ob.min);
-      el.center = 0.5 * (ob.min + ob.max);
+      // The box is first cut to the slab [z_lo, z_hi] the system flies in (when it reaches into it):
+      // a 10^6 m tall box would otherwise give an ellipsoid whose 1/a^2 is lost in rounding.
+      Vec3 bmin = ob.min, bmax = ob.max;
+      if (std::isfinite(z_lo) && std::isfinite(z_hi) && std::max(bmin.z(), z_lo) < std::min(bmax.z(), z_hi)) {
+        bmin.z() = std::max(bmin.z(), z_lo);
+        bmax.z() = std::min(bmax.z(), z_hi);
+      }
+      const Vec3 half = 0.5 * (bmax - bmin);
+      el.center = 0.5 * (bmin + bmax);
       el.shape = (3.0 * half.array().square()).matrix().asDiagonal();
       break;
     }
     case Obstacle::Shape::Cylinder: {
       // Unbounded ends (|z| >= 1e8 or infinite, see Obstacle defaults) are clipped to [z_lo, z_hi].
       constexpr double kUnbounded = 1e8;
-      const double lo = (!std::isfinite(ob.z_min) || ob.z_min <= -kUnbounded) ? z_lo : ob.z_min;
-      const double hi = (!std::isfinite(ob.z_max) || ob.z_max >= kUnbounded) ? z_hi : ob.z_max;
+      double lo = (!std::isfinite(ob.z_min) || ob.z_min <= -kUnbounded) ? z_lo : ob.z_min;
+      double hi = (!std::isfinite(ob.z_max) || ob.z_max >= kUnbounded) ? z_hi : ob.z_max;
+      // Bounded ends beyond the slab are cut to it too (see Box).
+      if (std::isfinite(z_lo) && std::isfinite(z_hi) && std::max(lo, z_lo) < std::min(hi, z_hi)) {
+        lo = std::max(lo, z_lo);
+        hi = std::min(hi, z_hi);
+      }
       if (!(lo < hi) || !std::isfinite(lo) || !std::isfinite(hi)) {
         throw InvalidInput("z_lo", fmt::format("cylinder z range after clipping is empty or unbounded: [{}, {}]",
                                                lo, hi));

@@ -31,7 +31,11 @@ SafetyModel::SafetyModel(const Scenario& sc, const PlannerSettings& s)
   cable_length_ = sc.cable.length;
   gravity_ = sc.gravity;
   const double z_lo = sc.world.floor_z();
-  const double z_hi = sc.world.has_bounds ? sc.world.upper.z() : z_lo + 10.0;
+  // The slab the system flies in: the world's, else from the floor to 10 m, or higher when start
+  // or goal (with the vehicle a cable length above the load) are higher.
+  const double z_hi = sc.world.has_bounds
+                          ? sc.world.upper.z()
+                          : std::max(z_lo + 10.0, std::max(sc.start_load.z(), sc.goal_load.z()) + sc.cable.length + 5.0);
   for (std::size_t i = 0; i < sc.obstacles.size(); ++i) {
     geometry::Ellipsoid e = geometry::enclosing_ellipsoid(sc.obstacles[i], z_lo, z_hi);
     if (s.margin > 0.0) {

@@ -169,3 +169,18 @@ TEST(SingleScenes, SeedsAreReproducibleAndValid) {
   EXPECT_TRUE(f.scenario.obstacles.empty());
   EXPECT_EQ(scenes::generate_single_scene(scenes::SingleFamily::Gap, 5).scenario.obstacles.size(), 2u);
 }
+
+// A 10^6 m tall cylinder beside the path (#12): cut to the flight slab, its ellipsoid is sound and
+// the gap example still plans (it was `infeasible`: the uncut ellipsoid's 1/a^2 was lost in rounding).
+TEST(PlanToGoal, VeryTallObstacleBesideThePath) {
+  Scenario sc = example("gap");
+  Obstacle tall;
+  tall.shape = Obstacle::Shape::Cylinder;
+  tall.center = Vec3(3.0, 3.5, 0.0);
+  tall.radius = 0.3;
+  tall.z_min = 0.0;
+  tall.z_max = 1e6;
+  sc.obstacles.push_back(tall);
+  const Result r = sim::plan_single(sc);
+  EXPECT_EQ(r.status, Status::Solved) << r.message;
+}
