@@ -686,6 +686,22 @@ Plan plan_to_goal(const Scenario& sc_in, const State& x0, const Vec3& goal_load)
     return p;
   };
   const model::SlungFirstOrder mdl(model::FirstOrderParams::from(sc_in));
+  // The states at the nodes of the inputs integrated with RK4 at 0.01 s (as control::make_reference).
+  auto fine_nodes = [&](const Plan& p) {
+    const int sub = std::max(1, static_cast<int>(std::lround(dt / 0.01)));
+    const double h = dt / sub;
+    std::vector<State> nodes(p.u.size() + 1);
+    State x = p.x.front(), xn;
+    nodes[0] = x;
+    for (std::size_t k2 = 0; k2 < p.u.size(); ++k2) {
+      for (int j = 0; j < sub; ++j) {
+        mdl.step(x, p.u[k2], h, xn);
+        x = xn;
+      }
+      nodes[k2 + 1] = x;
+    }
+    return nodes;
+  };
   for (;;) {
     Plan p = solve(N, warm.valid() ? &warm : nullptr);
     // The first solve from hover can fail far from feasible (the straight rollout through an
@@ -726,11 +742,12 @@ Plan plan_to_goal(const Scenario& sc_in, const State& x0, const Vec3& goal_load)
       grow_failed = true;
       break;
     }
-    const State& end = p.x.back();
-    const double residual = end_residual(end, goal_load);
-    // 0.9 x the tolerances at the nodes, so that the densely sampled trajectory (control::Reference,
-    // which interpolates between nodes) is within them too.
-    const int k = rest_index(p.x, goal_load, 0.9 * ps.goal_tolerance, 0.9 * ps.goal_speed_tolerance);
+    const std::vector<State> fine = fine_nodes(p);
+    const double residual = end_residual(fine.back(), goal_load);
+    // Rest is judged on the trajectory `slung plan` writes: the inputs re-integrated at 0.01 s
+    // (control::make_reference), which drifts from the 0.05 s nodes on long, fast plans (a 10.8 m
+    // move ended at 0.063 m/s there while its nodes were at rest), at 0.9 x the tolerances.
+    const int k = rest_index(fine, goal_load, 0.9 * ps.goal_tolerance, 0.9 * ps.goal_speed_tolerance);
     const bool usable = p.info.status == Status::Solved;
     best = std::move(p);
     if (k >= 0 || !usable || N >= n_max || residual > 0.7 * prev_residual) {
@@ -766,7 +783,7 @@ Plan plan_to_goal(const Scenario& sc_in, const State& x0, const Vec3& goal_load)
   PlanInfo& info = best.info;
   info.attempts = attempts;
   info.iterations = iterations;
-  const State& end = best.x.back();
+  const State end = fine_nodes(best).back();  // where the written trajectory ends
   info.final_distance = (end.segment<3>(Idx::xL) - goal_load).norm();
   info.final_speed = std::max(end.segment<3>(Idx::vL).norm(), model::SlungFirstOrder::vehicle_velocity(end).norm());
   const bool at_rest = info.final_distance <= ps.goal_tolerance && info.final_speed <= ps.goal_speed_tolerance;

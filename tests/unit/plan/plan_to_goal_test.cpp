@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "slung/control/reference.hpp"
 #include "slung/core/random.hpp"
 #include "slung/io/scenario_io.hpp"
 #include "slung/plan/planner.hpp"
@@ -93,10 +94,14 @@ TEST(PlanToGoal, EndsAtTheGoalAtRest) {
     EXPECT_LE(p.info.final_distance, sc.planner.goal_tolerance) << sc.name;
     EXPECT_LE(p.info.final_speed, sc.planner.goal_speed_tolerance) << sc.name;
     ASSERT_EQ(p.x.size(), p.u.size() + 1);
-    // Cut at the first node of rest: the node before it is not at rest within the tolerances.
-    const std::vector<model::State> head(p.x.begin(), p.x.end() - 1);
-    EXPECT_NE(rest_index(head, sc.goal_load, 0.9 * sc.planner.goal_tolerance, 0.9 * sc.planner.goal_speed_tolerance),
-              static_cast<int>(head.size()) - 1)
+    // Cut at the first node of lasting rest, judged (like the plan) on the inputs re-integrated at
+    // 0.01 s: at rest from the last node only.
+    const control::Reference ref = control::make_reference(m, p, 0.01);
+    std::vector<model::State> nodes;
+    for (std::size_t i = 0; i < ref.x.size(); i += 5) nodes.push_back(ref.x[i]);
+    ASSERT_EQ(nodes.size(), p.x.size());
+    EXPECT_EQ(rest_index(nodes, sc.goal_load, 0.9 * sc.planner.goal_tolerance, 0.9 * sc.planner.goal_speed_tolerance),
+              static_cast<int>(nodes.size()) - 1)
         << sc.name;
     EXPECT_LE(p.info.max_violation, sc.planner.constraint_tol);
   }
