@@ -241,6 +241,10 @@ class Section {
   void at_least(std::string_view key, double v, double lo) const {
     if (!(v >= lo)) ctx_.fail(key_path(key), fmt::format("must be >= {}, got {}", lo, v));
   }
+  /// A fraction of a reference value (the minimum-tension ratios): in [0, 1).
+  void fraction(std::string_view key, double v, std::string_view reference) const {
+    if (!(v >= 0.0 && v < 1.0)) ctx_.fail(key_path(key), fmt::format("must be in [0, 1) ({} is 1), got {}", reference, v));
+  }
   void at_most(std::string_view key, double v, double hi) const {
     if (!(v <= hi)) ctx_.fail(key_path(key), fmt::format("must be <= {}, got {}", hi, v));
   }
@@ -327,10 +331,8 @@ void parse_planner(const Ctx& ctx, const YAML::Node& node, PlannerSettings& p) {
   }
   s.non_negative("near_active", p.near_active);
   s.non_negative("margin", p.margin);
-  s.non_negative("min_tension_ratio", p.min_tension_ratio);
+  s.fraction("min_tension_ratio", p.min_tension_ratio, "the hover tension m_L g");
   s.non_negative("huber_radius", p.huber_radius);
-  if (p.min_tension_ratio >= 1.0)
-    ctx.fail(s.key_path("min_tension_ratio"), fmt::format("must be < 1 (hover tension is 1 x m_L g), got {}", p.min_tension_ratio));
   s.positive("constraint_substep", p.constraint_substep);
   if (p.constraint_substep > p.dt) {
     ctx.fail(s.key_path("constraint_substep"),
@@ -383,9 +385,7 @@ void parse_controller(const Ctx& ctx, const YAML::Node& node, ControllerSettings
   s.at_least("max_line_search", c.max_line_search, 1);
   s.non_negative("k_line", c.k_line);
   s.positive("stop_tol", c.stop_tol);
-  s.non_negative("min_tension_ratio", c.min_tension_ratio);
-  if (c.min_tension_ratio >= 1.0)
-    ctx.fail(s.key_path("min_tension_ratio"), fmt::format("must be < 1 (hover tension is 1 x m_L g), got {}", c.min_tension_ratio));
+  s.fraction("min_tension_ratio", c.min_tension_ratio, "the hover tension m_L g");
   s.non_negative("q_diag", c.q_diag);
   s.non_negative("l_diag", c.l_diag);
   s.positive("r_diag", c.r_diag);

@@ -662,6 +662,7 @@ Plan plan_to_goal(const Scenario& sc_in, const State& x0, const Vec3& goal_load)
   const double d = (goal_load - x0.segment<3>(Idx::xL)).norm();
   int N = std::clamp(static_cast<int>(std::ceil((4.0 + std::sqrt(d)) / dt)), ps.horizon, n_max);
   Plan best, warm, prev_solved;
+  std::vector<State> best_fine, prev_fine;  // fine_nodes() of best and prev_solved
   double prev_residual = std::numeric_limits<double>::infinity();
   int attempts = 0, iterations = 0;
   bool grow_failed = false;
@@ -739,10 +740,11 @@ Plan plan_to_goal(const Scenario& sc_in, const State& x0, const Vec3& goal_load)
     }
     if (p.info.status != Status::Solved && prev_solved.valid()) {
       best = std::move(prev_solved);
+      best_fine = std::move(prev_fine);
       grow_failed = true;
       break;
     }
-    const std::vector<State> fine = fine_nodes(p);
+    std::vector<State> fine = fine_nodes(p);
     const double residual = end_residual(fine.back(), goal_load);
     // Rest is judged on the trajectory `slung plan` writes: the inputs re-integrated at 0.01 s
     // (control::make_reference), which drifts from the 0.05 s nodes on long, fast plans (a 10.8 m
@@ -750,10 +752,12 @@ Plan plan_to_goal(const Scenario& sc_in, const State& x0, const Vec3& goal_load)
     const int k = rest_index(fine, goal_load, 0.9 * ps.goal_tolerance, 0.9 * ps.goal_speed_tolerance);
     const bool usable = p.info.status == Status::Solved;
     best = std::move(p);
+    best_fine = std::move(fine);
     if (k >= 0 || !usable || N >= n_max || residual > 0.7 * prev_residual) {
       if (k >= 1) {  // cut the hover tail: the plan ends at its first node of rest
         best.x.resize(static_cast<std::size_t>(k) + 1);
         best.u.resize(static_cast<std::size_t>(k));
+        best_fine.resize(static_cast<std::size_t>(k) + 1);
         best.multipliers.clear();  // no longer aligned with a receding horizon
         best.penalties.clear();
       }
@@ -767,7 +771,7 @@ Plan plan_to_goal(const Scenario& sc_in, const State& x0, const Vec3& goal_load)
     warm = Plan{};
     warm.dt = dt;
     warm.u = best.u;
-    warm.u.resize(static_cast<std::size_t>(N), model::SlungFirstOrder(model::FirstOrderParams::from(sc_in)).hover_input());
+    warm.u.resize(static_cast<std::size_t>(N), mdl.hover_input());
     warm.x.assign(1, x0);
     const std::size_t stride = best.multipliers.size() / static_cast<std::size_t>(n_old + 1);
     if (stride > 0 && best.penalties.size() == best.multipliers.size()) {
@@ -779,11 +783,12 @@ Plan plan_to_goal(const Scenario& sc_in, const State& x0, const Vec3& goal_load)
         for (std::size_t j = 0; j < stride; ++j) warm.penalties.push_back(best.penalties[keep - stride + j]);
     }
     prev_solved = std::move(best);
+    prev_fine = std::move(best_fine);
   }
   PlanInfo& info = best.info;
   info.attempts = attempts;
   info.iterations = iterations;
-  const State end = fine_nodes(best).back();  // where the written trajectory ends
+  const State end = best_fine.back();  // where the written trajectory ends
   info.final_distance = (end.segment<3>(Idx::xL) - goal_load).norm();
   info.final_speed = std::max(end.segment<3>(Idx::vL).norm(), model::SlungFirstOrder::vehicle_velocity(end).norm());
   const bool at_rest = info.final_distance <= ps.goal_tolerance && info.final_speed <= ps.goal_speed_tolerance;

@@ -16,6 +16,24 @@ void require_positive(double v, const char* field) {
     throw InvalidInput(field, fmt::format("must be positive and finite, got {}", v));
 }
 
+// The truth step 1 / truth_rate, after checking the rates both truth models need.
+double truth_step(const SimulationSettings& s) {
+  if (!(s.truth_rate >= 1000.0) || !std::isfinite(s.truth_rate))
+    throw InvalidInput("simulation.truth_rate", fmt::format("must be >= 1000 Hz, got {}", s.truth_rate));
+  if (!(s.attitude_rate >= 250.0) || s.attitude_rate > s.truth_rate)
+    throw InvalidInput("simulation.attitude_rate",
+                       fmt::format("must be in [250, truth_rate = {}] Hz, got {}", s.truth_rate, s.attitude_rate));
+  return 1.0 / s.truth_rate;
+}
+
+// Default flight-controller gains with the scenario's thrust limits.
+AttitudeControllerParams controller_params(const Scenario& sc) {
+  AttitudeControllerParams c;
+  c.thrust_min = sc.vehicle.thrust_min;
+  c.thrust_max = sc.vehicle.thrust_max;
+  return c;
+}
+
 }  // namespace
 
 TruthParams TruthParams::from(const Scenario& sc, bool apply_mass_mismatch) {
@@ -146,20 +164,12 @@ Vec3 SlungDynamics::momentum(const TruthState& x) const {
 SlungTruthModel::SlungTruthModel(const TruthParams& p, const AttitudeControllerParams& ctrl,
                                  const SimulationSettings& s)
     : dyn_(p), fc_(ctrl, p.inertia, s), h_(0.0) {
-  if (!(s.truth_rate >= 1000.0) || !std::isfinite(s.truth_rate))
-    throw InvalidInput("simulation.truth_rate", fmt::format("must be >= 1000 Hz, got {}", s.truth_rate));
-  if (!(s.attitude_rate >= 250.0) || s.attitude_rate > s.truth_rate)
-    throw InvalidInput("simulation.attitude_rate",
-                       fmt::format("must be in [250, truth_rate = {}] Hz, got {}", s.truth_rate, s.attitude_rate));
-  h_ = 1.0 / s.truth_rate;
+  h_ = truth_step(s);
   reset(TruthState::at_rest(Vec3::Zero(), p.cable_length), hover_setpoint());
 }
 
 SlungTruthModel SlungTruthModel::from(const Scenario& sc) {
-  AttitudeControllerParams c;
-  c.thrust_min = sc.vehicle.thrust_min;
-  c.thrust_max = sc.vehicle.thrust_max;
-  return SlungTruthModel(TruthParams::from(sc, true), c, sc.simulation);
+  return SlungTruthModel(TruthParams::from(sc, true), controller_params(sc), sc.simulation);
 }
 
 void SlungTruthModel::reset(const TruthState& x0, const AttitudeSetpoint& initial, double t0) {
@@ -204,24 +214,16 @@ ElasticSlungTruthModel::ElasticSlungTruthModel(const TruthParams& p, const Cable
   require_positive(cable.rest_length, "cable");
   require_positive(cable.stiffness, "cable");
   if (!(cable.damping >= 0.0)) throw InvalidInput("cable", "damping must be non-negative");
-  if (!(s.truth_rate >= 1000.0) || !std::isfinite(s.truth_rate))
-    throw InvalidInput("simulation.truth_rate", fmt::format("must be >= 1000 Hz, got {}", s.truth_rate));
-  if (!(s.attitude_rate >= 250.0) || s.attitude_rate > s.truth_rate)
-    throw InvalidInput("simulation.attitude_rate",
-                       fmt::format("must be in [250, truth_rate = {}] Hz, got {}", s.truth_rate, s.attitude_rate));
-  h_ = 1.0 / s.truth_rate;
+  h_ = truth_step(s);
   reset(TruthState::at_rest(Vec3::Zero(), p.cable_length), hover_setpoint());
 }
 
 ElasticSlungTruthModel ElasticSlungTruthModel::from(const Scenario& sc) {
-  AttitudeControllerParams c;
-  c.thrust_min = sc.vehicle.thrust_min;
-  c.thrust_max = sc.vehicle.thrust_max;
   const TruthParams tp = TruthParams::from(sc, true);
   const double mu = sc.load.mass * sc.vehicle.mass / (sc.load.mass + sc.vehicle.mass);
   const CableSpring cable = cable_from_static_stretch(sc.cable.length, sc.load.mass * sc.gravity, mu,
                                                       std::min(1e-3, 0.01 * sc.cable.length), 1.0);
-  return ElasticSlungTruthModel(tp, cable, c, sc.simulation);
+  return ElasticSlungTruthModel(tp, cable, controller_params(sc), sc.simulation);
 }
 
 void ElasticSlungTruthModel::reset(const TruthState& x0, const AttitudeSetpoint& initial, double t0) {
