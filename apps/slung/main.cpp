@@ -12,6 +12,7 @@
 #include <fmt/format.h>
 
 #include "demo_scenario.hpp"
+#include "slung/core/deadline.hpp"
 #include "slung/core/error.hpp"
 #include "slung/io/result_io.hpp"
 #include "slung/io/scenario_io.hpp"
@@ -57,10 +58,11 @@ slung::Result run_simulate(const slung::Scenario& sc, std::uint64_t seed, const 
 
 int finish(const slung::Result& r, const std::string& out, const std::string& html, bool ok) {
   write_outputs(r, out, html);
-  // With -o /dev/stdout the JSON owns standard output: the summary goes to standard error.
-  const bool to_stdout = out == "/dev/stdout" || same_file(out, "/dev/stdout");
+  // With -o - (or /dev/stdout) the JSON owns standard output: the summary goes to standard error.
+  const bool to_stdout = out == "-" || out == "/dev/stdout" || same_file(out, "/dev/stdout");
   std::ostream& log = to_stdout ? std::cerr : std::cout;
-  log << fmt::format("{}: {} — {}\nwrote {}\n", r.command, slung::to_string(r.status), r.message, out);
+  log << fmt::format("{}: {} — {}\nwrote {}\n", r.command, slung::to_string(r.status), r.message,
+                     out == "-" ? "the result to standard output" : out);
   if (!html.empty()) log << "wrote " << html << "\n";
   return ok ? kExitOk : kExitFailed;
 }
@@ -82,14 +84,15 @@ bool same_file(const std::string& a, const std::string& b) {
 /// Every output is checked before any work: its folder exists, it is not a folder, the outputs are
 /// different files, and none of them is the input (which it would overwrite).
 void check_outputs(const std::string& input, const std::string& out, const std::string& html) {
-  require_output_dir(out, "--output");
-  if (same_file(out, input))
+  if (html == "-") throw slung::InvalidInput("--html", "standard output ('-') is for --output only");
+  if (out != "-") require_output_dir(out, "--output");
+  if (out != "-" && same_file(out, input))
     throw slung::InvalidInput("--output", fmt::format("'{}' is the input file itself (it would be overwritten)", out));
   if (html.empty()) return;
   require_output_dir(html, "--html");
   if (same_file(html, input))
     throw slung::InvalidInput("--html", fmt::format("'{}' is the input file itself (it would be overwritten)", html));
-  if (same_file(html, out))
+  if (out != "-" && same_file(html, out))
     throw slung::InvalidInput("--html", fmt::format("'{}' is also the --output file", html));
 }
 
@@ -103,14 +106,24 @@ int main(int argc, char** argv) {
   bool seed_given = false;
   int repeats = 20;
 
+  // Wall-time budgets (docs/cli.md): at least 10x the longest run measured on the examples and
+  // the generated families, so that normal results are decided by iteration budgets.
+  double plan_limit = 60.0, simulate_limit = 600.0, demo_limit = 600.0, bench_limit = 600.0;
+  auto time_limit = [](CLI::App* cmd, double& v) {
+    cmd->add_option("--time-limit", v, fmt::format("wall-time budget [s] (default {}); then status time_limit", v))
+        ->check(CLI::Range(0.001, 1e6));
+  };
+
   auto* plan = app.add_subcommand("plan", "plan a trajectory for a scenario and write the result JSON");
   plan->add_option("scenario", scenario, "scenario YAML (slung-scenario/1)")->required();
-  plan->add_option("-o,--output", out, "result JSON (slung-result/1)");
+  plan->add_option("-o,--output", out, "result JSON (slung-result/1; '-' = standard output)");
+  time_limit(plan, plan_limit);
   plan->add_option("--html", html, "also write a self-contained HTML viewer page");
 
   auto* simulate = app.add_subcommand("simulate", "fly the closed loop against the truth model");
   simulate->add_option("scenario", scenario, "scenario YAML")->required();
-  simulate->add_option("-o,--output", out, "result JSON");
+  simulate->add_option("-o,--output", out, "result JSON ('-' = standard output)");
+  time_limit(simulate, simulate_limit);
   std::string seed_text;
   simulate->add_option("--seed", seed_text, "random seed for noise, wind and mass mismatch, 0 .. 2^64-1 (default: scenario's)")
       ->each([&](const std::string&) { seed_given = true; });
@@ -119,14 +132,16 @@ int main(int argc, char** argv) {
 
   auto* demo = app.add_subcommand("demo", "plan and fly the built-in gap scenario; write results and a page");
   demo->add_option("-d,--dir", demo_dir, "output folder (created)");
+  time_limit(demo, demo_limit);
 
   auto* bench = app.add_subcommand("bench", "time the planner and the MPC on a scenario; print JSON");
   bench->add_option("scenario", scenario, "scenario YAML")->required();
   bench->add_option("-n,--repeats", repeats, "cold solves to time")->check(CLI::Range(1, 10000));
+  time_limit(bench, bench_limit);
 
   auto* view = app.add_subcommand("view", "write a self-contained HTML page for a result JSON");
   view->add_option("result", view_in, "result JSON (slung-result/1)")->required();
-  view->add_option("-o,--output", view_out, "HTML file to write");
+  view->add_option("-o,--output", view_out, "HTML file to write ('-' = standard output)");
 
   try {
     app.parse(argc, argv);
@@ -135,10 +150,12 @@ int main(int argc, char** argv) {
     return rc == 0 ? kExitOk : kExitInvalid;
   }
 
+  slung::io::install_temp_file_cleanup();
   try {
     if (*plan) {
       const slung::Scenario sc = slung::io::load_scenario(scenario);
       check_outputs(scenario, out, html);
+      slung::set_command_time_limit(plan_limit);
       const slung::Result r = run_plan(sc);
       return finish(r, out, html, r.status == slung::Status::Solved);
     }
@@ -155,6 +172,7 @@ int main(int argc, char** argv) {
       if (!baseline.empty() && baseline != "formation" && baseline != "formation_static")
         throw slung::InvalidInput("--baseline",
                                   fmt::format("unknown baseline '{}' (expected 'formation' or 'formation_static')", baseline));
+      slung::set_command_time_limit(simulate_limit);
       const slung::Result r = run_simulate(sc, seed_given ? seed : sc.simulation.seed, baseline);
       return finish(r, out, html, r.status == slung::Status::Reached);
     }
@@ -165,6 +183,7 @@ int main(int argc, char** argv) {
       const std::string sim_json = (std::filesystem::path(demo_dir) / "gap_simulate.json").string();
       const std::string page = (std::filesystem::path(demo_dir) / "gap_simulate.html").string();
       std::cout << "slung demo: the seed's gap scenario (examples/gap.yaml)\n";
+      slung::set_command_time_limit(demo_limit);
       const slung::Result p = with_scenario(slung::sim::plan_single(sc), sc);
       write_outputs(p, plan_json, "");
       std::cout << fmt::format("plan: {} — {} ({:.1f} ms)\nwrote {}\n", slung::to_string(p.status), p.message,
@@ -183,9 +202,15 @@ int main(int argc, char** argv) {
     }
     if (*bench) {
       const slung::Scenario sc = slung::io::load_scenario(scenario);
+      slung::set_command_time_limit(bench_limit);
       const nlohmann::json j = sc.system == slung::SystemKind::Team ? slung::team::bench(sc, repeats)
                                                                      : slung::sim::bench_single(sc, repeats);
       std::cout << j.dump(2) << "\n";
+      if (j.value("time_limit_reached", false)) {
+        std::cerr << fmt::format("bench: the time limit ({} s, --time-limit) was reached; fewer repeats timed\n",
+                                 bench_limit);
+        return kExitFailed;
+      }
       return kExitOk;
     }
     if (*view) {
@@ -215,7 +240,7 @@ int main(int argc, char** argv) {
       } catch (const std::exception& e) {
         throw IoError(e.what());
       }
-      std::cout << "wrote " << view_out << "\n";
+      (view_out == "-" ? std::cerr : std::cout) << "wrote " << (view_out == "-" ? "the page to standard output" : view_out) << "\n";
       return kExitOk;
     }
   } catch (const slung::InvalidInput& e) {

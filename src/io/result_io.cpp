@@ -12,6 +12,8 @@
 
 #include <fmt/format.h>
 
+#include <csignal>
+
 #if defined(_WIN32)
 #include <process.h>
 #define SLUNG_GETPID _getpid
@@ -27,6 +29,33 @@ using nlohmann::json;
 
 constexpr std::string_view kFormat = "slung-result/1";
 constexpr int kSignificantDigits = 9;
+
+// The temporary file of the write in progress, for the signal handler (one write at a time).
+char g_temp_path[4096];
+volatile std::sig_atomic_t g_temp_set = 0;
+
+void remember_temp(const std::string& tmp) {
+  g_temp_set = 0;
+  if (tmp.size() >= sizeof g_temp_path) return;  // not remembered: too long to keep
+  std::memcpy(g_temp_path, tmp.c_str(), tmp.size() + 1);
+  g_temp_set = 1;
+}
+
+void forget_temp() { g_temp_set = 0; }
+
+void (*g_write_hook)() = nullptr;
+
+extern "C" void on_fatal_signal(int sig) {
+  if (g_temp_set) {
+#if defined(_WIN32)
+    std::remove(g_temp_path);
+#else
+    ::unlink(g_temp_path);  // async-signal-safe
+#endif
+  }
+  std::signal(sig, SIG_DFL);
+  std::raise(sig);
+}
 
 /// Rounds to kSignificantDigits significant digits (the JSON dump then prints the shortest
 /// representation of the rounded double, so files stay small); non-finite -> null.
@@ -135,7 +164,25 @@ json result_to_json(const Result& r) {
   return j;
 }
 
+namespace detail {
+void set_write_hook_for_tests(void (*hook)()) { g_write_hook = hook; }
+}  // namespace detail
+
+void install_temp_file_cleanup() {
+  std::signal(SIGINT, on_fatal_signal);
+  std::signal(SIGTERM, on_fatal_signal);
+#if !defined(_WIN32)
+  std::signal(SIGHUP, on_fatal_signal);
+#endif
+}
+
 void write_file_atomic(const std::string& path, const std::string& contents) {
+  if (path == "-") {  // standard output
+    const bool ok = (contents.empty() || std::fwrite(contents.data(), 1, contents.size(), stdout) == contents.size()) &&
+                    std::fflush(stdout) == 0;
+    if (!ok) throw std::runtime_error(fmt::format("cannot write to standard output: {}", std::strerror(errno)));
+    return;
+  }
   // An existing file that is not a regular one (/dev/stdout, a pipe): written in place, there is
   // nothing to replace atomically.
   {
@@ -153,8 +200,10 @@ void write_file_atomic(const std::string& path, const std::string& contents) {
     }
   }
   const std::string tmp = fmt::format("{}.tmp.{}", path, static_cast<long>(SLUNG_GETPID()));
+  remember_temp(tmp);  // before it exists: a signal between fopen and the store would leave it
   std::FILE* f = std::fopen(tmp.c_str(), "wb");
   if (!f) {
+    forget_temp();
     throw std::runtime_error(fmt::format("cannot write '{}': cannot create temporary file '{}': {}", path, tmp,
                                          std::strerror(errno)));
   }
@@ -175,14 +224,14 @@ void write_file_atomic(const std::string& path, const std::string& contents) {
     ok = false;
     err = errno;
   }
+  if (ok && g_write_hook) g_write_hook();
   if (ok && std::rename(tmp.c_str(), path.c_str()) != 0) {
     ok = false;
     err = errno;
   }
-  if (!ok) {
-    std::remove(tmp.c_str());
-    throw std::runtime_error(fmt::format("cannot write '{}': {}", path, std::strerror(err)));
-  }
+  if (!ok) std::remove(tmp.c_str());
+  forget_temp();
+  if (!ok) throw std::runtime_error(fmt::format("cannot write '{}': {}", path, std::strerror(err)));
 }
 
 void write_result(const std::string& path, const Result& r) { write_file_atomic(path, result_to_json(r).dump() + "\n"); }

@@ -9,6 +9,7 @@
 
 #include <fmt/format.h>
 
+#include "slung/core/deadline.hpp"
 #include "slung/core/error.hpp"
 
 namespace slung::plan {
@@ -541,6 +542,8 @@ Plan Planner::plan(const State& x0, const Vec3& goal_load, double t0, const Plan
   if (settings_.time_budget_s > 0)
     opt.deadline = start + std::chrono::duration_cast<Clock::duration>(
                                std::chrono::duration<double>(settings_.time_budget_s));
+  const bool command_limited = command_deadline() < opt.deadline;  // --time-limit comes first
+  if (command_limited) opt.deadline = command_deadline();
   Plan out;
   out.dt = dt;
   out.t0 = t0;
@@ -592,6 +595,10 @@ Plan Planner::plan(const State& x0, const Vec3& goal_load, double t0, const Plan
     if (feasible && inner_converged) {
       info.status = Status::Solved;
       info.message = "converged; all constraints satisfied";
+    } else if (timed_out && command_limited) {
+      info.status = Status::TimeLimit;
+      info.message = fmt::format("the command's time limit ({} s, --time-limit) was reached while planning; max violation {:.3g}{}",
+                                 command_time_limit(), viol, feasible ? " (feasible)" : "");
     } else if (timed_out) {
       info.status = Status::TimeLimit;
       info.message = fmt::format("time budget {:.0f} ms exhausted; max violation {:.3g}{}",
@@ -705,6 +712,19 @@ Plan plan_to_goal(const Scenario& sc_in, const State& x0, const Vec3& goal_load)
   };
   for (;;) {
     Plan p = solve(N, warm.valid() ? &warm : nullptr);
+    if (command_deadline_passed() && p.info.status != Status::Solved) {  // --time-limit: the best so far
+      if (prev_solved.valid()) {
+        best = std::move(prev_solved);
+        best_fine = std::move(prev_fine);
+      } else {
+        best = std::move(p);
+        best_fine = fine_nodes(best);
+      }
+      best.info.status = Status::TimeLimit;
+      best.info.message = fmt::format("the command's time limit ({} s, --time-limit) was reached while planning",
+                                      command_time_limit());
+      break;
+    }
     // The first solve from hover can fail far from feasible (the straight rollout through an
     // obstacle's core, where the penalties then blow up): start again with the first second's
     // setpoints tilted to one side of the straight line, then to the other (docs/planner.md).

@@ -9,6 +9,7 @@
 
 #include <fmt/format.h>
 
+#include "slung/core/deadline.hpp"
 #include "slung/control/mpc.hpp"
 #include "slung/core/stats.hpp"
 #include "slung/control/reference.hpp"
@@ -238,6 +239,12 @@ Result simulate_single(const Scenario& sc_in, std::uint64_t seed) {
   double slack_total = 0.0, slack_longest = 0.0, slack_since = -1.0;
   for (; k <= max_steps; ++k) {
     const double t = truth.time();
+    if (command_deadline_passed()) {  // --time-limit: stop, keep what was flown
+      status = Status::TimeLimit;
+      message = fmt::format("stopped at t = {:.2f} s: the command's time limit ({} s, --time-limit) was reached", t,
+                            command_time_limit());
+      break;
+    }
     if (k % per_replan == 0) {
       const State xm = measured();
       const auto t0 = Clock::now();
@@ -401,6 +408,7 @@ nlohmann::json bench_single(const Scenario& sc, int repeats) {
   for (int i = 0; i < repeats; ++i) {
     p = planner.plan(x0, sc.goal_load);
     cold.push_back(p.info.solve_ms);
+    if (command_deadline_passed()) break;  // --time-limit: report what was timed
   }
   // Complete plans (what `slung plan` runs), a few repeats.
   std::vector<double> complete;
@@ -409,6 +417,7 @@ nlohmann::json bench_single(const Scenario& sc, int repeats) {
     const plan::Plan c = plan::plan_to_goal(sc, x0, sc.goal_load);
     complete.push_back(c.info.solve_ms);
     complete_status = std::string(to_string(c.info.status));
+    if (command_deadline_passed()) break;
   }
   // Warm: replan every 0.1 s along the plan's own prediction, warm-started from the previous plan.
   control::Reference ref = control::make_reference(mdl, p, 0.01);
@@ -421,7 +430,7 @@ nlohmann::json bench_single(const Scenario& sc, int repeats) {
     plan::Plan q = planner.plan(xs, sc.goal_load, t, &prev);
     warm.push_back(q.info.solve_ms);
     prev = std::move(q);
-    if (t > ref.t_end() - 0.5) break;
+    if (t > ref.t_end() - 0.5 || command_deadline_passed()) break;
   }
   // MPC: step along the cold plan's reference from slightly perturbed states.
   control::Mpc mpc(sc);
@@ -438,6 +447,7 @@ nlohmann::json bench_single(const Scenario& sc, int repeats) {
     const auto t0 = Clock::now();
     mpc.step(t, xs);
     if (i > 0) mpc_ms.push_back(ms_between(t0, Clock::now()));
+    if (command_deadline_passed()) break;
   }
   return {{"scenario", sc.name},
           {"planner_cold_ms", summary_stats(cold)},
@@ -445,7 +455,8 @@ nlohmann::json bench_single(const Scenario& sc, int repeats) {
           {"mpc_step_ms", summary_stats(mpc_ms)},
           {"planner_status", std::string(to_string(p.info.status))},
           {"complete_plan_ms", summary_stats(complete)},
-          {"complete_plan_status", complete_status}};
+          {"complete_plan_status", complete_status},
+          {"time_limit_reached", command_deadline_passed()}};
 }
 
 }  // namespace slung::sim

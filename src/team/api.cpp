@@ -3,6 +3,7 @@
 
 #include <map>
 
+#include "slung/core/deadline.hpp"
 #include "slung/core/stats.hpp"
 #include "slung/team/team_planner.hpp"
 #include "slung/team/team_sim.hpp"
@@ -33,11 +34,13 @@ nlohmann::json bench(const Scenario& sc, int repeats) {
     if (r.result.timing.contains("stages_ms"))
       for (const auto& [k, v] : r.result.timing["stages_ms"].items())
         if (v.is_number()) stages[k].push_back(v.get<double>());
+    if (command_deadline_passed()) break;  // --time-limit: report what was timed
   }
   nlohmann::json st = nlohmann::json::object();
   for (auto& [k, v] : stages) st[k] = summary_stats(v);
-  return {{"scenario", sc.name}, {"vehicles", sc.team.count}, {"repeats", repeats},
-          {"status", status}, {"total_ms", summary_stats(total)}, {"stages_ms", st}};
+  return {{"scenario", sc.name}, {"vehicles", sc.team.count}, {"repeats", static_cast<int>(total.size())},
+          {"status", status}, {"total_ms", summary_stats(total)}, {"stages_ms", st},
+          {"time_limit_reached", command_deadline_passed()}};
 }
 
 }  // namespace slung::team

@@ -2,6 +2,7 @@
 // rust/slung_clarabel (C ABI declared below, must match src/lib.rs there).
 #include "slung/team/convex.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstddef>
@@ -10,6 +11,7 @@
 
 #include <fmt/format.h>
 
+#include "slung/core/deadline.hpp"
 #include "slung/core/error.hpp"
 
 extern "C" {
@@ -248,7 +250,13 @@ ConvexResult solve_conic(const SpMat& P_upper, const Eigen::VectorXd& q, const S
 
   SlungClarabelSettings s{};
   s.max_iter = static_cast<std::uint32_t>(settings.max_iter);
-  s.time_limit = settings.time_limit_s;
+  // The command's --time-limit bounds every solve (Clarabel's own limit: 0 = none).
+  {
+    const double left = command_time_left();
+    double lim = settings.time_limit_s > 0.0 ? settings.time_limit_s : std::numeric_limits<double>::infinity();
+    lim = std::min(lim, left);
+    s.time_limit = std::isfinite(lim) ? std::max(lim, 1e-6) : 0.0;
+  }
   s.tol_gap_abs = settings.tol_gap_abs;
   s.tol_gap_rel = settings.tol_gap_rel;
   s.tol_feas = settings.tol_feas;

@@ -6,6 +6,7 @@
 
 #include <fmt/format.h>
 
+#include "slung/core/deadline.hpp"
 #include "slung/core/error.hpp"
 #include "slung/flatness/team_flatness.hpp"
 #include "slung/team/map.hpp"
@@ -45,6 +46,10 @@ TeamPlanResult plan_team(const Scenario& sc, const TeamPlanSettings& settings) {
     res.status = st;
     out.failed_stage = stage;
     res.message = msg;
+    if (st != Status::Solved && command_deadline_passed()) {  // --time-limit: say so first
+      res.status = Status::TimeLimit;
+      res.message = fmt::format("the command's time limit ({} s, --time-limit) was reached; {}", command_time_limit(), msg);
+    }
     res.timing["stages_ms"] = stages;
     res.timing["total_ms"] = ms_since(t_start);
     return out;
@@ -214,6 +219,7 @@ TeamPlanResult plan_team(const Scenario& sc, const TeamPlanSettings& settings) {
   for (std::size_t q = 0; q < levels.size(); ++q) {
     const double e = levels[q];
     const bool last = q + 1 == levels.size();
+    if (command_deadline_passed() && room_attempts > 0) break;  // --time-limit (finish says so)
     if (e > 0.0) {
       t0 = Clock::now();
       const OccupancyGrid room = team_room_map(sc, base_map, e);

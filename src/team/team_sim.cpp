@@ -8,6 +8,7 @@
 
 #include <fmt/format.h>
 
+#include "slung/core/deadline.hpp"
 #include "slung/core/error.hpp"
 #include "slung/geometry/shapes.hpp"
 #include "slung/sim/disturbance.hpp"
@@ -381,6 +382,12 @@ Result fly_team(const Scenario& sc, const Trajectory& reference, std::uint64_t s
   long long k = 0;
   for (; k <= max_steps; ++k) {
     const double t = truth.time();
+    if (command_deadline_passed()) {  // --time-limit: stop, keep what was flown
+      status = Status::TimeLimit;
+      message = fmt::format("stopped at t = {:.2f} s: the command's time limit ({} s, --time-limit) was reached", t,
+                            command_time_limit());
+      break;
+    }
     if (k % per_control == 0) {
       for (int i = 0; i < n; ++i) {
         const auto iu = static_cast<std::size_t>(i);

@@ -4,6 +4,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -217,20 +218,66 @@ TEST(Cli, OutputPathsThatCannotWorkAreRejectedBeforeAnyWork) {
   EXPECT_NE(v.output.find("format"), std::string::npos) << v.output;
 }
 
-// -o /dev/stdout writes the JSON to standard output (no temporary file and rename) and the
-// summary to standard error.
+// -o - and -o /dev/stdout write the JSON to standard output (no temporary file and rename) and
+// the summary to standard error.
 TEST(Cli, OutputToStdoutIsPureJson) {
-  const std::string cmd = std::string(SLUNG_CLI) + " plan " + example("free.yaml") + " -o /dev/stdout 2>/dev/null";
-  std::string out;
-  FILE* p = popen(cmd.c_str(), "r");
-  char buf[4096];
-  while (p && fgets(buf, sizeof buf, p)) out += buf;
-  const int status = p ? pclose(p) : -1;
-  ASSERT_TRUE(WIFEXITED(status));
-  EXPECT_EQ(WEXITSTATUS(status), 0);
-  const auto j = nlohmann::json::parse(out);
-  EXPECT_EQ(j["format"], "slung-result/1");
-  EXPECT_EQ(j["status"], "solved");
+  for (const char* target : {"-", "/dev/stdout"}) {
+    const std::string cmd =
+        std::string(SLUNG_CLI) + " plan " + example("free.yaml") + " -o " + target + " 2>/dev/null";
+    std::string out;
+    FILE* p = popen(cmd.c_str(), "r");
+    char buf[4096];
+    while (p && fgets(buf, sizeof buf, p)) out += buf;
+    const int status = p ? pclose(p) : -1;
+    ASSERT_TRUE(WIFEXITED(status));
+    EXPECT_EQ(WEXITSTATUS(status), 0) << target;
+    const auto j = nlohmann::json::parse(out);
+    EXPECT_EQ(j["format"], "slung-result/1");
+    EXPECT_EQ(j["status"], "solved");
+  }
+  EXPECT_FALSE(fs::exists("-"));
+  const CliRun h = run("plan " + example("free.yaml") + " -o " + (tmpdir() / "h.json").string() + " --html -");
+  EXPECT_EQ(h.code, 2) << h.output;
+  EXPECT_NE(h.output.find("--html"), std::string::npos) << h.output;
+}
+
+// --time-limit (#12): every long command stops at its budget with status time_limit, exit 1, and
+// a written result holding what was done; the default budgets leave normal runs alone.
+TEST(Cli, TimeLimitStopsWithAWrittenResult) {
+  const fs::path d = tmpdir() / "time_limit";
+  fs::create_directories(d);
+  struct Case {
+    std::string args;
+    bool trajectory;  // a partial trajectory is expected in the result
+  } cases[] = {
+      {"plan " + example("gap.yaml") + " --time-limit 0.002", false},
+      {"simulate " + example("gap.yaml") + " --time-limit 0.02", true},
+      {"simulate " + example("team_cluttered.yaml") + " --time-limit 0.05", false},
+      {"plan " + example("team_four.yaml") + " --time-limit 0.005", false},
+  };
+  int k = 0;
+  for (const auto& c : cases) {
+    const fs::path out = d / ("r" + std::to_string(k++) + ".json");
+    const auto t0 = std::chrono::steady_clock::now();
+    const CliRun r = run(c.args + " -o " + out.string());
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    EXPECT_EQ(r.code, 1) << c.args << "\n" << r.output;
+    EXPECT_LT(s, 3.0) << c.args;  // the budget plus start-up and writing, on a loaded machine
+    ASSERT_TRUE(fs::exists(out)) << c.args;
+    const auto j = read_json(out);
+    EXPECT_EQ(j["status"], "time_limit") << c.args << ": " << j["message"];
+    EXPECT_NE(j["message"].get<std::string>().find("--time-limit"), std::string::npos) << j["message"];
+    if (c.trajectory) {
+      EXPECT_GT(j["trajectory"]["t"].size(), 0u) << c.args;
+    }
+  }
+  const CliRun bad = run("plan " + example("gap.yaml") + " --time-limit -1 -o " + (d / "bad.json").string());
+  EXPECT_EQ(bad.code, 2) << bad.output;
+  EXPECT_NE(bad.output.find("--time-limit"), std::string::npos) << bad.output;
+  EXPECT_FALSE(fs::exists(d / "bad.json"));
+  const CliRun b = run("bench " + example("team_cluttered.yaml") + " --time-limit 0.05 -n 50");
+  EXPECT_EQ(b.code, 1) << b.output;
+  EXPECT_NE(b.output.find("\"time_limit_reached\": true"), std::string::npos) << b.output;
 }
 
 // A result nested 80,000 levels deep is invalid input (exit 2), not a stack overflow (#12).

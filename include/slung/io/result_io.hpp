@@ -15,7 +15,19 @@ nlohmann::json result_to_json(const Result& r);
 /// no partial file. Throws std::runtime_error on I/O failure.
 void write_result(const std::string& path, const Result& r);
 
-/// Writes text atomically (used for results and HTML pages).
+/// Writes text atomically (used for results and HTML pages). The path "-" writes to standard
+/// output.
 void write_file_atomic(const std::string& path, const std::string& contents);
+
+/// Installs SIGINT/SIGTERM/SIGHUP handlers that remove the temporary file of a write in
+/// progress, then end the process with the same signal (exit status 128 + signal). The CLI
+/// calls it once at start; SIGKILL cannot be handled.
+void install_temp_file_cleanup();
+
+namespace detail {
+/// Test hook: called once the temporary file of write_file_atomic is complete and before it is
+/// renamed (nullptr: none). Tests raise a signal there to check the cleanup.
+void set_write_hook_for_tests(void (*hook)());
+}  // namespace detail
 
 }  // namespace slung::io

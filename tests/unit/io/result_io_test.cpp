@@ -3,6 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <csignal>
+#include <cstdlib>
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -205,6 +208,48 @@ TEST(ResultIo, AtomicWriteExactContents) {
   EXPECT_EQ(got, text);
   write_file_atomic(path, "");
   EXPECT_EQ(fs::file_size(path), 0u);
+}
+
+#if !defined(_WIN32)
+// A process killed by SIGTERM (or SIGINT) while the temporary file exists removes it: neither the
+// old file nor a temporary survives half-written (#12). The signal is raised from the test hook
+// between the complete temporary and the rename.
+TEST(ResultIoDeathTest, SignalDuringWriteRemovesTheTemporary) {
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  for (const int sig : {SIGTERM, SIGINT}) {
+    const fs::path dir = fresh_dir("slung_result_io_signal");
+    const fs::path path = dir / "out.json";
+    {
+      std::ofstream old(path);
+      old << "old contents";
+    }
+    EXPECT_EXIT(
+        {
+          install_temp_file_cleanup();
+          static int s_sig;
+          s_sig = sig;
+          detail::set_write_hook_for_tests([] { std::raise(s_sig); });
+          write_file_atomic(path.string(), "new contents");
+          std::exit(0);  // not reached
+        },
+        ::testing::KilledBySignal(sig), "");
+    int entries = 0;
+    for (const auto& e : fs::directory_iterator(dir)) {
+      ++entries;
+      EXPECT_EQ(e.path().filename(), "out.json") << "left behind: " << e.path();
+    }
+    EXPECT_EQ(entries, 1);
+    std::ifstream in(path);
+    const std::string got((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    EXPECT_EQ(got, "old contents");
+  }
+}
+#endif
+
+TEST(ResultIo, DashWritesToStandardOutput) {
+  ::testing::internal::CaptureStdout();
+  write_file_atomic("-", "{\"a\": 1}\n");
+  EXPECT_EQ(::testing::internal::GetCapturedStdout(), "{\"a\": 1}\n");
 }
 
 }  // namespace
