@@ -9,6 +9,7 @@
 #include <cstring>
 #include <stdexcept>
 #include <string_view>
+#include <vector>
 
 #include <fmt/format.h>
 
@@ -58,9 +59,8 @@ extern "C" void on_fatal_signal(int sig) {
 }
 
 /// Rounds to kSignificantDigits significant digits (the JSON dump then prints the shortest
-/// representation of the rounded double, so files stay small); non-finite -> null.
-json round_number(double x) {
-  if (!std::isfinite(x)) return nullptr;
+/// representation of the rounded double, so files stay small). Finite values only.
+double round_number(double x) {
   if (x == 0.0) return 0.0;
   char buf[40];
   const auto res = std::to_chars(buf, buf + sizeof buf, x, std::chars_format::scientific, kSignificantDigits - 1);
@@ -69,13 +69,60 @@ json round_number(double x) {
   return r;
 }
 
-/// Applies round_number to every floating-point value of a JSON tree, in place.
-void round_tree(json& j) {
+/// Applies round_number to every floating-point value of a JSON tree, in place, and collects the
+/// JSON paths of non-finite values (left in place for the caller to remove; `null` is only ever
+/// written on purpose, for values that do not exist: docs/formats.md).
+void round_tree(json& j, std::string& path, std::vector<std::string>& non_finite) {
   if (j.is_number_float()) {
-    j = round_number(j.get<double>());
-  } else if (j.is_structured()) {
-    for (auto& child : j) round_tree(child);
+    const double x = j.get<double>();
+    if (std::isfinite(x)) {
+      j = round_number(x);
+    } else if (non_finite.size() < 1000) {
+      non_finite.push_back(path.empty() ? "(root)" : path);
+    }
+  } else if (j.is_object()) {
+    for (auto it = j.begin(); it != j.end(); ++it) {
+      const std::size_t n = path.size();
+      if (n) path += '.';
+      path += it.key();
+      round_tree(it.value(), path, non_finite);
+      path.resize(n);
+    }
+  } else if (j.is_array()) {
+    for (std::size_t i = 0; i < j.size(); ++i) {
+      const std::size_t n = path.size();
+      path += '[';
+      path += std::to_string(i);
+      path += ']';
+      round_tree(j[i], path, non_finite);
+      path.resize(n);
+    }
   }
+}
+
+void round_tree(json& j) {
+  std::string path;
+  std::vector<std::string> non_finite;
+  round_tree(j, path, non_finite);
+  if (!non_finite.empty())
+    throw std::domain_error(fmt::format("non-finite value at {} ({} in all)", non_finite.front(), non_finite.size()));
+}
+
+/// Removes every non-finite number of a tree: object members are erased, arrays that hold one
+/// are emptied (a trajectory array with a hole would no longer line up with `t`).
+bool strip_non_finite(json& j) {
+  if (j.is_number_float()) return !std::isfinite(j.get<double>());
+  if (j.is_object()) {
+    for (auto it = j.begin(); it != j.end();) {
+      if (strip_non_finite(it.value())) it = j.erase(it);
+      else ++it;
+    }
+  } else if (j.is_array()) {
+    bool bad = false;
+    for (auto& e : j) bad = strip_non_finite(e) || bad;
+    if (bad) return true;
+  }
+  return false;
 }
 
 json vec3_list(const std::vector<Vec3>& v) {
@@ -103,9 +150,7 @@ void check_length(std::size_t n, std::size_t expected, const std::string& what) 
   }
 }
 
-}  // namespace
-
-json trajectory_to_json(const Trajectory& tr) {
+json trajectory_json(const Trajectory& tr) {
   const std::size_t n = tr.t.size();
   check_length(tr.load_position.size(), n, "load.position");
   check_length(tr.load_velocity.size(), n, "load.velocity");
@@ -132,6 +177,13 @@ json trajectory_to_json(const Trajectory& tr) {
     cables.push_back({{"tension", vec3_list(tr.cables[i].tension)}});
   }
   j["cables"] = std::move(cables);
+  return j;
+}
+
+}  // namespace
+
+json trajectory_to_json(const Trajectory& tr) {
+  json j = trajectory_json(tr);
   round_tree(j);
   return j;
 }
@@ -146,8 +198,8 @@ json result_to_json(const Result& r) {
   j["timing"] = r.timing.is_null() ? json::object() : r.timing;
   j["metrics"] = r.metrics.is_null() ? json::object() : r.metrics;
   j["scenario"] = r.scenario.is_null() ? json::object() : r.scenario;
-  j["trajectory"] = trajectory_to_json(r.trajectory);
-  if (r.reference) j["reference"] = trajectory_to_json(*r.reference);
+  j["trajectory"] = trajectory_json(r.trajectory);
+  if (r.reference) j["reference"] = trajectory_json(*r.reference);
   if (!r.extras.is_null()) {
     if (!r.extras.is_object()) throw std::logic_error("Result::extras must be a JSON object");
     // Standard keys are reserved even when absent from this result ("reference").
@@ -160,7 +212,29 @@ json result_to_json(const Result& r) {
       j[key] = value;
     }
   }
-  round_tree(j);
+  std::string path;
+  std::vector<std::string> non_finite;
+  round_tree(j, path, non_finite);
+  if (!non_finite.empty()) {
+    // The backstop behind the stages' own checks: a result never carries NaN or Inf (nor a null
+    // in their place). The values are removed (a trajectory with one is emptied), the status
+    // becomes numerical_error and the message names where they were.
+    std::string where;
+    for (std::size_t i = 0; i < non_finite.size() && i < 5; ++i) where += (i ? ", " : "") + non_finite[i];
+    if (non_finite.size() > 5) where += fmt::format(" and {} more", non_finite.size() - 5);
+    for (const std::string tr : {"trajectory", "reference"}) {
+      for (const std::string& p : non_finite) {
+        if (p.compare(0, tr.size(), tr) == 0 && (p.size() == tr.size() || p[tr.size()] == '.')) {
+          j[tr] = trajectory_json(Trajectory{});
+          break;
+        }
+      }
+    }
+    strip_non_finite(j);
+    j["status"] = std::string(to_string(Status::NumericalError));
+    j["message"] = fmt::format("{}: non-finite value(s) at {} (removed); the {} had reported {}: {}", r.command, where,
+                               r.command, to_string(r.status), r.message);
+  }
   return j;
 }
 

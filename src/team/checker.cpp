@@ -124,7 +124,8 @@ CheckReport check_team_trajectory(const Scenario& sc, const Trajectory& tr, doub
   if (t_tilt >= 0)
     fail(false, fmt::format("tilt {:.1f} deg > {:.1f} deg (t = {:.2f} s)", max_tilt * 180 / M_PI,
                             sc.vehicle.max_tilt * 180 / M_PI, t_tilt));
-  auto finite_or_null = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
+  // null for what does not exist (+inf: no obstacle); a NaN is left for the writer to report
+  auto finite_or_null = [](double v) { return std::isinf(v) ? nlohmann::json(nullptr) : nlohmann::json(v); };
   rep.metrics = {{"samples", N},
                  {"max_step_s", max_step},
                  {"max_cable_length_error_m", max_len_err},

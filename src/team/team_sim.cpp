@@ -517,7 +517,9 @@ Result fly_team(const Scenario& sc, const Trajectory& reference, std::uint64_t s
     vmax = vmax.cwiseMax((ep2[iu] / N).cwiseSqrt());
     vnorm = std::max(vnorm, std::sqrt(ep2[iu].sum() / N));
   }
-  auto opt = [&](double v) { return n_obs && std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
+  // null only for what does not exist (no obstacles, +inf); a NaN stays a NaN for the writer to
+  // report as numerical_error
+  auto opt = [&](double v) { return n_obs && !std::isinf(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
   r.metrics = {
       {"rmse", {{"load", {{"position", rms_json(el2, N)}, {"velocity", rms_json(elv2, N)}}}, {"vehicles", veh}}},
       {"load_rmse", std::sqrt(el2.sum() / N)},

@@ -93,7 +93,7 @@ TEST(ResultIo, ResultStructureAndRoundTripThroughText) {
   r.status = Status::Reached;
   r.message = "goal reached";
   r.timing = {{"plan_ms", 12.5}};
-  r.metrics = {{"min_clearance", 0.123456789012345}, {"bad", std::numeric_limits<double>::quiet_NaN()}};
+  r.metrics = {{"min_clearance", 0.123456789012345}, {"none", nullptr}};
   r.scenario = {{"format", "slung-scenario/1"}, {"name", "gap"}};
   r.trajectory = make_trajectory(4, 1);
   r.reference = make_trajectory(4, 1);
@@ -106,7 +106,7 @@ TEST(ResultIo, ResultStructureAndRoundTripThroughText) {
   EXPECT_EQ(back["status"], "reached");
   EXPECT_EQ(back["message"], "goal reached");
   EXPECT_DOUBLE_EQ(back["timing"]["plan_ms"].get<double>(), 12.5);
-  EXPECT_TRUE(back["metrics"]["bad"].is_null());  // non-finite -> null
+  EXPECT_TRUE(back["metrics"]["none"].is_null());  // a null set on purpose stays
   EXPECT_DOUBLE_EQ(back["metrics"]["min_clearance"].get<double>(), 0.123456789);  // 9 significant digits
   EXPECT_EQ(back["scenario"]["name"], "gap");
   EXPECT_EQ(back["trajectory"]["t"].size(), 4u);
@@ -129,7 +129,37 @@ TEST(ResultIo, NumbersAreRoundedToNineSignificantDigits) {
   EXPECT_EQ(j["metrics"]["c"].dump(), "-8.33333333e-08");
   EXPECT_EQ(j["metrics"]["d"].dump(), "1e+300");
   EXPECT_EQ(j["metrics"]["i"].dump(), "7");  // integers untouched
-  EXPECT_TRUE(j["metrics"]["inf"].is_null());
+  EXPECT_FALSE(j["metrics"].contains("inf"));
+}
+
+// Non-finite numbers never reach a result (#12): they are removed (a trajectory holding one is
+// emptied, so that its arrays still line up), the status becomes numerical_error and the message
+// names their JSON paths and what the command had reported.
+TEST(ResultIo, NonFiniteValuesBecomeNumericalError) {
+  Result r;
+  r.system = "single";
+  r.command = "plan";
+  r.status = Status::Solved;
+  r.message = "solved";
+  r.metrics = {{"ok", 1.5}, {"nested", {{"bad", std::numeric_limits<double>::quiet_NaN()}, {"fine", 2.0}}}};
+  r.trajectory = make_trajectory(4, 1);
+  r.trajectory.load_position[2].y() = std::numeric_limits<double>::infinity();
+  r.reference = make_trajectory(4, 1);
+  const json j = result_to_json(r);
+  EXPECT_EQ(j["status"], "numerical_error");
+  const std::string msg = j["message"];
+  EXPECT_NE(msg.find("metrics.nested.bad"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("trajectory.load.position[2][1]"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("solved"), std::string::npos) << msg;
+  EXPECT_FALSE(j["metrics"]["nested"].contains("bad"));
+  EXPECT_DOUBLE_EQ(j["metrics"]["nested"]["fine"].get<double>(), 2.0);
+  EXPECT_TRUE(j["trajectory"]["t"].empty());
+  EXPECT_TRUE(j["trajectory"]["load"]["position"].empty());
+  EXPECT_EQ(j["reference"]["t"].size(), 4u);  // untouched: finite
+  // no null anywhere: the text has none
+  EXPECT_EQ(j.dump().find("null"), std::string::npos) << j.dump();
+  // the bare trajectory writer refuses instead
+  EXPECT_THROW(trajectory_to_json(r.trajectory), std::domain_error);
 }
 
 TEST(ResultIo, ExtrasAreMergedAtTopLevel) {
