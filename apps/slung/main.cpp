@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <sstream>
 
 #include <fmt/format.h>
@@ -30,7 +31,9 @@ struct IoError : std::runtime_error {
 
 bool same_file(const std::string& a, const std::string& b);
 
-void write_outputs(const slung::Result& r, const std::string& out, const std::string& html) {
+/// Writes the result (and its page); returns the status as written, which is numerical_error
+/// when the writer had to remove non-finite values (docs/formats.md).
+std::string write_outputs(const slung::Result& r, const std::string& out, const std::string& html) {
   const nlohmann::json j = slung::io::result_to_json(r);
   try {
     slung::io::write_file_atomic(out, j.dump());
@@ -38,6 +41,7 @@ void write_outputs(const slung::Result& r, const std::string& out, const std::st
   } catch (const std::exception& e) {
     throw IoError(e.what());
   }
+  return j["status"].get<std::string>();
 }
 
 slung::Result with_scenario(slung::Result r, const slung::Scenario& sc) {
@@ -57,7 +61,10 @@ slung::Result run_simulate(const slung::Scenario& sc, std::uint64_t seed, const 
 }
 
 int finish(const slung::Result& r, const std::string& out, const std::string& html, bool ok) {
-  write_outputs(r, out, html);
+  if (write_outputs(r, out, html) != slung::to_string(r.status)) {  // non-finite values removed
+    ok = false;
+    std::cerr << "error: the result held non-finite values; written as numerical_error (see its message)\n";
+  }
   // With -o - (or /dev/stdout) the JSON owns standard output: the summary goes to standard error.
   const bool to_stdout = out == "-" || out == "/dev/stdout" || same_file(out, "/dev/stdout");
   std::ostream& log = to_stdout ? std::cerr : std::cout;
@@ -185,20 +192,21 @@ int main(int argc, char** argv) {
       std::cout << "slung demo: the seed's gap scenario (examples/gap.yaml)\n";
       slung::set_command_time_limit(demo_limit);
       const slung::Result p = with_scenario(slung::sim::plan_single(sc), sc);
-      write_outputs(p, plan_json, "");
-      std::cout << fmt::format("plan: {} — {} ({:.1f} ms)\nwrote {}\n", slung::to_string(p.status), p.message,
+      const std::string p_status = write_outputs(p, plan_json, "");
+      std::cout << fmt::format("plan: {} — {} ({:.1f} ms)\nwrote {}\n", p_status, p.message,
                                p.timing.value("planner_ms", 0.0), plan_json);
       const slung::Result s = with_scenario(slung::sim::simulate_single(sc, sc.simulation.seed), sc);
       const bool have_view = slung::io::viewer_available();
-      write_outputs(s, sim_json, have_view ? page : "");
+      const std::string s_status = write_outputs(s, sim_json, have_view ? page : "");
       const auto& m = s.metrics;
+      const double nan = std::numeric_limits<double>::quiet_NaN();
       std::cout << fmt::format("simulate: {} — {}\n  load RMSE {:.3f} m, vehicle RMSE {:.3f} m, min tension {:.2f} N\n",
-                               slung::to_string(s.status), s.message, m["load_rmse"].get<double>(),
-                               m["vehicle_rmse"].get<double>(), m["min_cable_tension"].get<double>());
+                               s_status, s.message, m.value("load_rmse", nan), m.value("vehicle_rmse", nan),
+                               m.value("min_cable_tension", nan));
       std::cout << "wrote " << sim_json << "\n";
       if (have_view) std::cout << "view: " << std::filesystem::absolute(page).string() << "\n";
       else std::cout << "(this build has no HTML viewer; rebuild with npm available)\n";
-      return (p.status == slung::Status::Solved && s.status == slung::Status::Reached) ? kExitOk : kExitFailed;
+      return (p_status == "solved" && s_status == "reached") ? kExitOk : kExitFailed;
     }
     if (*bench) {
       const slung::Scenario sc = slung::io::load_scenario(scenario);
