@@ -222,26 +222,9 @@ int main(int argc, char** argv) {
       return kExitOk;
     }
     if (*view) {
-      std::ifstream in(view_in);
-      if (!in) throw slung::InvalidInput("result", fmt::format("{}: cannot open file", view_in));
-      nlohmann::json j;
-      // Nesting is limited while parsing: a result is a few levels deep, and a hostile file nested
-      // 80,000 levels would overflow the stack in the recursive destructor and writer.
-      constexpr int kMaxDepth = 64;
-      struct TooDeep {};
-      try {
-        j = nlohmann::json::parse(in, [&](int depth, nlohmann::json::parse_event_t, nlohmann::json&) {
-          if (depth > kMaxDepth) throw TooDeep{};
-          return true;
-        });
-      } catch (const nlohmann::json::parse_error& e) {
-        throw slung::InvalidInput("result", fmt::format("{}: not valid JSON: {}", view_in, e.what()));
-      } catch (const TooDeep&) {
-        throw slung::InvalidInput("result", fmt::format("{}: nested deeper than {} levels (not a slung result)", view_in, kMaxDepth));
-      }
-      if (!j.is_object() || !j.contains("format") || !j["format"].is_string() ||
-          j["format"].get<std::string>() != "slung-result/1")
-        throw slung::InvalidInput("format", fmt::format("{}: format: expected 'slung-result/1'", view_in));
+      // Parsed with a nesting limit and checked against slung-result/1: a malformed result is
+      // exit 2 naming the JSON path, not a broken page.
+      const nlohmann::json j = slung::io::load_result(view_in);
       check_outputs(view_in, view_out, "");
       try {
         slung::io::write_file_atomic(view_out, slung::io::render_view_html(j));

@@ -28,16 +28,7 @@ namespace {
 constexpr std::string_view kFormat = "slung-scenario/1";
 constexpr double kDeg = std::numbers::pi / 180.0;
 
-/// InvalidInput whose what() is prefixed by the source file name; field() stays the dotted key.
-class ScenarioError final : public InvalidInput {
- public:
-  ScenarioError(const std::string& source, const std::string& field, const std::string& reason)
-      : InvalidInput(field, reason), what_(source + ": " + InvalidInput::what()) {}
-  const char* what() const noexcept override { return what_.c_str(); }
-
- private:
-  std::string what_;
-};
+using ScenarioError = InvalidFileInput;
 
 std::string join(const std::string& path, std::string_view key) {
   return path.empty() ? std::string(key) : path + "." + std::string(key);

@@ -21,6 +21,17 @@ class InvalidInput : public std::runtime_error {
   std::string field_;
 };
 
+/// InvalidInput from a file: what() is "source: field: reason", field() stays the dotted key.
+class InvalidFileInput final : public InvalidInput {
+ public:
+  InvalidFileInput(const std::string& source, const std::string& field, const std::string& reason)
+      : InvalidInput(field, reason), what_(source + ": " + InvalidInput::what()) {}
+  const char* what() const noexcept override { return what_.c_str(); }
+
+ private:
+  std::string what_;
+};
+
 }  // namespace slung
 
 #define SLUNG_ASSERT(cond) assert(cond)

@@ -1,6 +1,7 @@
 #pragma once
 // Writer for `slung-result/1` JSON (docs/formats.md).
 #include <string>
+#include <string_view>
 
 #include <nlohmann/json.hpp>
 
@@ -10,6 +11,21 @@ namespace slung::io {
 
 nlohmann::json trajectory_to_json(const Trajectory& tr);
 nlohmann::json result_to_json(const Result& r);
+
+/// Nesting limit of a result file (a result is a few levels deep).
+inline constexpr int kMaxResultDepth = 64;
+
+/// Checks a parsed result against slung-result/1 (docs/formats.md): the standard keys and their
+/// types, statuses, trajectory shapes (every per-sample array empty or as long as `t`, rows of 3
+/// or 4 finite numbers, `t` not decreasing). Throws InvalidInput whose field() is the JSON path
+/// and whose message starts with `source`.
+void check_result(const nlohmann::json& j, const std::string& source = "result");
+
+/// Parses and checks a result; errors (InvalidInput) name `source` and the JSON path.
+nlohmann::json parse_result(std::string_view text, const std::string& source);
+
+/// Reads, parses and checks a result file.
+nlohmann::json load_result(const std::string& path);
 
 /// Writes atomically (temporary file in the same folder, then rename): a failed write leaves
 /// no partial file. Throws std::runtime_error on I/O failure.

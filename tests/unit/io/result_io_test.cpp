@@ -1,5 +1,6 @@
 // `slung-result/1` writer: structure, rounding, extras merge, atomic writes.
 #include "slung/io/result_io.hpp"
+#include "slung/core/error.hpp"
 
 #include <gtest/gtest.h>
 
@@ -280,6 +281,57 @@ TEST(ResultIo, DashWritesToStandardOutput) {
   ::testing::internal::CaptureStdout();
   write_file_atomic("-", "{\"a\": 1}\n");
   EXPECT_EQ(::testing::internal::GetCapturedStdout(), "{\"a\": 1}\n");
+}
+
+// The reader (slung view, scripts): a written result reads back; every malformed class is an
+// InvalidInput whose field() is the JSON path and whose message names the file (#12).
+TEST(ResultRead, ChecksTypesAndShapesWithTheJsonPath) {
+  Result r;
+  r.system = "team";
+  r.command = "plan";
+  r.status = Status::Solved;
+  r.message = "solved";
+  r.trajectory = make_trajectory(4, 2);
+  r.reference = make_trajectory(3, 2);
+  const json good = result_to_json(r);
+  EXPECT_NO_THROW(check_result(good));
+  EXPECT_NO_THROW(parse_result(good.dump(), "r.json"));
+  struct Case {
+    const char* pointer;  // JSON pointer of the value to replace (or remove, if `value` is discarded)
+    json value;
+    const char* field;
+  } cases[] = {
+      {"/format", "slung-result/2", "format"},
+      {"/system", 3, "system"},
+      {"/status", "great", "status"},
+      {"/message", json::array(), "message"},
+      {"/metrics", "x", "metrics"},
+      {"/trajectory/t/2", "0.5", "trajectory.t[2]"},
+      {"/trajectory/t/2", 0.0, "trajectory.t[2]"},  // decreasing
+      {"/trajectory/load/position/1", json::array({1.0, 2.0}), "trajectory.load.position[1]"},
+      {"/trajectory/load/velocity", json::array({json::array({1.0, 2.0, 3.0})}), "trajectory.load.velocity"},
+      {"/trajectory/vehicles/1/attitude_wxyz/0/3", nullptr, "trajectory.vehicles[1].attitude_wxyz[0][3]"},
+      {"/trajectory/vehicles/0/thrust", json::array({1.0}), "trajectory.vehicles[0].thrust"},
+      {"/trajectory/cables/1", 5, "trajectory.cables[1]"},
+      {"/reference/t", json::object(), "reference.t"},
+      {"/trajectory/vehicles", json::object(), "trajectory.vehicles"},
+  };
+  for (const auto& c : cases) {
+    json bad = good;
+    bad[json::json_pointer(c.pointer)] = c.value;
+    try {
+      parse_result(bad.dump(), "r.json");
+      ADD_FAILURE() << c.pointer << " accepted";
+    } catch (const InvalidInput& e) {
+      EXPECT_EQ(e.field(), c.field) << e.what();
+      EXPECT_EQ(std::string(e.what()).rfind("r.json: ", 0), 0u) << e.what();
+    }
+  }
+  json missing = good;
+  missing.erase("trajectory");
+  EXPECT_THROW(check_result(missing), InvalidInput);
+  for (const std::string& text : {std::string("{"), std::string(100, '[') + std::string(100, ']'), std::string("[]")})
+    EXPECT_THROW(parse_result(text, "r.json"), InvalidInput) << text.substr(0, 20);
 }
 
 }  // namespace
