@@ -16,6 +16,8 @@ for p in "${pkgs[@]}"; do dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p"); done
 # The viewer's browser tests use Debian's Chromium (optional for building).
 if [ "${SLUNG_WITH_BROWSER:-1}" = 1 ] && ! command -v chromium >/dev/null 2>&1; then missing+=(chromium); fi
 if ! command -v npm >/dev/null 2>&1; then missing+=(nodejs npm); fi
+# The fuzz tests (scripts/test.sh) use clang's libFuzzer.
+if ! command -v clang++ >/dev/null 2>&1; then missing+=(clang); fi
 if ! command -v cargo >/dev/null 2>&1 && [ ! -x "$HOME/.cargo/bin/cargo" ]; then missing+=(cargo); fi
 if [ ${#missing[@]} -gt 0 ]; then
   echo "setup: installing ${missing[*]}"

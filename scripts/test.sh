@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Runs the whole test suite (unit, regression, CLI and headless-browser tests) with ctest, then the
-# unit tests again with assertions enabled (build-check/).
+# Runs the whole test suite (unit, regression, CLI, contract and headless-browser tests) with ctest,
+# then the unit tests again with assertions and sanitizers (build-check/), then the fuzzers
+# (build-fuzz/).
 # Builds first if needed (scripts/setup.sh does the one-time installs).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -11,12 +12,23 @@ if [ ! -f build/CMakeCache.txt ]; then
 fi
 cmake --build build -j"$jobs"
 ctest --test-dir build --output-on-failure -j"$jobs" --timeout 900
-# The unit tests again in a build with assertions on (NDEBUG undefined, -O2; SLUNG_ASSERT and
-# Eigen's bounds checks active). The long regression and headless-browser tests run in the Release
-# build above only (label `regression`; no viewer bundle here).
-if [ ! -f build-check/CMakeCache.txt ]; then
-  cmake -S . -B build-check -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O2 \
-    -DSLUNG_BUILD_TESTS=ON -DSLUNG_BUILD_VIEWER=OFF
-fi
+# The unit tests again in a build with assertions on, AddressSanitizer and UBSan (-O1, NDEBUG
+# undefined: SLUNG_ASSERT and Eigen's bounds checks active; any sanitizer report fails the test).
+# The long regression and headless-browser tests run in the Release build above only (label
+# `regression`; no viewer bundle here).
+cmake -S . -B build-check -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g0" \
+  -DSLUNG_SANITIZE=ON -DSLUNG_BUILD_TESTS=ON -DSLUNG_BUILD_VIEWER=OFF >/dev/null
 cmake --build build-check -j"$jobs"
-ctest --test-dir build-check --output-on-failure -j"$jobs" --timeout 900 -LE regression
+ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+  ctest --test-dir build-check --output-on-failure -j"$jobs" --timeout 900 -LE regression
+# The fuzzers (libFuzzer, clang): the scenario reader and the result reader, 30 s each on the
+# committed seed corpus (docs/fuzzing.md). scripts/setup.sh installs clang.
+if ! command -v clang++ >/dev/null 2>&1; then
+  echo "test.sh: clang++ is missing (the fuzz tests need it): run scripts/setup.sh" >&2
+  exit 1
+fi
+cmake -S . -B build-fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" \
+  -DCMAKE_CXX_COMPILER=clang++ -DSLUNG_BUILD_FUZZ=ON -DSLUNG_BUILD_TESTS=OFF -DSLUNG_BUILD_VIEWER=OFF \
+  -DSLUNG_BUILD_TEAM=OFF >/dev/null
+cmake --build build-fuzz -j"$jobs" --target fuzz_scenario fuzz_result
+ctest --test-dir build-fuzz --output-on-failure -j"$jobs" -L fuzz

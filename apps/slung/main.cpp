@@ -49,15 +49,35 @@ slung::Result with_scenario(slung::Result r, const slung::Scenario& sc) {
   return r;
 }
 
-slung::Result run_plan(const slung::Scenario& sc) {
-  if (sc.system == slung::SystemKind::Team) return with_scenario(slung::team::plan(sc), sc);
-  return with_scenario(slung::sim::plan_single(sc), sc);
+/// Runs f; an InvalidInput raised by a check after reading (a derived quantity: a grid from the
+/// bounds, a formation from the separation) names the scenario file as the reader's errors do.
+template <class F>
+auto naming_file(const std::string& file, F&& f) -> decltype(f()) {
+  try {
+    return f();
+  } catch (const slung::InvalidFileInput&) {
+    throw;
+  } catch (const slung::InvalidInput& e) {
+    if (!e.field().empty() && e.field().rfind("--", 0) == 0) throw;  // a command-line option
+    throw slung::InvalidFileInput(file, e.field(), e.reason());
+  }
 }
 
-slung::Result run_simulate(const slung::Scenario& sc, std::uint64_t seed, const std::string& baseline) {
-  if (sc.system == slung::SystemKind::Team) return with_scenario(slung::team::simulate(sc, seed, baseline), sc);
-  if (!baseline.empty()) throw slung::InvalidInput("--baseline", "only team scenarios have a formation baseline");
-  return with_scenario(slung::sim::simulate_single(sc, seed), sc);
+slung::Result run_plan(const std::string& file, const slung::Scenario& sc) {
+  return naming_file(file, [&] {
+    if (sc.system == slung::SystemKind::Team) return with_scenario(slung::team::plan(sc), sc);
+    return with_scenario(slung::sim::plan_single(sc), sc);
+  });
+}
+
+slung::Result run_simulate(const std::string& file, const slung::Scenario& sc, std::uint64_t seed,
+                           const std::string& baseline) {
+  if (sc.system != slung::SystemKind::Team && !baseline.empty())
+    throw slung::InvalidInput("--baseline", "only team scenarios have a formation baseline");
+  return naming_file(file, [&] {
+    if (sc.system == slung::SystemKind::Team) return with_scenario(slung::team::simulate(sc, seed, baseline), sc);
+    return with_scenario(slung::sim::simulate_single(sc, seed), sc);
+  });
 }
 
 int finish(const slung::Result& r, const std::string& out, const std::string& html, bool ok) {
@@ -163,7 +183,7 @@ int main(int argc, char** argv) {
       const slung::Scenario sc = slung::io::load_scenario(scenario);
       check_outputs(scenario, out, html);
       slung::set_command_time_limit(plan_limit);
-      const slung::Result r = run_plan(sc);
+      const slung::Result r = run_plan(scenario, sc);
       return finish(r, out, html, r.status == slung::Status::Solved);
     }
     if (*simulate) {
@@ -180,7 +200,7 @@ int main(int argc, char** argv) {
         throw slung::InvalidInput("--baseline",
                                   fmt::format("unknown baseline '{}' (expected 'formation' or 'formation_static')", baseline));
       slung::set_command_time_limit(simulate_limit);
-      const slung::Result r = run_simulate(sc, seed_given ? seed : sc.simulation.seed, baseline);
+      const slung::Result r = run_simulate(scenario, sc, seed_given ? seed : sc.simulation.seed, baseline);
       return finish(r, out, html, r.status == slung::Status::Reached);
     }
     if (*demo) {
@@ -211,8 +231,10 @@ int main(int argc, char** argv) {
     if (*bench) {
       const slung::Scenario sc = slung::io::load_scenario(scenario);
       slung::set_command_time_limit(bench_limit);
-      const nlohmann::json j = sc.system == slung::SystemKind::Team ? slung::team::bench(sc, repeats)
-                                                                     : slung::sim::bench_single(sc, repeats);
+      const nlohmann::json j = naming_file(scenario, [&] {
+        return sc.system == slung::SystemKind::Team ? slung::team::bench(sc, repeats)
+                                                    : slung::sim::bench_single(sc, repeats);
+      });
       std::cout << j.dump(2) << "\n";
       if (j.value("time_limit_reached", false)) {
         std::cerr << fmt::format("bench: the time limit ({} s, --time-limit) was reached; fewer repeats timed\n",

@@ -136,7 +136,7 @@ json parse_result(std::string_view text, const std::string& source) {
       if (depth > kMaxResultDepth) throw TooDeep{};
       return true;
     });
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error; out_of_range for a number beyond double
     throw InvalidInput("", fmt::format("{}: not valid JSON: {}", source, e.what()));
   } catch (const TooDeep&) {
     throw InvalidInput("", fmt::format("{}: nested deeper than {} levels (not a slung result)", source, kMaxResultDepth));

@@ -429,8 +429,10 @@ void parse_simulation(const Ctx& ctx, const YAML::Node& node, SimulationSettings
   s.non_negative("noise_cable_rate", m.noise_cable_rate);
   s.non_negative("wind_gust_std", m.wind_gust_std);
   s.positive("wind_gust_tau", m.wind_gust_tau);
-  if (!(m.mass_mismatch > -1.0)) {
-    ctx.fail(s.key_path("mass_mismatch"), fmt::format("must be > -1 (true masses stay positive), got {}", m.mass_mismatch));
+  if (!(m.mass_mismatch > -1.0) || m.mass_mismatch > 1.0) {
+    ctx.fail(s.key_path("mass_mismatch"),
+             fmt::format("must be in (-1, 1] (true masses positive, at most twice the planned ones), got {}",
+                         m.mass_mismatch));
   }
   s.positive("goal_tolerance", m.goal_tolerance);
   s.positive("goal_speed_tolerance", m.goal_speed_tolerance);
@@ -573,7 +575,8 @@ void check_endpoint(const Ctx& ctx, const Scenario& sc, const Vec3& load, const 
   const double rL = sc.load.radius;
   const double floor = sc.world.floor_z();
   if (load.z() - rL < floor) {
-    ctx.fail(field, fmt::format("load (radius {} m) at z = {} is below the floor z = {}", rL, load.z(), floor));
+    ctx.fail(field, fmt::format("load (radius {} m) at z = {} is below the floor z = {}{}", rL, load.z(), floor,
+                                sc.world.has_bounds ? " (world.bounds)" : ""));
   }
   const bool single = sc.system == SystemKind::Single;
   const Vec3 vehicle = load + Vec3(0.0, 0.0, sc.cable.length);
@@ -664,10 +667,17 @@ Scenario parse_root(const Ctx& ctx, const YAML::Node& root) {
     v.at_most("count", sc.team.count, 16);
     v.positive("min_separation", sc.team.min_separation);
   }
-  if (!has_thrust) {
+  {
     const double m = team ? sc.vehicle.mass + sc.load.mass / sc.team.count : sc.vehicle.mass + sc.load.mass;
-    sc.vehicle.thrust_min = 0.0;
-    sc.vehicle.thrust_max = 2.0 * m * sc.gravity;
+    if (!has_thrust) {
+      sc.vehicle.thrust_min = 0.0;
+      sc.vehicle.thrust_max = 2.0 * m * sc.gravity;
+    } else if (!(sc.vehicle.thrust_max > m * sc.gravity)) {  // an impossible limit: it cannot even hover
+      ctx.fail("vehicle.thrust_range",
+               fmt::format("the maximum {} N cannot hold the vehicle and its share of the load at hover ({:.4g} N from "
+                           "vehicle.mass, load.mass{} and gravity)",
+                           sc.vehicle.thrust_max, m * sc.gravity, team ? ", vehicles.count" : ""));
+    }
   }
 
   if (s.has("world")) {
@@ -726,20 +736,70 @@ nlohmann::json arr_json(const std::array<double, N>& a) {
   return j;
 }
 
+/// The first YAML document of `text` and the line (1-based) where a second, non-empty one
+/// starts (0: none). Found from the document markers, which YAML only allows at the start of a
+/// line ("---" or "..." followed by a blank or the end of the line): yaml-cpp 0.7's LoadAll loops
+/// forever on some broken streams (a lone ",": jbeder/yaml-cpp#1040, fixed upstream by #1319),
+/// so only the first document is handed to the parser.
+struct FirstDocument {
+  std::string_view text;
+  int second_line = 0;
+};
+
+FirstDocument first_document(std::string_view text) {
+  auto marker = [](std::string_view line, std::string_view m) {
+    return line.substr(0, 3) == m && (line.size() == 3 || line[3] == ' ' || line[3] == '\t' || line[3] == '\r');
+  };
+  auto has_content = [](std::string_view rest) {
+    const std::size_t i = rest.find_first_not_of(" \t\r");
+    return i != std::string_view::npos && rest[i] != '#';
+  };
+  FirstDocument out{text, 0};
+  int doc = 0, line_no = 0;
+  bool opened = false, content = false;
+  std::size_t pos = 0;
+  while (pos < text.size()) {
+    std::size_t eol = text.find('\n', pos);
+    if (eol == std::string_view::npos) eol = text.size();
+    const std::string_view line = text.substr(pos, eol - pos);
+    ++line_no;
+    if (marker(line, "---")) {
+      if (opened || content) {  // the next document starts here
+        if (doc == 0) out.text = text.substr(0, pos);
+        ++doc;
+        content = false;
+      }
+      opened = true;
+      content = has_content(line.substr(3));
+    } else if (marker(line, "...")) {
+      if (doc == 0) out.text = text.substr(0, pos);
+      ++doc;
+      opened = content = false;
+    } else if (!(line.size() > 0 && line[0] == '%' && !opened && !content)) {  // not a directive
+      content = content || has_content(line);
+    }
+    if (doc > 0 && content) {
+      out.second_line = line_no;
+      return out;
+    }
+    pos = eol + 1;
+  }
+  return out;
+}
+
 }  // namespace
 
 Scenario parse_scenario(const std::string& yaml_text, const std::string& source) {
   const Ctx ctx{source};
   YAML::Node root;
   try {
-    // every document is read (a broken or silently ignored second one is an error too)
-    const std::vector<YAML::Node> docs = YAML::LoadAll(yaml_text);
-    if (docs.size() > 1) {
-      const int line = docs[1].Mark().line;
-      ctx.fail("", fmt::format("the file holds {} YAML documents{}; a scenario is a single document", docs.size(),
-                               line >= 0 ? fmt::format(" (the second at line {})", line + 1) : std::string()));
-    }
-    if (!docs.empty()) root = docs.front();
+    // A second document (even a broken or empty-looking one with content) is an error.
+    const FirstDocument first = first_document(yaml_text);
+    if (first.second_line > 0)
+      ctx.fail("", fmt::format("the file holds more than one YAML document (the second at line {}); a scenario is "
+                               "a single document",
+                               first.second_line));
+    root = YAML::Load(std::string(first.text));
   } catch (const YAML::Exception& e) {
     ctx.fail("", fmt::format("YAML syntax error at line {}, column {}: {}", e.mark.line + 1, e.mark.column + 1, e.msg));
   }

@@ -22,7 +22,7 @@ TeamBounds team_bounds(int n, double m_L, double g, double l, double delta_I, do
   b.hover_radius = delta_I / (2.0 * std::sin(M_PI / n));
   if (b.hover_radius >= l)
     throw InvalidInput("vehicles.min_separation",
-                       fmt::format("{} vehicles {} m apart need a formation radius {:.3f} m >= cable length {} m", n,
+                       fmt::format("{} vehicles {} m apart need a formation radius {:.3f} m >= cable.length {} m", n,
                                    delta_I, b.hover_radius, l));
   b.beta_max = std::acos(b.hover_radius / l);
   if (beta_min > 0.0 && beta_min < 0.5 * M_PI && !(beta_min < b.beta_max))  // the team, not the setting

@@ -53,16 +53,18 @@ bool within(const Obstacle& ob, const Vec3& p, double thr) {
 
 }  // namespace
 
-OccupancyGrid::OccupancyGrid(const Vec3& lower, const Vec3& upper, double resolution) : lower_(lower), h_(resolution) {
+OccupancyGrid::OccupancyGrid(const Vec3& lower, const Vec3& upper, double resolution, const std::string& bounds_keys)
+    : lower_(lower), h_(resolution) {
   if (!(resolution > 0.0) || !std::isfinite(resolution))
     throw InvalidInput("team_planner.grid_resolution", fmt::format("must be > 0, got {}", resolution));
   if (!lower.allFinite() || !upper.allFinite() || (upper.array() <= lower.array()).any())
-    throw InvalidInput("world.bounds", "grid bounds must be finite with upper > lower");
+    throw InvalidInput(bounds_keys, "the grid's bounds must be finite with upper > lower");
   const Vec3 n = ((upper - lower) / resolution).array().ceil();
   if (n.prod() > static_cast<double>(kMaxCells))
     throw InvalidInput("team_planner.grid_resolution",
-                       fmt::format("grid of {:.0f} cells exceeds the limit of {} (coarser resolution or bounds)",
-                                   n.prod(), kMaxCells));
+                       fmt::format("the grid over {} at {} m has {:.3g} cells, more than the limit of {} (a coarser "
+                                   "team_planner.grid_resolution or a smaller extent of {})",
+                                   bounds_keys, resolution, n.prod(), kMaxCells, bounds_keys));
   dims_ = n.cast<int>().cwiseMax(1);
   occ_.assign(static_cast<std::size_t>(dims_.x()) * dims_.y() * dims_.z(), 0);
 }
@@ -80,7 +82,8 @@ OccupancyGrid OccupancyGrid::from_scenario(const Scenario& sc, const MapSettings
     lo.z() = sc.world.lower.z();
     hi.z() = std::max(hi.z(), lo.z() + s.ceiling_padding);
   }
-  OccupancyGrid g(lo, hi, s.resolution);
+  OccupancyGrid g(lo, hi, s.resolution,
+                  sc.world.has_bounds ? "world.bounds" : "start.load_position and goal.load_position");
   g.inflation_ = s.inflation;
   const double h = g.h_;
   const double thr = s.inflation + 0.5 * std::sqrt(3.0) * h;  // whole cell at >= inflation

@@ -14,11 +14,13 @@ namespace slung {
 class InvalidInput : public std::runtime_error {
  public:
   InvalidInput(std::string field, const std::string& reason)
-      : std::runtime_error(field.empty() ? reason : field + ": " + reason), field_(std::move(field)) {}
+      : std::runtime_error(field.empty() ? reason : field + ": " + reason), field_(std::move(field)), reason_(reason) {}
   const std::string& field() const noexcept { return field_; }
+  /// The message without the field.
+  const std::string& reason() const noexcept { return reason_; }
 
  private:
-  std::string field_;
+  std::string field_, reason_;
 };
 
 /// InvalidInput from a file: what() is "source: field: reason", field() stays the dotted key.

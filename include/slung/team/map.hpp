@@ -1,4 +1,5 @@
 #pragma once
+#include <string>
 // 3D occupancy grid of the scenario obstacles for the team planner (seed Algorithm 4's "O"),
 // with an exact Euclidean distance transform (Felzenszwalb & Huttenlocher 2012, separable).
 //
@@ -33,7 +34,8 @@ class OccupancyGrid {
  public:
   OccupancyGrid() = default;
   /// Empty (all free) grid covering [lower, upper] (rounded up to whole cells).
-  OccupancyGrid(const Vec3& lower, const Vec3& upper, double resolution);
+  /// `bounds_keys`: the scenario keys the bounds came from, for error messages.
+  OccupancyGrid(const Vec3& lower, const Vec3& upper, double resolution, const std::string& bounds_keys = "world.bounds");
   /// Grid of the scenario's obstacles inside world.bounds (or a box around start, goal and the
   /// obstacles when unbounded). Throws InvalidInput for a non-positive resolution or a grid of
   /// more than 64 M cells.

@@ -330,7 +330,8 @@ TEST(ResultRead, ChecksTypesAndShapesWithTheJsonPath) {
   json missing = good;
   missing.erase("trajectory");
   EXPECT_THROW(check_result(missing), InvalidInput);
-  for (const std::string& text : {std::string("{"), std::string(100, '[') + std::string(100, ']'), std::string("[]")})
+  // 7e588 overflows a double: nlohmann throws out_of_range, not parse_error (found by fuzz_result)
+  for (const std::string& text : {std::string("{"), std::string("{\"format\": 7e588}"), std::string(100, '[') + std::string(100, ']'), std::string("[]")})
     EXPECT_THROW(parse_result(text, "r.json"), InvalidInput) << text.substr(0, 20);
 }
 

@@ -482,10 +482,22 @@ TEST(ScenarioIo, SecondDocumentIsRejected) {
     parse_scenario(one + "---\nname: other\n", "two.yaml");
     FAIL();
   } catch (const InvalidInput& e) {
-    EXPECT_NE(std::string(e.what()).find("2 YAML documents"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("more than one YAML document"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("two.yaml"), std::string::npos) << e.what();
   }
   EXPECT_THROW(parse_scenario(one + "---\nfoo: [1\n", "broken.yaml"), InvalidInput);
+  EXPECT_THROW(parse_scenario(one + "...\nname: x\n", "ended.yaml"), InvalidInput);
+  EXPECT_THROW(parse_scenario(one + "--- {name: x}\n", "inline.yaml"), InvalidInput);
+  // markers that open the only document, trailing markers, comments and directives are fine
+  EXPECT_NO_THROW(parse_scenario("%YAML 1.2\n---\n" + one + "...\n# done\n", "marked.yaml"));
+  EXPECT_NO_THROW(parse_scenario("# c\n---\n" + one + "---\n", "trailing.yaml"));
+}
+
+// yaml-cpp 0.7's LoadAll loops forever on a lone "," (found by fuzz/scenario_fuzz.cpp): the
+// reader answers InvalidInput at once.
+TEST(ScenarioIo, BrokenStreamsDoNotHang) {
+  for (const char* text : {",", "\n,\n", "a: 1\n--- ,", "- !+(.,.)", "[:", "{:"})
+    EXPECT_THROW(parse_scenario(text, "hang.yaml"), InvalidInput) << text;
 }
 
 TEST(ScenarioIo, QuotedNumberIsAString) {

@@ -350,7 +350,10 @@ TEST(Tension, SocpEqualsKktWhenInequalitiesInactive) {
       EXPECT_LT((got - c).cwiseAbs().maxCoeff(), 2e-4 * (1 + c.cwiseAbs().maxCoeff())) << "vehicle " << i << " axis " << a;
     }
   EXPECT_NEAR(J_socp, J_kkt, 1e-3 * J_kkt);
-  EXPECT_NEAR(J_socp, r.cost, 1e-9 * r.cost + 1e-15);
+  // r.cost is the cost of the returned tensions. The sum cancels (terms ~1e4 N^2 s^-7 for a
+  // result ~1e-4), so a dense and a sparse evaluation agree to ~1e-5 only under other
+  // optimization levels (the -O1 sanitizer build).
+  EXPECT_NEAR(J_socp, r.cost, 1e-4 * r.cost + 1e-15);
 }
 
 TEST(Tension, FailingStagesReportTheirStatus) {
