@@ -66,6 +66,15 @@ int main(int argc, char** argv) {
     else if (a == "--tension-degree") settings.tension.degree = std::stoi(next()), settings.large_team_tension_degree = 0;
     else if (a == "--no-rigid") settings.tension.rigid_reference = false;
     else if (a == "--no-fixed-direction") settings.tension.fixed_direction_reference = false;
+    else if (a == "--stretch") {  // comma-separated factors; "none" for no stretched references
+      settings.tension.stretch_factors.clear();
+      const std::string v = next();
+      for (std::size_t p0 = 0; v != "none" && p0 < v.size();) {
+        const std::size_t p1 = std::min(v.find(',', p0), v.size());
+        settings.tension.stretch_factors.push_back(std::stod(v.substr(p0, p1 - p0)));
+        p0 = p1 + 1;
+      }
+    }
     else if (a == "--cruise") settings.load.cruise_speed = std::stod(next());
     else if (a == "--relative-pieces") settings.tension.relative_pieces = std::stoi(next());
     else if (a == "--sector-pieces") settings.tension.sector_pieces = std::stoi(next());

@@ -1447,6 +1447,43 @@ std::vector<PiecewiseBernstein> fixed_direction_formation(const TensionInput& in
   return fit_reference(b, [&](int i, std::size_t q) { return Vec3(mags[q](i) * Q.col(i)); });
 }
 
+// The start formation stretched along the load's horizontal velocity u and narrowed across it:
+// each cable's horizontal part h = a u + c w (w = e3 x u) becomes (a / s') u + (c s') w with
+// s' = 1 - (1 - s) sigma, sigma = min(1, |v_h| / 0.3 m/s) (regular at rest: start and goal),
+// its vertical part rescaled to keep a unit direction (horizontal part capped at cos(beta_min)).
+// Magnitudes as in fixed_direction_formation: the least change that carries f = m_L (a_L + g e3).
+// A linearization point for passages narrower than the regular formation (docs/team_tension.md).
+std::vector<PiecewiseBernstein> stretched_formation(const TensionInput& in, const SocpBase& b, double s, double tmin,
+                                                    double tmax) {
+  const int n = b.n;
+  const std::vector<Vec3> f = load_force_at_fit_points(in, b);
+  const double hmax = 0.98 * std::cos(in.bounds.beta_min);  // a little above beta_min
+  std::vector<Eigen::MatrixXd> dirs(f.size());
+  std::vector<Eigen::VectorXd> mags(f.size());
+  Eigen::VectorXd t0(n);
+  for (int i = 0; i < n; ++i) t0(i) = in.start_tension[i].norm();
+  for (int k = 0; k < b.nB; ++k)
+    for (int r = 0; r < kFitPoints; ++r) {
+      const std::size_t q = static_cast<std::size_t>(k * kFitPoints + r);
+      const Vec3 v = in.load.evaluate3((k + static_cast<double>(r) / (kFitPoints - 1)) * b.lay.segment_duration, 1);
+      const double speed = v.head<2>().norm();
+      const double sq = 1.0 - (1.0 - s) * std::min(1.0, speed / 0.3);
+      const Vec3 u = speed > 1e-9 ? Vec3(v.x() / speed, v.y() / speed, 0.0) : Vec3::UnitX();
+      const Vec3 w(-u.y(), u.x(), 0.0);
+      Eigen::MatrixXd Q(3, n);
+      for (int i = 0; i < n; ++i) {
+        const Vec3 d0 = in.start_tension[i].normalized();
+        Vec3 h = (d0.dot(u) / sq) * u + (d0.dot(w) * sq) * w;
+        if (h.norm() > hmax) h *= hmax / h.norm();
+        Q.col(i) = h + std::sqrt(std::max(0.0, 1.0 - h.squaredNorm())) * Vec3::UnitZ();
+      }
+      const Eigen::LDLT<Eigen::Matrix3d> G(Q * Q.transpose());
+      mags[q] = (t0 + Q.transpose() * G.solve(f[q] - Q * t0)).cwiseMax(tmin).cwiseMin(tmax);
+      dirs[q] = std::move(Q);
+    }
+  return fit_reference(b, [&](int i, std::size_t q) { return Vec3(mags[q](i) * dirs[q].col(i)); });
+}
+
 ElasticDiagnosis diagnose(const Socp& e, const ConvexResult& r) {
   ElasticDiagnosis d;
   d.ran = true;
@@ -1615,10 +1652,14 @@ TensionResult plan_tensions(const TensionInput& in, const TensionSettings& st) {
       // formation references: fixed directions with shared magnitudes, then rigidly tilted
       const double tlo = in.bounds.tension_min * (1.0 + st.tension_margin);
       const double thi = in.bounds.tension_max * (1.0 - st.tension_margin);
-      for (int which = st.fixed_direction_reference ? 0 : 1; which < 2; ++which) {
+      const int refs = 2 + static_cast<int>(st.stretch_factors.size());
+      for (int which = st.fixed_direction_reference ? 0 : 1; which < refs; ++which) {
         t = Clock::now();
         lin = linearize(in, st, base, r.sectors,
-                        which == 0 ? fixed_direction_formation(in, base, tlo, thi) : rigid_formation(in, base),
+                        which == 0   ? fixed_direction_formation(in, base, tlo, thi)
+                        : which == 1 ? rigid_formation(in, base)
+                                     : stretched_formation(in, base, st.stretch_factors[static_cast<std::size_t>(which - 2)],
+                                                           tlo, thi),
                         st.max_margin_linearization, sphere);
         r.timing.sectors_ms += ms_since(t);
         t = Clock::now();

@@ -13,24 +13,14 @@
 
 #include <nlohmann/json.hpp>
 
+#include "cli_run.hpp"
+
 namespace fs = std::filesystem;
 
 namespace {
 
-struct CliRun {
-  int code;
-  std::string output;
-};
-
-CliRun run(const std::string& args) {
-  const std::string cmd = std::string(SLUNG_CLI) + " " + args + " 2>&1";
-  std::string out;
-  FILE* p = popen(cmd.c_str(), "r");
-  char buf[4096];
-  while (p && fgets(buf, sizeof buf, p)) out += buf;
-  const int status = p ? pclose(p) : -1;
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
-}
+using slung::test::CliRun;
+CliRun run(const std::string& args) { return slung::test::run_cli(args); }
 
 fs::path tmpdir() {
   const fs::path d = fs::temp_directory_path() / ("slung-cli-test-" + std::to_string(::getpid()));

@@ -22,28 +22,14 @@
 #include "slung/core/error.hpp"
 #include "slung/core/random.hpp"
 #include "slung/io/result_io.hpp"
+#include "cli_run.hpp"
 
 namespace fs = std::filesystem;
 
 namespace {
 
-struct CliRun {
-  int code;  // -1: killed by a signal
-  std::string output;
-  double seconds;
-};
-
-CliRun run(const std::string& args) {
-  const auto t0 = std::chrono::steady_clock::now();
-  const std::string cmd = std::string(SLUNG_CLI) + " " + args + " 2>&1";
-  std::string out;
-  FILE* p = popen(cmd.c_str(), "r");
-  char buf[4096];
-  while (p && fgets(buf, sizeof buf, p)) out += buf;
-  const int status = p ? pclose(p) : -1;
-  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out, s};
-}
+using slung::test::CliRun;
+CliRun run(const std::string& args) { return slung::test::run_cli(args); }
 
 struct Leaf {
   std::string key;  // dotted path as the reader names it: obstacles[1].center

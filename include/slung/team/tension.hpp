@@ -51,6 +51,10 @@ struct TensionSettings {
   bool tilt_with_acceleration = false;
   bool fixed_direction_reference = true;  // before the rigid one: the formation's directions kept,
                                     // the magnitudes shared so that they carry the load's inertia
+  // After those: the formation stretched along the load's horizontal velocity and narrowed
+  // across it (across x s, along x 1/s, blended in with the speed), for passages narrower than
+  // the regular formation; one reference per factor, tried in order (empty: none).
+  std::vector<double> stretch_factors = {0.7, 0.5};
   bool rigid_reference = true;      // no feasible sample: linearize Problem 3 around the start
                                     // formation carried rigidly along the load (docs/team_tension.md)  // centres: the formation rotated so that its axis follows
                                     // a_L + g at each joint (the team shares the load's inertia)

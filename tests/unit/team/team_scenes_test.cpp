@@ -221,6 +221,41 @@ TEST(TeamScenes, FixedDirectionReferenceSharesTheInertia) {
   EXPECT_TRUE(b.check.ok());
 }
 
+// Failure cause found on family (f): a 1.04 m window for four vehicles, narrower than their
+// regular formation (0.85 m across plus the vehicles) with the sectors' margins; no formation
+// reference of Problem 3 could leave the regular shape (window seed 19: the elastic copy blamed
+// vehicle 4's safe flight sector at the window). The formation stretched along the load's
+// velocity and narrowed across it is the next reference; the team then crosses narrower.
+TEST(TeamScenes, StretchedFormationReferencePassesANarrowWindow) {
+  const auto g = scenes::generate_team_scene(TeamFamily::Window, 19);
+  ASSERT_EQ(g.vehicles, 4);
+  TeamPlanSettings off;
+  off.tension.stretch_factors.clear();
+  const auto a = plan_team(g.scenario, off);
+  EXPECT_FALSE(a.ok());
+  EXPECT_EQ(a.failed_stage, "tension_socp") << a.result.message;
+  const auto b = plan_team(g.scenario);
+  ASSERT_TRUE(b.ok()) << b.result.message;
+  EXPECT_TRUE(b.check.ok());
+  // while the load is in the window (x in [0, t]), the vehicles' spread across the travel
+  // direction (y) is below that at the start
+  const Trajectory& tr = b.result.trajectory;
+  const double wall_x1 = g.scenario.obstacles.front().max.x();
+  auto spread = [&](std::size_t k) {
+    double lo = 1e9, hi = -1e9;
+    for (const auto& v : tr.vehicles) {
+      lo = std::min(lo, v.position[k].y());
+      hi = std::max(hi, v.position[k].y());
+    }
+    return hi - lo;
+  };
+  double in_window = 0.0;
+  for (std::size_t k = 0; k < tr.t.size(); ++k)
+    if (tr.load_position[k].x() >= 0.0 && tr.load_position[k].x() <= wall_x1) in_window = std::max(in_window, spread(k));
+  EXPECT_GT(in_window, 0.0);
+  EXPECT_LT(in_window, spread(0) - 0.1) << "start " << spread(0);
+}
+
 // Failure cause found on family (b): the world's side walls lie outside the occupancy grid, so
 // the load map did not inflate them; at a room level the load flew 0.4 m from a wall, where even
 // the narrowest sector hit it ("obstacle directly above the load", cylinders_tight seed 4). The
