@@ -220,14 +220,26 @@ TeamPlanResult plan_team(const Scenario& sc, const TeamPlanSettings& settings) {
     const double e = levels[q];
     const bool last = q + 1 == levels.size();
     if (command_deadline_passed() && room_attempts > 0) break;  // --time-limit (finish says so)
-    if (e > 0.0) {
-      t0 = Clock::now();
-      const OccupancyGrid room = team_room_map(sc, base_map, e);
-      map_ms += ms_since(t0);
-      if (room.occupied(sc.start_load) || room.occupied(sc.goal_load)) continue;
-      out.load = plan_load_trajectory(sc, room, ls);
-    } else {
-      out.load = plan_load_trajectory(sc, base_map, ls);
+    // The convex module's own checks (sizes, non-finite data: InvalidInput "convex.*") are about
+    // the problem a stage built from the scenario, not about a key the user gave: the stage ends
+    // as numerical_error, with the check's message.
+    auto convex_failure = [](const InvalidInput& ex) { return ex.field().rfind("convex", 0) == 0; };
+    try {
+      if (e > 0.0) {
+        t0 = Clock::now();
+        const OccupancyGrid room = team_room_map(sc, base_map, e);
+        map_ms += ms_since(t0);
+        if (room.occupied(sc.start_load) || room.occupied(sc.goal_load)) continue;
+        out.load = plan_load_trajectory(sc, room, ls);
+      } else {
+        out.load = plan_load_trajectory(sc, base_map, ls);
+      }
+    } catch (const InvalidInput& ex) {
+      if (!convex_failure(ex)) throw;
+      out.load = LoadTrajectoryResult{};
+      out.load.status = Status::NumericalError;
+      out.load.failed_stage = LoadStage::LoadQpInfeasible;
+      out.load.message = fmt::format("load QP (Problem 2): the problem built is not valid ({})", ex.what());
     }
     out.load.team_clearance = e;
     ++room_attempts;
@@ -250,7 +262,15 @@ TeamPlanResult plan_team(const Scenario& sc, const TeamPlanSettings& settings) {
       tq.retry_seed_relative_sectors = false;
       tq.sequential_passes = 0;  // no diagnosis needed: the next level follows
     }
-    out.tension = plan_tensions(tin, tq);
+    try {
+      out.tension = plan_tensions(tin, tq);
+    } catch (const InvalidInput& ex) {
+      if (!convex_failure(ex)) throw;
+      out.tension = TensionResult{};
+      out.tension.status = Status::NumericalError;
+      out.tension.failed_stage = TensionStage::Socp;
+      out.tension.message = fmt::format("tension SOCP (Problem 3): the problem built is not valid ({})", ex.what());
+    }
     tsum.sampling_ms += out.tension.timing.sampling_ms;
     tsum.sectors_ms += out.tension.timing.sectors_ms;
     tsum.socp_ms += out.tension.timing.socp_ms;
