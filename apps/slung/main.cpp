@@ -133,8 +133,8 @@ int main(int argc, char** argv) {
   bool seed_given = false;
   int repeats = 20;
 
-  // Wall-time budgets (docs/cli.md): at least 10x the longest run measured on the examples and
-  // the generated families, so that normal results are decided by iteration budgets.
+  // Wall-time budgets (docs/formats.md, "Wall-time budgets"): at least 10x the typical runs and
+  // 5x the slowest measured, so that normal results are decided by iteration budgets.
   double plan_limit = 60.0, simulate_limit = 600.0, demo_limit = 600.0, bench_limit = 600.0;
   auto time_limit = [](CLI::App* cmd, double& v) {
     cmd->add_option("--time-limit", v, fmt::format("wall-time budget [s] (default {}); then status time_limit", v))

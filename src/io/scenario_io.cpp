@@ -471,6 +471,15 @@ void parse_team_planner(const Ctx& ctx, const YAML::Node& node, TeamPlannerSetti
   s.at_most("sector_vertices", t.sector_vertices, 64);
   s.at_most("threads", t.threads, 256);
   if (t.segments > 1000) ctx.fail(s.key_path("segments"), fmt::format("must be <= 1000, got {}", t.segments));
+  // A Bernstein piece longer than a minute is no plan this method makes (the automatic time
+  // allocation gives about 1 s), and a flight longer than an hour is sampled at 0.01 s into more
+  // memory than a plan needs (found by the property harness: 1e6 s ended in bad_alloc).
+  if (t.segment_duration > 60.0)
+    ctx.fail(s.key_path("segment_duration"), fmt::format("must be <= 60, got {}", t.segment_duration));
+  if (t.segments > 0 && t.segment_duration > 0.0 && t.segments * t.segment_duration > 3600.0)
+    ctx.fail(s.key_path("segment_duration"),
+             fmt::format("segments x segment_duration must be <= 3600 s, got {} x {} = {} s", t.segments,
+                         t.segment_duration, t.segments * t.segment_duration));
   s.positive("grid_resolution", t.grid_resolution);
   s.non_negative("threads", t.threads);
 }

@@ -657,17 +657,33 @@ Eigen::MatrixXd first_tension_control_points(const Eigen::MatrixXd& load_cp, con
   return c1;
 }
 
-std::vector<Vec3> obstacle_surface_points(const std::vector<Obstacle>& obstacles, double h, double z_lo, double z_hi) {
+std::vector<Vec3> obstacle_surface_points(const std::vector<Obstacle>& obstacles, double h, double z_lo, double z_hi,
+                                          const Eigen::Vector2d& xy_lo, const Eigen::Vector2d& xy_hi) {
   std::vector<Vec3> pts;
-  for (const auto& ob : obstacles) {
+  auto budget = [&](std::size_t i, double count) {  // before sampling obstacle i
+    if (static_cast<double>(pts.size()) + count > static_cast<double>(kMaxSurfacePoints))
+      throw InvalidInput(fmt::format("obstacles[{}]", i),
+                         fmt::format("its part near the load path needs {:.3g} surface points at the team planner's "
+                                     "spacing of {} m for the safe flight sectors (at most {} for all obstacles); "
+                                     "split or shrink it",
+                                     count, h, kMaxSurfacePoints));
+  };
+  auto cells = [&](double extent) { return std::max(1.0, std::ceil(extent / h)); };
+  for (std::size_t oi = 0; oi < obstacles.size(); ++oi) {
+    const Obstacle& ob = obstacles[oi];
     switch (ob.shape) {
       case Obstacle::Shape::Box: {
-        const Vec3 lo = ob.min.cwiseMax(Vec3(-1e9, -1e9, z_lo)), hi = ob.max.cwiseMin(Vec3(1e9, 1e9, z_hi));
+        const Vec3 lo = ob.min.cwiseMax(Vec3(xy_lo.x(), xy_lo.y(), z_lo));
+        const Vec3 hi = ob.max.cwiseMin(Vec3(xy_hi.x(), xy_hi.y(), z_hi));
         if ((hi.array() < lo.array()).any()) break;
+        double count = 0.0;
+        for (int ax = 0; ax < 3; ++ax)
+          count += 2.0 * (cells(hi[(ax + 1) % 3] - lo[(ax + 1) % 3]) + 1) * (cells(hi[(ax + 2) % 3] - lo[(ax + 2) % 3]) + 1);
+        budget(oi, count);
         for (int ax = 0; ax < 3; ++ax) {
           const int u = (ax + 1) % 3, v = (ax + 2) % 3;
-          const int nu = std::max(1, static_cast<int>(std::ceil((hi[u] - lo[u]) / h)));
-          const int nv = std::max(1, static_cast<int>(std::ceil((hi[v] - lo[v]) / h)));
+          const int nu = static_cast<int>(cells(hi[u] - lo[u]));
+          const int nv = static_cast<int>(cells(hi[v] - lo[v]));
           for (int side = 0; side < 2; ++side)
             for (int a = 0; a <= nu; ++a)
               for (int b = 0; b <= nv; ++b) {
@@ -683,8 +699,13 @@ std::vector<Vec3> obstacle_surface_points(const std::vector<Obstacle>& obstacles
       case Obstacle::Shape::Cylinder: {
         const double zl = std::max(ob.z_min, z_lo), zh = std::min(ob.z_max, z_hi);
         if (zh < zl) break;
-        const int na = std::max(8, static_cast<int>(std::ceil(2 * M_PI * ob.radius / h)));
-        const int nz = std::max(1, static_cast<int>(std::ceil((zh - zl) / h)));
+        const Eigen::Vector2d c = ob.center.head<2>();
+        if ((c.array() + ob.radius < xy_lo.array()).any() || (c.array() - ob.radius > xy_hi.array()).any()) break;
+        const double na_d = std::max(8.0, std::ceil(2 * M_PI * ob.radius / h));
+        const double nr_d = cells(ob.radius);
+        budget(oi, na_d * (cells(zh - zl) + 1) + 2.0 * (nr_d + 1) * na_d);
+        const int na = static_cast<int>(na_d);
+        const int nz = static_cast<int>(cells(zh - zl));
         for (int a = 0; a < na; ++a)
           for (int b = 0; b <= nz; ++b) {
             const double th = 2 * M_PI * a / na;
@@ -694,7 +715,7 @@ std::vector<Vec3> obstacle_surface_points(const std::vector<Obstacle>& obstacles
         // caps (when inside the range)
         for (double zc : {ob.z_min, ob.z_max}) {
           if (zc < z_lo || zc > z_hi) continue;
-          const int nr = std::max(1, static_cast<int>(std::ceil(ob.radius / h)));
+          const int nr = static_cast<int>(nr_d);
           for (int r = 0; r <= nr; ++r) {
             const double rad = ob.radius * r / nr;
             const int nn = std::max(1, static_cast<int>(std::ceil(2 * M_PI * rad / h)));
@@ -707,11 +728,21 @@ std::vector<Vec3> obstacle_surface_points(const std::vector<Obstacle>& obstacles
       }
       case Obstacle::Shape::Ellipsoid: {
         const double amax = ob.semi_axes.maxCoeff();
-        const int nlat = std::max(6, static_cast<int>(std::ceil(M_PI * amax / h)));
+        const double ah = std::max(ob.semi_axes.x(), ob.semi_axes.y());  // widest horizontal radius
+        const Eigen::Vector2d c = ob.center.head<2>();
+        if ((c.array() + ah < xy_lo.array()).any() || (c.array() - ah > xy_hi.array()).any()) break;
+        // only the latitudes whose points lie in the slab: z = c_z + a_z sin(ph)
+        const double az = ob.semi_axes.z();
+        const double ph0 = std::asin(std::clamp((z_lo - ob.center.z()) / az, -1.0, 1.0));
+        const double ph1 = std::asin(std::clamp((z_hi - ob.center.z()) / az, -1.0, 1.0));
+        if (ph1 < ph0 || z_hi < ob.center.z() - az || z_lo > ob.center.z() + az) break;
+        const double nlat_d = std::max(6.0, std::ceil(amax * (ph1 - ph0) / h));
+        budget(oi, (nlat_d + 1) * std::max(1.0, std::ceil(2 * M_PI * ah / h)));
+        const int nlat = static_cast<int>(nlat_d);
         const Mat3 Rz = Eigen::AngleAxisd(ob.yaw, Vec3::UnitZ()).toRotationMatrix();
         for (int i = 0; i <= nlat; ++i) {
-          const double ph = -M_PI / 2 + M_PI * i / nlat;
-          const int nlon = std::max(1, static_cast<int>(std::ceil(2 * M_PI * amax * std::cos(ph) / h)));
+          const double ph = ph0 + (ph1 - ph0) * i / nlat;
+          const int nlon = std::max(1, static_cast<int>(std::ceil(2 * M_PI * ah * std::cos(ph) / h)));
           for (int j = 0; j < nlon; ++j) {
             const double th = 2 * M_PI * j / nlon;
             const Vec3 u(std::cos(ph) * std::cos(th), std::cos(ph) * std::sin(th), std::sin(ph));
@@ -1539,7 +1570,16 @@ TensionResult plan_tensions(const TensionInput& in, const TensionSettings& st) {
     zmax = std::max(zmax, z);
     zmin = std::min(zmin, z);
   }
-  auto surface = obstacle_surface_points(in.obstacles, st.point_spacing, zmin - 0.5, zmax + l + 0.5);
+  // Horizontally, only what lies within reach of the load path matters (cable, vehicle and 2 m).
+  Eigen::Vector2d path_lo = in.load.evaluate3(0.0).head<2>(), path_hi = path_lo;
+  for (int s = 0; s <= 200; ++s) {
+    const Eigen::Vector2d p = in.load.evaluate3(in.load.duration() * s / 200).head<2>();
+    path_lo = path_lo.cwiseMin(p);
+    path_hi = path_hi.cwiseMax(p);
+  }
+  const double reach = l + in.vehicle_radius + 2.0;
+  auto surface = obstacle_surface_points(in.obstacles, st.point_spacing, zmin - 0.5, zmax + l + 0.5,
+                                         path_lo.array() - reach, path_hi.array() + reach);
   if (in.world.has_bounds) {  // the world's side walls and ceiling near the load path
     Vec3 lo = in.load.evaluate3(0.0), hi = lo;
     for (int s = 0; s <= 200; ++s) {

@@ -265,10 +265,15 @@ struct SectorObstacles {
   std::vector<double> angle;        // [rad] angular radius around `direction` that a vehicle
                                     // direction must avoid (vehicle sphere and cable)
 };
-/// Obstacle surface points sampled with `spacing` (boxes, cylinders clipped to z_lo..z_hi,
-/// ellipsoids).
+/// Obstacle surface points sampled with `spacing`, clipped to z_lo..z_hi and to the horizontal
+/// region [xy_lo, xy_hi] (the part an obstacle has near the load path; boxes are cut, cylinders
+/// and ellipsoids outside it skipped, ellipsoids sampled only on the latitudes inside the slab).
+/// Throws InvalidInput naming the obstacle when even that part needs more than
+/// kMaxSurfacePoints points.
+inline constexpr std::size_t kMaxSurfacePoints = 4'000'000;
 std::vector<Vec3> obstacle_surface_points(const std::vector<Obstacle>& obstacles, double spacing, double z_lo,
-                                          double z_hi);
+                                          double z_hi, const Eigen::Vector2d& xy_lo = Eigen::Vector2d::Constant(-1e9),
+                                          const Eigen::Vector2d& xy_hi = Eigen::Vector2d::Constant(1e9));
 SectorObstacles relative_obstacles(const std::vector<Vec3>& points, const bernstein::PiecewiseBernstein& load,
                                    double t0, double t1, const TensionInput& input, const TensionSettings& settings);
 /// Vertex expansion (3.23) + Algorithm 6 (corrected). Returns false when even the narrowest

@@ -400,3 +400,44 @@ TEST(Tension, RejectsBadInput) {
   in2.vehicles = 1;
   EXPECT_THROW(plan_tensions(in2), InvalidInput);
 }
+
+namespace slung::team {
+namespace {
+
+// Found by the property harness (#12): an ellipsoid 10^6 m tall beside the path sampled
+// 10^14 surface points (a plan that never returned under any --time-limit). Only the latitudes in
+// the flight slab and the part within reach of the path are sampled now, and a part that still
+// needs too many points is an error naming the obstacle.
+TEST(TensionSurface, HugeObstaclesSampleOnlyTheirPartNearThePath) {
+  Obstacle tall;
+  tall.shape = Obstacle::Shape::Ellipsoid;
+  tall.center = Vec3(2, 2, 1);
+  tall.semi_axes = Vec3(0.6, 0.5, 1e6);
+  const Eigen::Vector2d lo(-5, -5), hi(5, 5);
+  const auto a = obstacle_surface_points({tall}, 0.1, 0.5, 3.0, lo, hi);
+  EXPECT_GT(a.size(), 10u);
+  EXPECT_LT(a.size(), 100000u);
+  for (const Vec3& p : a) EXPECT_TRUE(p.z() >= 0.5 && p.z() <= 3.0);
+  Obstacle wide;  // a box 2000 km wide: cut to the region near the path
+  wide.shape = Obstacle::Shape::Box;
+  wide.min = Vec3(-1e6, 3, 0);
+  wide.max = Vec3(1e6, 4, 3);
+  const auto b = obstacle_surface_points({wide}, 0.1, 0.5, 3.0, lo, hi);
+  EXPECT_GT(b.size(), 100u);
+  for (const Vec3& p : b) EXPECT_TRUE(p.x() >= -5 - 1e-9 && p.x() <= 5 + 1e-9);
+  Obstacle plate = tall;  // a flat ellipsoid 2000 km wide inside the slab: too many points
+  plate.semi_axes = Vec3(1e6, 1e6, 0.2);
+  plate.center = Vec3(0, 0, 2.6);
+  try {
+    obstacle_surface_points({wide, plate}, 0.1, 0.5, 3.0, lo, hi);
+    FAIL() << "expected InvalidInput";
+  } catch (const InvalidInput& e) {
+    EXPECT_EQ(e.field(), "obstacles[1]") << e.what();
+  }
+  Obstacle far = tall;  // outside the region: nothing
+  far.center = Vec3(100, 0, 1);
+  EXPECT_TRUE(obstacle_surface_points({far}, 0.1, 0.5, 3.0, lo, hi).empty());
+}
+
+}  // namespace
+}  // namespace slung::team
