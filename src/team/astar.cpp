@@ -10,6 +10,7 @@
 
 #include <fmt/format.h>
 
+#include "slung/core/deadline.hpp"
 #include "slung/core/error.hpp"
 
 namespace slung::team {
@@ -71,7 +72,7 @@ AStarResult astar(const OccupancyGrid& grid, const Vec3& start, const Vec3& goal
     open.pop();
     if (closed[ui]) continue;
     closed[ui] = 1;
-    ++res.expansions;
+    if ((++res.expansions & 4095) == 0) throw_if_deadline_passed("astar");  // --time-limit
     if (ui == gi) {
       found = true;
       break;

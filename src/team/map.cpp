@@ -7,6 +7,7 @@
 
 #include <fmt/format.h>
 
+#include "slung/core/deadline.hpp"
 #include "slung/core/error.hpp"
 #include "slung/geometry/shapes.hpp"
 
@@ -88,6 +89,7 @@ OccupancyGrid OccupancyGrid::from_scenario(const Scenario& sc, const MapSettings
   const double h = g.h_;
   const double thr = s.inflation + 0.5 * std::sqrt(3.0) * h;  // whole cell at >= inflation
   for (const Obstacle& ob : sc.obstacles) {
+    throw_if_deadline_passed("map");
     Vec3 olo = Vec3::Zero(), ohi = Vec3::Zero();
     obstacle_aabb(ob, olo, ohi);
     olo.array() -= thr;
@@ -121,13 +123,15 @@ OccupancyGrid OccupancyGrid::from_scenario(const Scenario& sc, const MapSettings
     // saw them): every cell within the inflation of a side wall is blocked, like the floor
     // (measured: load paths 0.4 m from a wall whose sectors then had no room above the load).
     for (int k = 0; k < g.dims_.z(); ++k)
-      for (int j = 0; j < g.dims_.y(); ++j)
+      for (int j = 0; j < g.dims_.y(); ++j) {
+        if (j % 64 == 0) throw_if_deadline_passed("map");
         for (int i = 0; i < g.dims_.x(); ++i) {
           const Vec3 c = g.center_of(Index3(i, j, k));
           const double wall = std::min({c.x() - sc.world.lower.x(), sc.world.upper.x() - c.x(), c.y() - sc.world.lower.y(),
                                         sc.world.upper.y() - c.y()});
           if (wall <= thr) g.occ_[g.linear(Index3(i, j, k))] = 1;
         }
+      }
   }
   if (s.column_height > 0.0) {
     g.extrude_down(s.column_height);
@@ -169,7 +173,8 @@ std::size_t OccupancyGrid::count_occupied() const {
 void OccupancyGrid::extrude_down(double height) {
   const int cells = static_cast<int>(std::ceil(height / h_ - 1e-9));
   if (cells <= 0) return;
-  for (int j = 0; j < dims_.y(); ++j)
+  for (int j = 0; j < dims_.y(); ++j) {
+    if (j % 64 == 0) throw_if_deadline_passed("map");
     for (int i = 0; i < dims_.x(); ++i) {
       int last_occ = std::numeric_limits<int>::max() / 2;  // nearest occupied k above (scan down)
       for (int k = dims_.z() - 1; k >= 0; --k) {
@@ -181,6 +186,7 @@ void OccupancyGrid::extrude_down(double height) {
         }
       }
     }
+  }
   // Note: the loop marks cells from the original occupancy only because `last_occ` follows the
   // originally occupied cells; newly marked cells are not re-used as sources (they are set only
   // when an original cell lies within `cells` above).
@@ -241,6 +247,7 @@ void OccupancyGrid::inflate_horizontally(double radius, bool border_occupied) {
     for (int q = 0; q < n; ++q) g[index(q)] = d[q + pad];
   };
   for (int k = 0; k < nz; ++k) {
+    throw_if_deadline_passed("map");
     for (int j = 0; j < ny; ++j) pass(nx, [&](int q) { return linear(Index3(q, j, k)); });
     for (int i = 0; i < nx; ++i) pass(ny, [&](int q) { return linear(Index3(i, q, k)); });
   }
@@ -266,12 +273,18 @@ void OccupancyGrid::compute_distance_field() {
     distance_transform_1d(f.data(), n, d.data(), v.data(), z.data());
     for (int q = 0; q < n; ++q) g[index(q)] = d[q];
   };
-  for (int k = 0; k < nz; ++k)
+  for (int k = 0; k < nz; ++k) {
+    throw_if_deadline_passed("map");
     for (int j = 0; j < ny; ++j) pass(nx, [&](int q) { return linear(Index3(q, j, k)); });
-  for (int k = 0; k < nz; ++k)
+  }
+  for (int k = 0; k < nz; ++k) {
+    throw_if_deadline_passed("map");
     for (int i = 0; i < nx; ++i) pass(ny, [&](int q) { return linear(Index3(i, q, k)); });
-  for (int j = 0; j < ny; ++j)
+  }
+  for (int j = 0; j < ny; ++j) {
+    throw_if_deadline_passed("map");
     for (int i = 0; i < nx; ++i) pass(nz, [&](int q) { return linear(Index3(i, j, q)); });
+  }
   dist_.resize(occ_.size());
   for (std::size_t i = 0; i < occ_.size(); ++i)
     dist_[i] = g[i] >= 0.5f * big ? 1e9f : static_cast<float>(std::sqrt(g[i]) * h_);

@@ -33,7 +33,29 @@ const char* load_stage_name(LoadStage s) {
 
 TeamPlanResult plan_team(const Scenario& sc) { return plan_team(sc, TeamPlanSettings{}); }
 
+namespace {
+TeamPlanResult plan_team_stages(const Scenario& sc, const TeamPlanSettings& settings);
+}  // namespace
+
 TeamPlanResult plan_team(const Scenario& sc, const TeamPlanSettings& settings) {
+  const auto t_start = Clock::now();
+  try {
+    return plan_team_stages(sc, settings);
+  } catch (const DeadlineReached& d) {  // --time-limit inside a stage that has no partial answer
+    TeamPlanResult out;
+    out.result.system = "team";
+    out.result.command = "plan";
+    out.result.status = Status::TimeLimit;
+    out.failed_stage = d.where;
+    out.result.message = fmt::format("the command's time limit ({} s, --time-limit) was reached in the {} stage",
+                                     command_time_limit(), d.where);
+    out.result.timing["total_ms"] = ms_since(t_start);
+    return out;
+  }
+}
+
+namespace {
+TeamPlanResult plan_team_stages(const Scenario& sc, const TeamPlanSettings& settings) {
   const auto t_start = Clock::now();
   const int n = sc.team.count;
   if (n < 2) throw InvalidInput("vehicles.count", fmt::format("the team needs at least 2 vehicles, got {}", n));
@@ -373,5 +395,6 @@ TeamPlanResult plan_team(const Scenario& sc, const TeamPlanSettings& settings) {
                                                       out.load.team_clearance, outcome.message));
   return finish(Status::Solved, "", "solved");
 }
+}  // namespace
 
 }  // namespace slung::team

@@ -244,7 +244,18 @@ TEST(Cli, TimeLimitStopsWithAWrittenResult) {
       {"simulate " + example("gap.yaml") + " --time-limit 0.02", true},
       {"simulate " + example("team_cluttered.yaml") + " --time-limit 0.05", false},
       {"plan " + example("team_four.yaml") + " --time-limit 0.005", false},
+      {"plan " + (d / "wide.yaml").string() + " --time-limit 0.5", false},
   };
+  // A world 1 km wide: the team's grid maps alone take seconds (found by the contract harness:
+  // 7.9 s under a 2 s limit); the map and A* loops check the deadline too.
+  {
+    std::ifstream in(example("team_four.yaml"));
+    std::string y((std::istreambuf_iterator<char>(in)), {});
+    const std::string from = "[[-1.5, -3.5, 0], [14, 4, 3]]";
+    ASSERT_NE(y.find(from), std::string::npos);
+    y.replace(y.find(from), from.size(), "[[-1.5, -3.5, 0], [14, 1000, 3]]");
+    std::ofstream(d / "wide.yaml") << y;
+  }
   int k = 0;
   for (const auto& c : cases) {
     const fs::path out = d / ("r" + std::to_string(k++) + ".json");

@@ -24,4 +24,14 @@ double command_time_left();
 /// The limit that was set [s] (0 when unset), for messages.
 double command_time_limit();
 
+/// Thrown by long single-threaded loops that have no result to return midway (the team's grid
+/// maps and A*) once the deadline has passed; the pipeline that runs them catches it and answers
+/// Status::TimeLimit. Never thrown when no deadline is set. Not for use inside parallel_for.
+struct DeadlineReached {
+  const char* where;
+};
+inline void throw_if_deadline_passed(const char* where) {
+  if (command_deadline_passed()) throw DeadlineReached{where};
+}
+
 }  // namespace slung
