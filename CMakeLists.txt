@@ -44,12 +44,25 @@ if(SLUNG_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
-# One static library per module (src/<module>/*.cpp); slung::slung links them all.
-# Modules depend one way: core -> model/geometry/bernstein -> flatness -> plan/team/control -> sim -> io
-# -> scenes.
+# One static library per module (src/<module>/*.cpp, include/slung/<module>/); slung::slung links
+# them all. Modules depend one way; the graph is declared once, in cmake/SlungModules.cmake (each
+# module's deps, which slung_module() links), and the ctest entry ModuleLayering fails when a module
+# includes a header of a module it does not depend on. Layers (each module above all of its deps):
+#   core -> model/geometry/bernstein/flatness -> plan/io -> control/scenes/view -> sim -> team
+# with two branches: plan (model, geometry) -> control -> sim -> team (also bernstein, flatness), and
+# io (geometry) -> scenes, view. io does not depend on the planner or the simulator.
+include(cmake/SlungModules.cmake)
 set(SLUNG_MODULE_TARGETS "")
 function(slung_module name)
-  cmake_parse_arguments(M "" "" "DEPS;EXTRA_LIBS;EXTRA_SOURCES" ${ARGN})
+  cmake_parse_arguments(M "" "" "EXTRA_LIBS;EXTRA_SOURCES" ${ARGN})
+  if(M_UNPARSED_ARGUMENTS)
+    message(FATAL_ERROR "slung_module(${name}): unexpected arguments '${M_UNPARSED_ARGUMENTS}' "
+      "(a module's deps are declared in cmake/SlungModules.cmake)")
+  endif()
+  if(NOT name IN_LIST SLUNG_MODULES)
+    message(FATAL_ERROR "slung_module(${name}): not a module in cmake/SlungModules.cmake")
+  endif()
+  list(TRANSFORM SLUNG_MODULE_DEPS_${name} PREPEND slung_ OUTPUT_VARIABLE M_DEPS)
   file(GLOB srcs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${name}/*.cpp)
   if(NOT srcs AND NOT M_EXTRA_SOURCES)
     # A module with headers only (or not written yet) is an interface library.
@@ -82,28 +95,28 @@ if(SLUNG_NATIVE_ARCH)
     message(STATUS "slung: the compiler does not accept -march=native; building for the generic target")
   endif()
 endif()
-slung_module(model DEPS slung_core)
-slung_module(geometry DEPS slung_core)
-slung_module(bernstein DEPS slung_core)
-slung_module(flatness DEPS slung_core slung_bernstein)
-slung_module(plan DEPS slung_model slung_geometry)
-slung_module(control DEPS slung_model slung_geometry slung_plan)
-slung_module(sim DEPS slung_model slung_geometry slung_control slung_plan EXTRA_LIBS Threads::Threads)
+slung_module(model)
+slung_module(geometry)
+slung_module(bernstein)
+slung_module(flatness)
+slung_module(plan)
+slung_module(control)
+slung_module(sim EXTRA_LIBS Threads::Threads)
 
 set(SLUNG_TEAM_AVAILABLE OFF)
 if(SLUNG_BUILD_TEAM)
   include(cmake/ClarabelBridge.cmake OPTIONAL RESULT_VARIABLE _clarabel_cmake)
 endif()
 
-slung_module(io DEPS slung_core slung_geometry EXTRA_LIBS yaml-cpp)
+slung_module(io EXTRA_LIBS yaml-cpp)
 # Seeded scene generators (benchmarks, tests, `slung scene`): text through the io reader.
-slung_module(scenes DEPS slung_io)
+slung_module(scenes)
 
 # HTML viewer (TypeScript bundled by npm at build time, embedded in the library): cmake/Viewer.cmake.
 if(SLUNG_BUILD_VIEWER)
   include(cmake/Viewer.cmake)
 else()
-  slung_module(view DEPS slung_io)  # render_view_html reports that the viewer is not built
+  slung_module(view)  # render_view_html reports that the viewer is not built
 endif()
 
 add_library(slung INTERFACE)

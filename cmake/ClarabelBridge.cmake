@@ -30,16 +30,12 @@ set_target_properties(slung_clarabel_bridge PROPERTIES IMPORTED_LOCATION ${_slun
 target_link_libraries(slung_clarabel_bridge INTERFACE Threads::Threads ${CMAKE_DL_LIBS} m)
 add_dependencies(slung_clarabel_bridge slung_clarabel_build)
 
-set(_slung_team_deps slung_core slung_geometry slung_bernstein)
-file(GLOB _slung_flatness_srcs ${PROJECT_SOURCE_DIR}/src/flatness/*.cpp)
-if(_slung_flatness_srcs)
-  list(APPEND _slung_team_deps slung_flatness)
-endif()
 # Build tree: the imported target. Installed package: the archive is installed next to the
 # slung libraries and linked by path.
 get_filename_component(_slung_clarabel_name ${_slung_clarabel_lib} NAME)
 install(FILES ${_slung_clarabel_lib} DESTINATION ${CMAKE_INSTALL_LIBDIR})
-slung_module(team DEPS ${_slung_team_deps} slung_sim EXTRA_LIBS
+# Its module deps (sim, flatness, ...) are declared in cmake/SlungModules.cmake.
+slung_module(team EXTRA_LIBS
   $<BUILD_INTERFACE:slung_clarabel_bridge>
   $<INSTALL_INTERFACE:$<INSTALL_PREFIX>/${CMAKE_INSTALL_LIBDIR}/${_slung_clarabel_name}>
   Threads::Threads ${CMAKE_DL_LIBS} m)

@@ -55,7 +55,7 @@ find_program(SLUNG_NODE node)
 set(SLUNG_VIEWER_AVAILABLE OFF)
 if(NOT SLUNG_BUILD_VIEWER)
   message(STATUS "slung: HTML viewer off (SLUNG_BUILD_VIEWER=OFF)")
-  slung_module(view DEPS slung_io)
+  slung_module(view)
 elseif(SLUNG_NPM AND SLUNG_NODE)
   set(SLUNG_VIEWER_AVAILABLE ON)
   file(GLOB_RECURSE _viewer_sources CONFIGURE_DEPENDS
@@ -83,12 +83,12 @@ elseif(SLUNG_NPM AND SLUNG_NODE)
     VERBATIM)
   add_custom_target(slung_viewer_bundle DEPENDS ${_html})
 
-  slung_module(view DEPS slung_io EXTRA_SOURCES ${_cpp})
+  slung_module(view EXTRA_SOURCES ${_cpp})
   target_compile_definitions(slung_view PRIVATE SLUNG_VIEWER_AVAILABLE=1)
 else()
   message(WARNING "slung: npm/node not found: building without the HTML viewer "
     "(`slung view` and --html will report that). Install Node.js 20+ with npm, or set -DSLUNG_BUILD_VIEWER=OFF to silence this.")
-  slung_module(view DEPS slung_io)
+  slung_module(view)
 endif()
 
 # ---------------------------------------------------------------- browser tests (headless Chromium)

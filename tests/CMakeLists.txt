@@ -29,3 +29,8 @@ if(rsrcs)
   add_dependencies(test_regression slung_cli)
   gtest_discover_tests(test_regression DISCOVERY_TIMEOUT 60 PROPERTIES LABELS regression)
 endif()
+# Module layering: every #include "slung/<x>/..." in src/<m>/ and include/slung/<m>/ must name <m> or
+# a module that <m> depends on in cmake/SlungModules.cmake (the same table the link deps come from).
+add_test(NAME ModuleLayering
+  COMMAND ${CMAKE_COMMAND} -DSLUNG_SOURCE_DIR=${PROJECT_SOURCE_DIR} -P ${PROJECT_SOURCE_DIR}/cmake/check_module_deps.cmake)
+set_tests_properties(ModuleLayering PROPERTIES LABELS unit TIMEOUT 30)

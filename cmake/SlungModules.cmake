@@ -1,0 +1,34 @@
+# The module graph of slung: the one place that says which module may use which.
+#
+# Read by the top CMakeLists.txt (slung_module() links each slung_<name> to slung_<dep> for the
+# deps listed here) and by the ctest entry ModuleLayering (cmake/check_module_deps.cmake), which
+# fails when a file in src/<m>/ or include/slung/<m>/ includes "slung/<x>/..." and <x> is neither
+# <m> nor a module <m> depends on, directly or transitively, in this table.
+#
+# SLUNG_MODULES lists every module, each after all of its deps (the check enforces that, so the
+# graph cannot have a cycle). SLUNG_MODULE_DEPS_<m> are the modules whose headers <m> includes
+# directly. Layers (a module sits one above its highest dep):
+#   0 core
+#   1 model  geometry  bernstein  flatness
+#   2 plan (model, geometry)        io (geometry: YAML reader and JSON writer, no planner)
+#   3 control (plan)                scenes (io)    view (io)
+#   4 sim (control, plan: the closed-loop single-vehicle simulator)
+#   5 team (sim: the team simulator reuses its body, cable, attitude controller and disturbances;
+#           bernstein, flatness, geometry: the team planner)
+# A module that is not built (team without cargo) is still checked.
+# The viewer module has no include/slung/view/: its functions are declared in slung/io/view.hpp.
+
+set(SLUNG_MODULES core model geometry bernstein flatness plan io control scenes view sim team)
+
+set(SLUNG_MODULE_DEPS_core)
+set(SLUNG_MODULE_DEPS_model     core)
+set(SLUNG_MODULE_DEPS_geometry  core)
+set(SLUNG_MODULE_DEPS_bernstein core)
+set(SLUNG_MODULE_DEPS_flatness  core)
+set(SLUNG_MODULE_DEPS_plan      core model geometry)
+set(SLUNG_MODULE_DEPS_io        core geometry)
+set(SLUNG_MODULE_DEPS_control   core model plan)
+set(SLUNG_MODULE_DEPS_scenes    core io)
+set(SLUNG_MODULE_DEPS_view      core io)
+set(SLUNG_MODULE_DEPS_sim       core model geometry plan control)
+set(SLUNG_MODULE_DEPS_team      core geometry bernstein flatness sim)
