@@ -1,5 +1,7 @@
 #include "slung/control/mpc.hpp"
 
+#include "slung/core/settings_table.hpp"
+
 #include <algorithm>
 #include <cmath>
 
@@ -56,10 +58,7 @@ class Mpc::TrackingCost final : public plan::TrajectoryCost {
 
 namespace {
 ControllerSettings checked(const ControllerSettings& s) {
-  if (!(s.dt > 0)) throw InvalidInput("controller.dt", fmt::format("must be > 0, got {}", s.dt));
-  if (s.horizon_min < 2) throw InvalidInput("controller.horizon_min", "must be >= 2");
-  if (s.horizon_max < s.horizon_min) throw InvalidInput("controller.horizon_max", "must be >= horizon_min");
-  if (s.max_iter < 1) throw InvalidInput("controller.max_iter", "must be >= 1");
+  settings::validate(s);
   return s;
 }
 }  // namespace

@@ -12,6 +12,7 @@
 #include <initializer_list>
 #include <numbers>
 #include <set>
+#include <span>
 #include <sstream>
 #include <string_view>
 #include <system_error>
@@ -20,6 +21,7 @@
 #include <fmt/format.h>
 
 #include "slung/core/error.hpp"
+#include "slung/core/settings_table.hpp"
 #include "slung/geometry/shapes.hpp"
 
 namespace slung::io {
@@ -170,6 +172,9 @@ class Section {
 
   /// Rejects keys not in `allowed` (naming the dotted key) and duplicate keys.
   void allow(std::initializer_list<std::string_view> allowed) const {
+    allow(std::span<const std::string_view>(allowed.begin(), allowed.size()));
+  }
+  void allow(std::span<const std::string_view> allowed) const {
     std::set<std::string> seen;
     for (const auto& kv : node_) {
       if (!kv.first.IsScalar()) ctx_.fail(path_, fmt::format("keys must be strings, got {}", describe(kv.first)));
@@ -261,229 +266,75 @@ class Section {
 };
 
 // ---- Settings sections ---------------------------------------------------------------------------
+// Driven by the tables of slung/core/settings_table.hpp: the keys, their types and their ranges
+// are written there once.
 
-MinkowskiMethod parse_minkowski(const Section& s, const YAML::Node& n) {
-  const std::string v = s.ctx().string(n, s.key_path("minkowski"));
-  if (v == "trace_min") return MinkowskiMethod::TraceMin;
-  if (v == "directional") return MinkowskiMethod::Directional;
-  s.ctx().fail(s.key_path("minkowski"), fmt::format("unknown method '{}' (expected trace_min or directional)", v));
+/// Reads one field's value into `out`, by the member's type.
+template <class S>
+struct FieldReader {
+  const Section& s;
+  const settings::Field<S>& f;
+  const YAML::Node& n;
+  S& out;
+  std::string path() const { return s.key_path(f.key); }
+  void operator()(double S::* m) const { out.*m = s.ctx().number(n, path()); }
+  void operator()(int S::* m) const { out.*m = s.ctx().template integer<int>(n, path()); }
+  void operator()(std::uint64_t S::* m) const { out.*m = s.ctx().template integer<std::uint64_t>(n, path()); }
+  void operator()(bool S::* m) const { out.*m = s.ctx().boolean(n, path()); }
+  template <std::size_t N>
+  void operator()(std::array<double, N> S::* m) const {
+    out.*m = s.ctx().template numbers<N>(n, path());
+  }
+  void operator()(MinkowskiMethod S::* m) const {
+    const std::string v = s.ctx().string(n, path());
+    std::string names;
+    for (const settings::Choice& c : f.choices) {
+      if (v == c.name) {
+        out.*m = static_cast<MinkowskiMethod>(c.value);
+        return;
+      }
+      names += (names.empty() ? "" : " or ") + std::string(c.name);
+    }
+    s.ctx().fail(path(), fmt::format("unknown value '{}' (expected {})", v, names));
+  }
+};
+
+/// The settings section of `root` for S, when present (absent: the defaults, already valid).
+template <class S>
+void parse_settings(const Ctx& ctx, const Section& root, S& out) {
+  const settings::Section<S>& table = settings::section_of<S>();
+  if (!root.has(table.name)) return;
+  const Section s(ctx, root.get(table.name), std::string(table.name));
+  std::vector<std::string_view> keys;
+  for (const auto& f : table.fields) keys.push_back(f.key);
+  s.allow(keys);
+  for (const auto& f : table.fields) {
+    if (!s.has(f.key)) continue;
+    const YAML::Node n = s.get(f.key);
+    if (f.auto_zero && n.IsScalar() && n.Scalar() == "auto") {  // also "auto" quoted (the JSON form)
+      std::visit([&](auto m) {
+        using T = std::remove_reference_t<decltype(out.*m)>;
+        if constexpr (std::is_arithmetic_v<T>) out.*m = T{};
+      }, f.member);
+    } else {
+      std::visit(FieldReader<S>{s, f, n, out}, f.member);
+      // 0 stands for auto in memory; written out explicitly it is out of range.
+      const bool zero = std::visit([&](auto m) {
+        using T = std::remove_reference_t<decltype(out.*m)>;
+        if constexpr (std::is_arithmetic_v<T>) return out.*m == T{};
+        return false;
+      }, f.member);
+      if (f.auto_zero && zero)
+        ctx.fail(s.key_path(f.key), fmt::format("must be auto or {}, got 0", f.range.describe()));
+    }
+    if (f.given) out.*f.given = true;
+  }
+  try {
+    settings::validate(out);
+  } catch (const InvalidInput& e) {
+    ctx.fail(e.field(), e.reason());
+  }
 }
-
-void parse_planner(const Ctx& ctx, const YAML::Node& node, PlannerSettings& p) {
-  const Section s(ctx, node, "planner");
-  s.allow({"horizon", "dt", "max_outer_iter", "max_inner_iter", "max_total_iter", "time_budget_s", "constraint_tol",
-           "inner_tol", "penalty_init", "input_penalty_init", "penalty_scale", "penalty_max", "near_active", "margin", "min_tension_ratio", "huber_radius", "constraint_substep",
-           "minkowski", "goal_tolerance", "goal_speed_tolerance", "max_duration", "q_diag", "l_diag", "r_diag"});
-  s.read("horizon", p.horizon);
-  s.read("dt", p.dt);
-  s.read("max_outer_iter", p.max_outer_iter);
-  s.read("max_inner_iter", p.max_inner_iter);
-  s.read("max_total_iter", p.max_total_iter);
-  s.read("time_budget_s", p.time_budget_s);
-  s.read("constraint_tol", p.constraint_tol);
-  s.read("inner_tol", p.inner_tol);
-  s.read("penalty_init", p.penalty_init);
-  s.read("input_penalty_init", p.input_penalty_init);
-  s.read("penalty_scale", p.penalty_scale);
-  s.read("penalty_max", p.penalty_max);
-  s.read("near_active", p.near_active);
-  s.read("margin", p.margin);
-  s.read("min_tension_ratio", p.min_tension_ratio);
-  s.read("huber_radius", p.huber_radius);
-  s.read("constraint_substep", p.constraint_substep);
-  if (s.has("minkowski")) p.minkowski = parse_minkowski(s, s.get("minkowski"));
-  s.read("goal_tolerance", p.goal_tolerance);
-  s.read("goal_speed_tolerance", p.goal_speed_tolerance);
-  s.read("max_duration", p.max_duration);
-  s.read("q_diag", p.q_diag);
-  s.read("l_diag", p.l_diag);
-  s.read("r_diag", p.r_diag);
-
-  s.at_least("horizon", p.horizon, 2);
-  s.at_most("horizon", p.horizon, 2000);
-  s.positive("dt", p.dt);
-  s.at_most("dt", p.dt, 1.0);
-  s.at_most("max_outer_iter", p.max_outer_iter, 10000);
-  s.at_most("max_inner_iter", p.max_inner_iter, 10000);
-  s.at_most("max_total_iter", p.max_total_iter, 1000000);
-  s.at_most("near_active", p.near_active, 1.0);
-  s.at_most("margin", p.margin, 5.0);
-  s.at_least("max_outer_iter", p.max_outer_iter, 1);
-  s.at_least("max_inner_iter", p.max_inner_iter, 1);
-  s.at_least("max_total_iter", p.max_total_iter, 1);
-  s.positive("time_budget_s", p.time_budget_s);
-  s.positive("constraint_tol", p.constraint_tol);
-  s.positive("inner_tol", p.inner_tol);
-  s.positive("penalty_init", p.penalty_init);
-  s.positive("input_penalty_init", p.input_penalty_init);
-  if (!(p.penalty_scale > 1.0)) ctx.fail(s.key_path("penalty_scale"), fmt::format("must be > 1, got {}", p.penalty_scale));
-  if (!(p.penalty_max >= p.penalty_init)) {
-    ctx.fail(s.key_path("penalty_max"), fmt::format("must be >= penalty_init ({}), got {}", p.penalty_init, p.penalty_max));
-  }
-  s.non_negative("near_active", p.near_active);
-  s.non_negative("margin", p.margin);
-  s.fraction("min_tension_ratio", p.min_tension_ratio, "the hover tension m_L g");
-  s.non_negative("huber_radius", p.huber_radius);
-  s.positive("constraint_substep", p.constraint_substep);
-  if (p.constraint_substep > p.dt) {
-    ctx.fail(s.key_path("constraint_substep"),
-             fmt::format("must be <= planner.dt ({} s), got {} s", p.dt, p.constraint_substep));
-  }
-  s.positive("goal_tolerance", p.goal_tolerance);
-  s.positive("goal_speed_tolerance", p.goal_speed_tolerance);
-  s.positive("max_duration", p.max_duration);
-  if (p.max_duration > 3600.0)
-    ctx.fail(s.key_path("max_duration"), fmt::format("must be <= 3600 s, got {}", p.max_duration));
-  if (p.max_duration < p.horizon * p.dt)
-    ctx.fail(s.key_path("max_duration"),
-             fmt::format("must be >= horizon x dt ({} s), got {}", p.horizon * p.dt, p.max_duration));
-  s.non_negative("q_diag", p.q_diag);
-  s.non_negative("l_diag", p.l_diag);
-  s.positive("r_diag", p.r_diag);
-}
-
-void parse_controller(const Ctx& ctx, const YAML::Node& node, ControllerSettings& c) {
-  const Section s(ctx, node, "controller");
-  s.allow({"dt", "horizon_min", "horizon_max", "k_adaptive", "max_iter", "input_delay", "max_line_search", "k_line",
-           "stop_tol", "min_tension_ratio", "q_diag", "l_diag", "r_diag"});
-  s.read("dt", c.dt);
-  s.read("horizon_min", c.horizon_min);
-  s.read("horizon_max", c.horizon_max);
-  s.read("k_adaptive", c.k_adaptive);
-  s.read("max_iter", c.max_iter);
-  s.read("input_delay", c.input_delay);
-  s.read("max_line_search", c.max_line_search);
-  s.read("k_line", c.k_line);
-  s.read("stop_tol", c.stop_tol);
-  s.read("min_tension_ratio", c.min_tension_ratio);
-  s.read("q_diag", c.q_diag);
-  s.read("l_diag", c.l_diag);
-  s.read("r_diag", c.r_diag);
-
-  s.positive("dt", c.dt);
-  s.at_most("dt", c.dt, 1.0);
-  s.at_least("horizon_min", c.horizon_min, 2);
-  s.at_most("horizon_max", c.horizon_max, 1000);
-  s.at_most("max_iter", c.max_iter, 1000);
-  s.at_most("max_line_search", c.max_line_search, 100);
-  s.at_most("input_delay", c.input_delay, 1.0);
-  if (c.horizon_max < c.horizon_min) {
-    ctx.fail(s.key_path("horizon_max"), fmt::format("must be >= horizon_min ({}), got {}", c.horizon_min, c.horizon_max));
-  }
-  s.non_negative("k_adaptive", c.k_adaptive);
-  s.at_least("max_iter", c.max_iter, 1);
-  s.non_negative("input_delay", c.input_delay);
-  s.at_least("max_line_search", c.max_line_search, 1);
-  s.non_negative("k_line", c.k_line);
-  s.positive("stop_tol", c.stop_tol);
-  s.fraction("min_tension_ratio", c.min_tension_ratio, "the hover tension m_L g");
-  s.non_negative("q_diag", c.q_diag);
-  s.non_negative("l_diag", c.l_diag);
-  s.positive("r_diag", c.r_diag);
-}
-
-void parse_simulation(const Ctx& ctx, const YAML::Node& node, SimulationSettings& m) {
-  const Section s(ctx, node, "simulation");
-  s.allow({"duration", "truth_rate", "attitude_rate", "setpoint_delay", "replan_rate", "control_rate",
-           "model_planner_delay", "planner_latency", "noise_position", "noise_velocity", "noise_attitude",
-           "noise_cable_angle", "noise_cable_rate", "wind_mean", "wind_gust_std", "wind_gust_tau", "mass_mismatch",
-           "seed", "goal_tolerance", "goal_speed_tolerance", "max_slack_duration"});
-  s.read("duration", m.duration);
-  s.read("truth_rate", m.truth_rate);
-  s.read("attitude_rate", m.attitude_rate);
-  s.read("setpoint_delay", m.setpoint_delay);
-  s.read("replan_rate", m.replan_rate);
-  s.read("control_rate", m.control_rate);
-  s.read("model_planner_delay", m.model_planner_delay);
-  s.read("planner_latency", m.planner_latency);  // < 0: use the measured planner time
-  s.read("noise_position", m.noise_position);
-  s.read("noise_velocity", m.noise_velocity);
-  s.read("noise_attitude", m.noise_attitude);
-  s.read("noise_cable_angle", m.noise_cable_angle);
-  s.read("noise_cable_rate", m.noise_cable_rate);
-  s.read("wind_mean", m.wind_mean);
-  s.read("wind_gust_std", m.wind_gust_std);
-  s.read("wind_gust_tau", m.wind_gust_tau);
-  s.read("mass_mismatch", m.mass_mismatch);
-  if (s.has("wind_gust_std")) m.wind_gust_std_given = true;
-  if (s.has("mass_mismatch")) m.mass_mismatch_given = true;
-  s.read("seed", m.seed);
-  s.read("goal_tolerance", m.goal_tolerance);
-  s.read("goal_speed_tolerance", m.goal_speed_tolerance);
-  s.read("max_slack_duration", m.max_slack_duration);
-
-  s.positive("duration", m.duration);
-  s.positive("truth_rate", m.truth_rate);
-  s.at_least("attitude_rate", m.attitude_rate, 250.0);
-  if (m.attitude_rate > m.truth_rate) {
-    ctx.fail(s.key_path("attitude_rate"),
-             fmt::format("must be <= truth_rate ({} Hz), got {} Hz", m.truth_rate, m.attitude_rate));
-  }
-  s.non_negative("setpoint_delay", m.setpoint_delay);
-  s.positive("replan_rate", m.replan_rate);
-  s.positive("control_rate", m.control_rate);
-  s.non_negative("noise_position", m.noise_position);
-  s.non_negative("noise_velocity", m.noise_velocity);
-  s.non_negative("noise_attitude", m.noise_attitude);
-  s.non_negative("noise_cable_angle", m.noise_cable_angle);
-  s.non_negative("noise_cable_rate", m.noise_cable_rate);
-  s.non_negative("wind_gust_std", m.wind_gust_std);
-  s.positive("wind_gust_tau", m.wind_gust_tau);
-  if (!(m.mass_mismatch > -1.0) || m.mass_mismatch > 1.0) {
-    ctx.fail(s.key_path("mass_mismatch"),
-             fmt::format("must be in (-1, 1] (true masses positive, at most twice the planned ones), got {}",
-                         m.mass_mismatch));
-  }
-  s.positive("goal_tolerance", m.goal_tolerance);
-  s.positive("goal_speed_tolerance", m.goal_speed_tolerance);
-  s.non_negative("max_slack_duration", m.max_slack_duration);
-}
-
-void parse_team_planner(const Ctx& ctx, const YAML::Node& node, TeamPlannerSettings& t) {
-  const Section s(ctx, node, "team_planner");
-  s.allow({"segments", "segment_duration", "samples", "sector_vertices", "grid_resolution", "threads", "seed"});
-  // `auto` (stored as 0): chosen from the load path's length (docs/team_load.md, "Time allocation").
-  auto is_auto = [&](const char* key) {
-    const YAML::Node v = s.get(key);
-    return v && v.IsScalar() && v.Scalar() == "auto";
-  };
-  if (is_auto("segments")) {
-    t.segments = 0;
-  } else if (s.has("segments")) {
-    s.read("segments", t.segments);
-    s.at_least("segments", t.segments, 1);
-  }
-  if (is_auto("segment_duration")) {
-    t.segment_duration = 0.0;
-  } else if (s.has("segment_duration")) {
-    s.read("segment_duration", t.segment_duration);
-    s.positive("segment_duration", t.segment_duration);
-  }
-  s.read("samples", t.samples);
-  s.read("sector_vertices", t.sector_vertices);
-  s.read("grid_resolution", t.grid_resolution);
-  s.read("threads", t.threads);
-  s.read("seed", t.seed);
-
-  s.at_least("samples", t.samples, 1);
-  s.at_most("samples", t.samples, 1000000);
-  s.at_least("sector_vertices", t.sector_vertices, 3);
-  s.at_most("sector_vertices", t.sector_vertices, 64);
-  s.at_most("threads", t.threads, 256);
-  if (t.segments > 1000) ctx.fail(s.key_path("segments"), fmt::format("must be <= 1000, got {}", t.segments));
-  // A Bernstein piece longer than a minute is no plan this method makes (the automatic time
-  // allocation gives about 1 s), and a flight longer than an hour is sampled at 0.01 s into more
-  // memory than a plan needs (found by the property harness: 1e6 s ended in bad_alloc).
-  if (t.segment_duration > 60.0)
-    ctx.fail(s.key_path("segment_duration"), fmt::format("must be <= 60, got {}", t.segment_duration));
-  if (t.segments > 0 && t.segment_duration > 0.0 && t.segments * t.segment_duration > 3600.0)
-    ctx.fail(s.key_path("segment_duration"),
-             fmt::format("segments x segment_duration must be <= 3600 s, got {} x {} = {} s", t.segments,
-                         t.segment_duration, t.segments * t.segment_duration));
-  s.positive("grid_resolution", t.grid_resolution);
-  s.non_negative("threads", t.threads);
-}
-
 // ---- Physical sections ---------------------------------------------------------------------------
 
 void parse_vehicle(const Ctx& ctx, const YAML::Node& node, SystemKind system, VehicleParams& v, bool& has_thrust) {
@@ -628,7 +479,8 @@ Scenario parse_root(const Ctx& ctx, const YAML::Node& root) {
     ctx.fail("format", fmt::format("unsupported format '{}' (this reader accepts '{}')", format, kFormat));
   }
   s.allow({"format", "name", "system", "gravity", "vehicle", "load", "cable", "start", "goal", "obstacles", "world",
-           "vehicles", "planner", "controller", "simulation", "team_planner"});
+           "vehicles", settings::section_of<PlannerSettings>().name, settings::section_of<ControllerSettings>().name,
+           settings::section_of<SimulationSettings>().name, settings::section_of<TeamPlannerSettings>().name});
 
   Scenario sc;
   sc.source = ctx.source;
@@ -721,10 +573,10 @@ Scenario parse_root(const Ctx& ctx, const YAML::Node& root) {
     }
   }
 
-  if (s.has("planner")) parse_planner(ctx, s.get("planner"), sc.planner);
-  if (s.has("controller")) parse_controller(ctx, s.get("controller"), sc.controller);
-  if (s.has("simulation")) parse_simulation(ctx, s.get("simulation"), sc.simulation);
-  if (s.has("team_planner")) parse_team_planner(ctx, s.get("team_planner"), sc.team_planner);
+  parse_settings(ctx, s, sc.planner);
+  parse_settings(ctx, s, sc.controller);
+  parse_settings(ctx, s, sc.simulation);
+  parse_settings(ctx, s, sc.team_planner);
 
   for (const char* which : {"start", "goal"}) {
     const Section e(ctx, s.require(which), which);
@@ -737,13 +589,29 @@ Scenario parse_root(const Ctx& ctx, const YAML::Node& root) {
   return sc;
 }
 
-nlohmann::json vec_json(const Vec3& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); }
-template <std::size_t N>
-nlohmann::json arr_json(const std::array<double, N>& a) {
-  nlohmann::json j = nlohmann::json::array();
-  for (double x : a) j.push_back(x);
-  return j;
+/// A settings section in full, by its table (`auto` fields: "auto" for 0).
+template <class S>
+void settings_json(nlohmann::json& j, const S& v) {
+  using nlohmann::json;
+  const settings::Section<S>& table = settings::section_of<S>();
+  json o = json::object();
+  for (const settings::Field<S>& f : table.fields) {
+    o[std::string(f.key)] = std::visit([&](auto m) -> json {
+      using T = std::remove_cv_t<std::remove_reference_t<decltype(v.*m)>>;
+      if constexpr (std::is_same_v<T, MinkowskiMethod>) {
+        return std::string(settings::choice_name(f, static_cast<int>(v.*m)));
+      } else if constexpr (std::is_arithmetic_v<T> && !std::is_same_v<T, bool>) {
+        if (f.auto_zero && v.*m == T{}) return "auto";
+        return v.*m;
+      } else {
+        return v.*m;
+      }
+    }, f.member);
+  }
+  j[std::string(table.name)] = std::move(o);
 }
+
+nlohmann::json vec_json(const Vec3& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); }
 
 /// The first YAML document of `text` and the line (1-based) where a second, non-empty one
 /// starts (0: none). Found from the document markers, which YAML only allows at the start of a
@@ -886,75 +754,10 @@ nlohmann::json scenario_to_json(const Scenario& sc) {
   if (sc.world.has_bounds) j["world"] = {{"bounds", json::array({vec_json(sc.world.lower), vec_json(sc.world.upper)})}};
   if (team) j["vehicles"] = {{"count", sc.team.count}, {"min_separation", sc.team.min_separation}};
 
-  const PlannerSettings& p = sc.planner;
-  j["planner"] = {{"horizon", p.horizon},
-                  {"dt", p.dt},
-                  {"max_outer_iter", p.max_outer_iter},
-                  {"max_inner_iter", p.max_inner_iter},
-                  {"max_total_iter", p.max_total_iter},
-                  {"time_budget_s", p.time_budget_s},
-                  {"constraint_tol", p.constraint_tol},
-                  {"inner_tol", p.inner_tol},
-                  {"penalty_init", p.penalty_init},
-                  {"input_penalty_init", p.input_penalty_init},
-                  {"penalty_scale", p.penalty_scale},
-                  {"penalty_max", p.penalty_max},
-                  {"near_active", p.near_active},
-                  {"margin", p.margin},
-                  {"huber_radius", p.huber_radius},
-                  {"min_tension_ratio", p.min_tension_ratio},
-                  {"constraint_substep", p.constraint_substep},
-                  {"minkowski", p.minkowski == MinkowskiMethod::TraceMin ? "trace_min" : "directional"},
-                  {"goal_tolerance", p.goal_tolerance},
-                  {"goal_speed_tolerance", p.goal_speed_tolerance},
-                  {"max_duration", p.max_duration},
-                  {"q_diag", arr_json(p.q_diag)},
-                  {"l_diag", arr_json(p.l_diag)},
-                  {"r_diag", arr_json(p.r_diag)}};
-  const ControllerSettings& c = sc.controller;
-  j["controller"] = {{"dt", c.dt},
-                     {"horizon_min", c.horizon_min},
-                     {"horizon_max", c.horizon_max},
-                     {"k_adaptive", c.k_adaptive},
-                     {"max_iter", c.max_iter},
-                     {"input_delay", c.input_delay},
-                     {"max_line_search", c.max_line_search},
-                     {"k_line", c.k_line},
-                     {"stop_tol", c.stop_tol},
-                     {"min_tension_ratio", c.min_tension_ratio},
-                     {"q_diag", arr_json(c.q_diag)},
-                     {"l_diag", arr_json(c.l_diag)},
-                     {"r_diag", arr_json(c.r_diag)}};
-  const SimulationSettings& m = sc.simulation;
-  j["simulation"] = {{"duration", m.duration},
-                     {"truth_rate", m.truth_rate},
-                     {"attitude_rate", m.attitude_rate},
-                     {"setpoint_delay", m.setpoint_delay},
-                     {"replan_rate", m.replan_rate},
-                     {"control_rate", m.control_rate},
-                     {"model_planner_delay", m.model_planner_delay},
-                     {"planner_latency", m.planner_latency},
-                     {"noise_position", m.noise_position},
-                     {"noise_velocity", m.noise_velocity},
-                     {"noise_attitude", m.noise_attitude},
-                     {"noise_cable_angle", m.noise_cable_angle},
-                     {"noise_cable_rate", m.noise_cable_rate},
-                     {"wind_mean", arr_json(m.wind_mean)},
-                     {"wind_gust_std", m.wind_gust_std},
-                     {"wind_gust_tau", m.wind_gust_tau},
-                     {"mass_mismatch", m.mass_mismatch},
-                     {"seed", m.seed},
-                     {"goal_tolerance", m.goal_tolerance},
-                     {"goal_speed_tolerance", m.goal_speed_tolerance},
-                     {"max_slack_duration", m.max_slack_duration}};
-  const TeamPlannerSettings& t = sc.team_planner;
-  j["team_planner"] = {{"segments", t.segments > 0 ? json(t.segments) : json("auto")},
-                       {"segment_duration", t.segment_duration > 0.0 ? json(t.segment_duration) : json("auto")},
-                       {"samples", t.samples},
-                       {"sector_vertices", t.sector_vertices},
-                       {"grid_resolution", t.grid_resolution},
-                       {"threads", t.threads},
-                       {"seed", t.seed}};
+  settings_json(j, sc.planner);
+  settings_json(j, sc.controller);
+  settings_json(j, sc.simulation);
+  settings_json(j, sc.team_planner);
   return j;
 }
 

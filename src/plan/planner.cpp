@@ -1,5 +1,7 @@
 #include "slung/plan/planner.hpp"
 
+#include "slung/core/settings_table.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -471,15 +473,7 @@ class Planner::AlCost final : public TrajectoryCost {
 
 namespace {
 PlannerSettings checked(const PlannerSettings& s) {
-  if (s.horizon < 2) throw InvalidInput("planner.horizon", fmt::format("must be >= 2, got {}", s.horizon));
-  if (!(s.dt > 0.0)) throw InvalidInput("planner.dt", fmt::format("must be > 0, got {}", s.dt));
-  if (!(s.near_active >= 0.0))
-    throw InvalidInput("planner.near_active", fmt::format("must be >= 0, got {}", s.near_active));
-  if (!(s.constraint_substep > 0.0) || s.constraint_substep > s.dt)
-    throw InvalidInput("planner.constraint_substep",
-                       fmt::format("must be > 0 and <= planner.dt ({} s), got {}", s.dt, s.constraint_substep));
-  if (!(s.input_penalty_init > 0.0))
-    throw InvalidInput("planner.input_penalty_init", fmt::format("must be > 0, got {}", s.input_penalty_init));
+  settings::validate(s);
   return s;
 }
 }  // namespace

@@ -1,5 +1,6 @@
 // Flight-controller model: delay line + cascaded attitude P / rate PID. docs/truth_model.md.
 #include "slung/sim/attitude_controller.hpp"
+#include "slung/core/settings_table.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -41,7 +42,7 @@ AttitudeSetpoint setpoint_from_tilt(double thrust, double roll_t, double pitch_t
 AttitudeController::AttitudeController(const AttitudeControllerParams& p, const Vec3& inertia_diag, double rate_hz)
     : p_(p), inertia_(inertia_diag), dt_(0.0) {
   if (!(rate_hz > 0.0) || !std::isfinite(rate_hz))
-    throw InvalidInput("simulation.attitude_rate", fmt::format("must be positive, got {}", rate_hz));
+    throw InvalidInput(settings::key_of(&SimulationSettings::attitude_rate), fmt::format("must be positive, got {}", rate_hz));
   dt_ = 1.0 / rate_hz;
   require_positive(inertia_diag, "vehicle.inertia");
   require_non_negative(p.attitude_p, "attitude_controller.attitude_p");
@@ -97,7 +98,7 @@ Actuation AttitudeController::update(const AttitudeSetpoint& sp, const Quat& att
 
 SetpointDelay::SetpointDelay(double delay) : delay_(delay) {
   if (!(delay >= 0.0) || !std::isfinite(delay))
-    throw InvalidInput("simulation.setpoint_delay", fmt::format("must be non-negative, got {}", delay));
+    throw InvalidInput(settings::key_of(&SimulationSettings::setpoint_delay), fmt::format("must be non-negative, got {}", delay));
 }
 
 void SetpointDelay::reset(const AttitudeSetpoint& initial) {
@@ -122,8 +123,7 @@ AttitudeSetpoint SetpointDelay::at(double t) {
 FlightController::FlightController(const AttitudeControllerParams& p, const Vec3& inertia_diag,
                                    const SimulationSettings& s)
     : ctrl_(p, inertia_diag, s.attitude_rate), delay_(s.setpoint_delay) {
-  if (!(s.attitude_rate >= 250.0))
-    throw InvalidInput("simulation.attitude_rate", fmt::format("must be >= 250 Hz, got {}", s.attitude_rate));
+  settings::validate(s);
 }
 
 void FlightController::reset(const AttitudeSetpoint& initial, double t0) {

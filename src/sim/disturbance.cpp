@@ -1,5 +1,6 @@
 // Seeded disturbances and measurement noise; docs/truth_model.md.
 #include "slung/sim/disturbance.hpp"
+#include "slung/core/settings_table.hpp"
 
 #include <cmath>
 #include <fmt/format.h>
@@ -10,11 +11,6 @@
 namespace slung::sim {
 
 namespace {
-
-void require_non_negative(double v, const char* field) {
-  if (!(v >= 0.0) || !std::isfinite(v))
-    throw InvalidInput(field, fmt::format("must be non-negative and finite, got {}", v));
-}
 
 /// Unit vectors e1, e2 with (e1, e2, n) orthonormal; deterministic in n.
 void tangent_basis(const Vec3& n, Vec3& e1, Vec3& e2) {
@@ -55,12 +51,7 @@ WindModel::WindModel(const SimulationSettings& s, std::uint64_t seed)
       std_(s.wind_gust_std),
       tau_(s.wind_gust_tau),
       rng_(seed, RngStream::wind) {
-  for (int i = 0; i < 3; ++i)
-    if (!std::isfinite(s.wind_mean[i]))
-      throw InvalidInput(fmt::format("simulation.wind_mean[{}]", i), "must be finite");
-  require_non_negative(std_, "simulation.wind_gust_std");
-  if (!(tau_ > 0.0) || !std::isfinite(tau_))
-    throw InvalidInput("simulation.wind_gust_tau", fmt::format("must be positive, got {}", tau_));
+  settings::validate(s);
   gust_ = rng_.normal3(std_);  // start in the stationary distribution
   force_ = mean_ + gust_;
 }
@@ -75,7 +66,7 @@ const Vec3& WindModel::advance(double dt) {
 
 TruthParams with_mass_mismatch(const TruthParams& nominal, double mismatch) {
   if (!(mismatch > -1.0) || !std::isfinite(mismatch))
-    throw InvalidInput("simulation.mass_mismatch", fmt::format("must be > -1, got {}", mismatch));
+    throw InvalidInput(settings::key_of(&SimulationSettings::mass_mismatch), fmt::format("must be > -1, got {}", mismatch));
   TruthParams p = nominal;
   p.mass_vehicle *= 1.0 + mismatch;
   p.mass_load *= 1.0 + mismatch;
@@ -116,11 +107,7 @@ SensorModel::SensorModel(const SimulationSettings& s, std::uint64_t seed)
       s_angle_(s.noise_cable_angle),
       s_rate_(s.noise_cable_rate),
       rng_(seed, RngStream::sensor) {
-  require_non_negative(s_pos_, "simulation.noise_position");
-  require_non_negative(s_vel_, "simulation.noise_velocity");
-  require_non_negative(s_att_, "simulation.noise_attitude");
-  require_non_negative(s_angle_, "simulation.noise_cable_angle");
-  require_non_negative(s_rate_, "simulation.noise_cable_rate");
+  settings::validate(s);
 }
 
 model::State SensorModel::measure(const TruthState& x) {

@@ -1,5 +1,6 @@
 // Truth model: taut-cable slung load + multirotor rigid body, derivation in docs/truth_model.md.
 #include "slung/sim/truth_model.hpp"
+#include "slung/core/settings_table.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -18,11 +19,7 @@ void require_positive(double v, const char* field) {
 
 // The truth step 1 / truth_rate, after checking the rates both truth models need.
 double truth_step(const SimulationSettings& s) {
-  if (!(s.truth_rate >= 1000.0) || !std::isfinite(s.truth_rate))
-    throw InvalidInput("simulation.truth_rate", fmt::format("must be >= 1000 Hz, got {}", s.truth_rate));
-  if (!(s.attitude_rate >= 250.0) || s.attitude_rate > s.truth_rate)
-    throw InvalidInput("simulation.attitude_rate",
-                       fmt::format("must be in [250, truth_rate = {}] Hz, got {}", s.truth_rate, s.attitude_rate));
+  settings::validate(s);
   return 1.0 / s.truth_rate;
 }
 

@@ -1,6 +1,7 @@
 // Load trajectory of the team planner, seed Section 3.2 / Problem 2. Conventions and
 // derivations: docs/team_load.md; API: include/slung/team/load_trajectory.hpp.
 #include "slung/team/load_trajectory.hpp"
+#include "slung/core/settings_table.hpp"
 
 #include <Eigen/Dense>
 #include <algorithm>
@@ -54,12 +55,7 @@ struct Rng {
 
 void validate(const Scenario& sc, const LoadPlannerSettings& s) {
   const auto& tp = sc.team_planner;
-  if (tp.segments < 0)
-    throw InvalidInput("team_planner.segments", fmt::format("must be >= 1 or auto, got {}", tp.segments));
-  if (!(tp.segment_duration >= 0.0) || !std::isfinite(tp.segment_duration))
-    throw InvalidInput("team_planner.segment_duration",
-                       fmt::format("must be > 0 or auto, got {}", tp.segment_duration));
-  if (tp.samples < 0) throw InvalidInput("team_planner.samples", fmt::format("must be >= 0, got {}", tp.samples));
+  settings::validate(tp);
   if (s.degree < 1 || s.degree > 30) throw InvalidInput("team_planner.load.degree", "must be in [1, 30]");
   if (s.cost_order < 1 || s.cost_order > s.degree)
     throw InvalidInput("team_planner.load.cost_order", "must be in [1, degree]");

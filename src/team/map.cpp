@@ -1,5 +1,6 @@
 // Occupancy grid + exact EDT for the team planner; see include/slung/team/map.hpp.
 #include "slung/team/map.hpp"
+#include "slung/core/settings_table.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -57,15 +58,16 @@ bool within(const Obstacle& ob, const Vec3& p, double thr) {
 OccupancyGrid::OccupancyGrid(const Vec3& lower, const Vec3& upper, double resolution, const std::string& bounds_keys)
     : lower_(lower), h_(resolution) {
   if (!(resolution > 0.0) || !std::isfinite(resolution))
-    throw InvalidInput("team_planner.grid_resolution", fmt::format("must be > 0, got {}", resolution));
+    throw InvalidInput(settings::key_of(&TeamPlannerSettings::grid_resolution), fmt::format("must be > 0, got {}", resolution));
   if (!lower.allFinite() || !upper.allFinite() || (upper.array() <= lower.array()).any())
     throw InvalidInput(bounds_keys, "the grid's bounds must be finite with upper > lower");
   const Vec3 n = ((upper - lower) / resolution).array().ceil();
   if (n.prod() > static_cast<double>(kMaxCells))
-    throw InvalidInput("team_planner.grid_resolution",
+    throw InvalidInput(settings::key_of(&TeamPlannerSettings::grid_resolution),
                        fmt::format("the grid over {} at {} m has {:.3g} cells, more than the limit of {} (a coarser "
-                                   "team_planner.grid_resolution or a smaller extent of {})",
-                                   bounds_keys, resolution, n.prod(), kMaxCells, bounds_keys));
+                                   "{} or a smaller extent of {})",
+                                   bounds_keys, resolution, n.prod(), kMaxCells,
+                                   settings::key_of(&TeamPlannerSettings::grid_resolution), bounds_keys));
   dims_ = n.cast<int>().cwiseMax(1);
   occ_.assign(static_cast<std::size_t>(dims_.x()) * dims_.y() * dims_.z(), 0);
 }

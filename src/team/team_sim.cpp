@@ -1,6 +1,7 @@
 // Team closed-loop simulator and formation baseline, see include/slung/team/team_sim.hpp and
 // docs/team_control.md.
 #include "slung/team/team_sim.hpp"
+#include "slung/core/settings_table.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -69,7 +70,8 @@ TeamTruthModel::TeamTruthModel(const TeamTruthParams& p, const sim::AttitudeCont
     : p_(p), h_(1.0 / rate_hz) {
   const int n = p.count();
   if (n < 2) throw InvalidInput("vehicles.count", fmt::format("team simulator needs >= 2 vehicles, got {}", n));
-  if (!(rate_hz >= 1000.0)) throw InvalidInput("simulation.truth_rate", fmt::format("must be >= 1000 Hz, got {}", rate_hz));
+  if (!(rate_hz >= 1000.0))
+    throw InvalidInput(settings::key_of(&SimulationSettings::truth_rate), fmt::format("must be >= 1000 Hz, got {}", rate_hz));
   if (!(p.load_mass > 0)) throw InvalidInput("load.mass", "must be positive");
   if (!(p.cable.rest_length > 0) || !(p.cable.stiffness > 0) || !(p.cable.damping >= 0))
     throw InvalidInput("cable", "rest length and stiffness must be positive, damping non-negative");
@@ -311,7 +313,7 @@ Result fly_team(const Scenario& sc, const Trajectory& reference, std::uint64_t s
   SimulationSettings ss = ss0;
   if (!ss.wind_gust_std_given && ss.wind_gust_std == 0.0) ss.wind_gust_std = st.default_gust_std;
   if (!ss.mass_mismatch_given && ss.mass_mismatch == 0.0) ss.mass_mismatch = st.default_mass_mismatch;
-  if (!(ss.mass_mismatch > -1.0)) throw InvalidInput("simulation.mass_mismatch", "must be > -1");
+  settings::validate(ss);
 
   // Cable model from the plan's initial tensions.
   double T0 = 0.0;

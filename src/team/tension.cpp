@@ -1,5 +1,6 @@
 // Tension histories, seed Section 3.3. See include/slung/team/tension.hpp and docs/team_tension.md.
 #include "slung/team/tension.hpp"
+#include "slung/core/settings_table.hpp"
 
 #include <algorithm>
 #include <array>
@@ -86,8 +87,9 @@ void validate(const TensionInput& in, const TensionSettings& st) {
   if (st.degree < st.cost_order || st.degree < 2 * st.boundary_order + 1)
     throw InvalidInput("team_planner.tension_degree", fmt::format("degree {} too low", st.degree));
   if (st.sector_vertices < 3)
-    throw InvalidInput("team_planner.sector_vertices", fmt::format("must be >= 3, got {}", st.sector_vertices));
-  if (st.samples < 0) throw InvalidInput("team_planner.samples", "must be >= 0");
+    throw InvalidInput(settings::key_of(&TeamPlannerSettings::sector_vertices),
+                       fmt::format("must be >= 3, got {}", st.sector_vertices));
+  if (st.samples < 0) throw InvalidInput(settings::key_of(&TeamPlannerSettings::samples), "must be >= 0");
 }
 
 // ---- the soft-waypoint KKT map of Algorithm 5 ---------------------------------------------------
