@@ -107,9 +107,11 @@ int main(int argc, char** argv) {
       o.status = std::string(to_string(r.status));
       o.message = r.message;
       o.ok = r.status == Status::Reached;
-      o.slack_events = r.metrics["slack"]["events"].get<int>();
-      o.slack_longest = r.metrics["slack"]["longest_s"].get<double>();
-      o.min_tension = r.metrics["min_cable_tension"].get<double>();
+      if (const auto* m = r.metrics_as<SingleSimMetrics>()) {
+        o.slack_events = m->slack.events;
+        o.slack_longest = m->slack.longest_s;
+        o.min_tension = m->min_cable_tension;
+      }
     });
     int ok = 0, with_slack = 0;
     std::map<std::string, int> causes;
@@ -133,11 +135,13 @@ int main(int argc, char** argv) {
       Result r;
       for (int i = 0; i < 7; ++i) {
         r = sim::plan_single(sc);
-        ms.push_back(r.timing.value("planner_ms", 0.0));
+        const auto* t = r.timing_as<SinglePlanTiming>();
+        ms.push_back(t ? t->planner_ms : 0.0);
       }
+      const auto* m = r.metrics_as<SinglePlanMetrics>();
       std::printf("%-12s %-16s %7.1f ms median (%s, %.2f s of flight, %d solves)\n", sc.name.c_str(),
-                  to_string(r.status).data(), median(ms), r.metrics["dense_check"].get<std::string>().c_str(),
-                  r.trajectory.t.back(), r.metrics["planner"]["solves"].get<int>());
+                  to_string(r.status).data(), median(ms), m ? m->dense_check.c_str() : "-",
+                  r.trajectory.t.empty() ? 0.0 : r.trajectory.t.back(), m ? m->planner.solves : 0);
     };
     for (double L : {1.0, 5.0, 10.0, 20.0, 50.0}) {
       Scenario sc = io::parse_scenario(fmt::format(
@@ -180,7 +184,8 @@ int main(int argc, char** argv) {
           dist <= g.scenario.planner.goal_tolerance && speed <= g.scenario.planner.goal_speed_tolerance;
       const bool solved = r.status == Status::Solved;
       const bool ok = solved && chk.ok && at_goal;
-      const double ms = r.timing.value("planner_ms", 0.0);
+      const auto* timing = r.timing_as<SinglePlanTiming>();
+      const double ms = timing ? timing->planner_ms : 0.0;
       ++row.total;
       row.ok += ok;
       row.false_solved += solved && !ok;

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 
 #include "slung/scenes/team_scenes.hpp"
 #include "slung/team/team_planner.hpp"
@@ -116,7 +117,8 @@ int main(int argc, char** argv) {
       auto g = scenes::generate_team_scene(f, seed, vehicles);
       if (sector_vertices > 0) g.scenario.team_planner.sector_vertices = sector_vertices;
       const team::TeamPlanResult r = team::plan_team(g.scenario, settings);
-      const double ms = r.result.timing.value("total_ms", 0.0);
+      const auto* timing = r.result.timing_as<TeamPlanTiming>();
+      const double ms = timing ? timing->total_ms : 0.0;
       auto& row = rows[{scenes::to_string(f), g.vehicles}];
       ++row.total;
       row.ms.push_back(ms);
@@ -127,13 +129,17 @@ int main(int argc, char** argv) {
                                      to_string(r.result.status), r.failed_stage, r.result.message));
         if (!failures.empty()) std::ofstream(fmt::format("{}/{}.yaml", failures, g.scenario.name)) << g.yaml;
       }
-      if (log.is_open())
+      if (log.is_open()) {
+        nlohmann::json stages_ms = nlohmann::json::object();
+        if (timing && timing->stages_ms)
+          for (const StageTime& st : *timing->stages_ms) stages_ms[st.name] = st.ms;
         log << nlohmann::json{{"family", scenes::to_string(f)}, {"seed", seed},          {"vehicles", g.vehicles},
                               {"status", to_string(r.result.status)}, {"stage", r.failed_stage},
                               {"message", r.result.message},         {"total_ms", ms},
-                              {"stages_ms", r.result.timing.value("stages_ms", nlohmann::json::object())}}
+                              {"stages_ms", stages_ms}}
                    .dump()
             << "\n";
+      }
       std::fprintf(stderr, "\r%s %d/%d", scenes::to_string(f), s + 1, count);
     }
     std::fprintf(stderr, "\n");

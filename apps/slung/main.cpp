@@ -45,7 +45,7 @@ std::string write_outputs(const slung::Result& r, const std::string& out, const 
 }
 
 slung::Result with_scenario(slung::Result r, const slung::Scenario& sc) {
-  r.scenario = slung::io::scenario_to_json(sc);
+  r.scenario = sc;
   return r;
 }
 
@@ -213,16 +213,17 @@ int main(int argc, char** argv) {
       slung::set_command_time_limit(demo_limit);
       const slung::Result p = with_scenario(slung::sim::plan_single(sc), sc);
       const std::string p_status = write_outputs(p, plan_json, "");
+      const auto* p_timing = p.timing_as<slung::SinglePlanTiming>();
       std::cout << fmt::format("plan: {} — {} ({:.1f} ms)\nwrote {}\n", p_status, p.message,
-                               p.timing.value("planner_ms", 0.0), plan_json);
+                               p_timing ? p_timing->planner_ms : 0.0, plan_json);
       const slung::Result s = with_scenario(slung::sim::simulate_single(sc, sc.simulation.seed), sc);
       const bool have_view = slung::io::viewer_available();
       const std::string s_status = write_outputs(s, sim_json, have_view ? page : "");
-      const auto& m = s.metrics;
       const double nan = std::numeric_limits<double>::quiet_NaN();
+      const auto* m = s.metrics_as<slung::SingleSimMetrics>();
       std::cout << fmt::format("simulate: {} — {}\n  load RMSE {:.3f} m, vehicle RMSE {:.3f} m, min tension {:.2f} N\n",
-                               s_status, s.message, m.value("load_rmse", nan), m.value("vehicle_rmse", nan),
-                               m.value("min_cable_tension", nan));
+                               s_status, s.message, m ? m->load_rmse : nan, m ? m->vehicle_rmse : nan,
+                               m ? m->min_cable_tension : nan);
       std::cout << "wrote " << sim_json << "\n";
       if (have_view) std::cout << "view: " << std::filesystem::absolute(page).string() << "\n";
       else std::cout << "(this build has no HTML viewer; rebuild with npm available)\n";

@@ -1,5 +1,6 @@
 // Writer for `slung-result/1` JSON (docs/formats.md).
 #include "slung/io/result_io.hpp"
+#include "slung/io/scenario_io.hpp"
 
 #include <cerrno>
 #include <charconv>
@@ -9,6 +10,8 @@
 #include <cstring>
 #include <stdexcept>
 #include <string_view>
+#include <type_traits>
+#include <variant>
 #include <vector>
 
 #include <fmt/format.h>
@@ -180,6 +183,270 @@ json trajectory_json(const Trajectory& tr) {
   return j;
 }
 
+// ---- metrics, timing and extras (slung/core/metrics.hpp): the keys of docs/formats.md ----
+
+json vec3(const Vec3& v) { return json::array({v.x(), v.y(), v.z()}); }
+
+json vec3_array(const std::vector<Vec3>& v) {
+  json a = json::array();
+  for (const Vec3& p : v) a.push_back(vec3(p));
+  return a;
+}
+
+/// A value that may not exist: `null` (docs/formats.md lists where).
+json or_null(const std::optional<double>& v) { return v ? json(*v) : json(nullptr); }
+
+/// Sets j[key] when the value is present.
+template <class T>
+void put(json& j, const char* key, const std::optional<T>& v) {
+  if (v) j[key] = *v;
+}
+
+json to_json(const std::optional<SummaryStats>& s) {
+  if (!s) return json::object();
+  return {{"median", s->median}, {"mean", s->mean}, {"min", s->min}, {"max", s->max}, {"count", s->count}};
+}
+
+json to_json(const BodyClearances& c) {
+  return {{"vehicle", or_null(c.vehicle)}, {"cable", or_null(c.cable)}, {"load", or_null(c.load)}};
+}
+
+json to_json(const SingleClearances& c) {
+  json j = to_json(static_cast<const BodyClearances&>(c));
+  json per = json::array();
+  for (const ObstacleClearance& o : c.per_obstacle)
+    per.push_back({{"obstacle", o.obstacle}, {"name", o.name}, {"vehicle", o.vehicle}, {"cable", o.cable},
+                   {"load", o.load}});
+  j["per_obstacle"] = std::move(per);
+  return j;
+}
+
+json to_json(const CableModelMetrics& c) {
+  return {{"stiffness_n_m", c.stiffness_n_m}, {"damping_n_s_m", c.damping_n_s_m}, {"rest_length_m", c.rest_length_m}};
+}
+
+json to_json(const SinglePlanMetrics& m) {
+  return {{"min_clearance", to_json(m.min_clearance)},
+          {"min_floor_clearance", m.min_floor_clearance},
+          {"min_cable_tension", m.min_cable_tension},
+          {"max_tilt_deg", m.max_tilt_deg},
+          {"max_cable_angle_deg", m.max_cable_angle_deg},
+          {"thrust_range", json::array({m.thrust_range[0], m.thrust_range[1]})},
+          {"dense_check", m.dense_check},
+          {"planner",
+           {{"outer_iterations", m.planner.outer_iterations},
+            {"iterations", m.planner.iterations},
+            {"cost", m.planner.cost},
+            {"max_violation", m.planner.max_violation},
+            {"solves", m.planner.solves},
+            {"horizon_s", m.planner.horizon_s},
+            {"minkowski", m.planner.minkowski}}},
+          {"final_goal_distance", m.final_goal_distance},
+          {"final_speed", m.final_speed}};
+}
+
+json to_json(const SingleSimMetrics& m) {
+  return {{"load_rmse", m.load_rmse},
+          {"vehicle_rmse", m.vehicle_rmse},
+          {"load_rmse_axis", vec3(m.load_rmse_axis)},
+          {"vehicle_rmse_axis", vec3(m.vehicle_rmse_axis)},
+          {"min_clearance", to_json(m.min_clearance)},
+          {"min_floor_clearance", m.min_floor_clearance},
+          {"min_cable_tension", m.min_cable_tension},
+          {"taut", m.taut},
+          {"slack", {{"events", m.slack.events}, {"duration_s", m.slack.duration_s}, {"longest_s", m.slack.longest_s}}},
+          {"cable_model", to_json(m.cable_model)},
+          {"max_cable_angle_deg", m.max_cable_angle_deg},
+          {"goal_reached", m.goal_reached},
+          {"final_goal_distance", m.final_goal_distance},
+          {"flight_time", m.flight_time},
+          {"replans", m.replans},
+          {"planner_status_counts", m.planner_status_counts},
+          {"mpc_status_counts", m.mpc_status_counts},
+          {"mpc_tension_floor_steps", m.mpc_tension_floor_steps},
+          {"seed", m.seed}};
+}
+
+json to_json(const TeamCheckMetrics& m) {
+  return {{"samples", m.samples},
+          {"max_step_s", m.max_step_s},
+          {"max_cable_length_error_m", m.max_cable_length_error_m},
+          {"max_tension_direction_error_rad", m.max_tension_direction_error_rad},
+          {"min_tension_n", m.min_tension_n},
+          {"max_tension_n", m.max_tension_n},
+          {"tension_min_bound_n", m.tension_min_bound_n},
+          {"tension_max_bound_n", m.tension_max_bound_n},
+          {"min_separation_m", or_null(m.min_separation_m)},
+          {"min_clearance_vehicle_m", or_null(m.min_clearance_vehicle_m)},
+          {"min_clearance_cable_m", or_null(m.min_clearance_cable_m)},
+          {"min_clearance_load_m", or_null(m.min_clearance_load_m)},
+          {"min_floor_clearance_m", m.min_floor_clearance_m},
+          {"min_world_bounds_margin_m", or_null(m.min_world_bounds_margin_m)},
+          {"min_thrust_n", m.min_thrust_n},
+          {"max_thrust_n", m.max_thrust_n},
+          {"max_tilt_deg", m.max_tilt_deg},
+          {"passed", m.passed}};
+}
+
+json to_json(const TeamPlanMetrics& m) {
+  json j = json::object();
+  put(j, "duration_s", m.duration_s);
+  put(j, "max_moment_nm", m.max_moment_nm);
+  put(j, "max_body_rate_rad_s", m.max_body_rate_rad_s);
+  if (m.check) j["check"] = to_json(*m.check);
+  put(j, "team_room_m", m.team_room_m);
+  put(j, "team_room_attempts", m.team_room_attempts);
+  put(j, "load_samples", m.load_samples);
+  put(j, "load_feasible_samples", m.load_feasible_samples);
+  put(j, "load_cost", m.load_cost);
+  put(j, "tension_samples", m.tension_samples);
+  put(j, "tension_initialization_feasible", m.tension_initialization_feasible);
+  put(j, "socp_passes", m.socp_passes);
+  put(j, "tension_cost", m.tension_cost);
+  put(j, "socp_iterations", m.socp_iterations);
+  put(j, "baseline", m.baseline);
+  return j;
+}
+
+json to_json(const RmsErrors& e) { return {{"position", vec3(e.position)}, {"velocity", vec3(e.velocity)}}; }
+
+json to_json(const TeamSimMetrics& m) {
+  json veh = json::array();
+  for (const VehicleRms& v : m.rmse.vehicles)
+    veh.push_back({{"vehicle", v.vehicle}, {"position", vec3(v.position)}, {"velocity", vec3(v.velocity)},
+                   {"max_abs_observer_estimate_n", vec3(v.max_abs_observer_estimate_n)}});
+  const DisturbanceMetrics& d = m.disturbances;
+  const TeamControllerMetrics& c = m.controller;
+  json j = {{"rmse", {{"load", to_json(m.rmse.load)}, {"vehicles", std::move(veh)}}},
+            {"load_rmse", m.load_rmse},
+            {"vehicle_rmse", m.vehicle_rmse},
+            {"load_rmse_axis", vec3(m.load_rmse_axis)},
+            {"vehicle_rmse_axis", vec3(m.vehicle_rmse_axis)},
+            {"min_clearance", to_json(m.min_clearance)},
+            {"min_floor_clearance", m.min_floor_clearance},
+            {"min_inter_vehicle_distance", m.min_inter_vehicle_distance},
+            {"slack_events", m.slack_events},
+            {"taut", m.taut},
+            {"min_cable_tension", m.min_cable_tension},
+            {"max_cable_tension", m.max_cable_tension},
+            {"goal_reached", m.goal_reached},
+            {"collision_time", or_null(m.collision_time)},
+            {"final_goal_distance", m.final_goal_distance},
+            {"flight_time", m.flight_time},
+            {"plan_duration", m.plan_duration},
+            {"seed", m.seed},
+            {"disturbances",
+             {{"wind_gust_std_n", d.wind_gust_std_n}, {"wind_mean_n", d.wind_mean_n}, {"mass_mismatch", d.mass_mismatch},
+              {"noise_position_m", d.noise_position_m}, {"noise_velocity_m_s", d.noise_velocity_m_s},
+              {"noise_attitude_rad", d.noise_attitude_rad}}},
+            {"cable_model", to_json(m.cable_model)},
+            {"controller",
+             {{"kp", vec3(c.kp)}, {"kd", vec3(c.kd)}, {"observer_gain", c.observer_gain}, {"lead_xy_s", c.lead_xy_s},
+              {"lead_z_s", c.lead_z_s}, {"truth_rate_hz", c.truth_rate_hz}, {"control_rate_hz", c.control_rate_hz}}}};
+  put(j, "baseline", m.baseline);
+  return j;
+}
+
+json to_json(const SinglePlanTiming& t) { return {{"planner_ms", t.planner_ms}}; }
+json to_json(const SingleSimTiming& t) { return {{"planner_ms", to_json(t.planner_ms)}, {"mpc_ms", to_json(t.mpc_ms)}}; }
+json to_json(const TeamPlanTiming& t) {
+  json j = {{"total_ms", t.total_ms}};
+  if (t.stages_ms) {
+    json st = json::object();
+    for (const StageTime& s : *t.stages_ms) st[s.name] = s.ms;
+    j["stages_ms"] = std::move(st);
+  }
+  return j;
+}
+json to_json(const TeamSimTiming& t) {
+  json j = {{"planner_ms", t.planner_ms}};
+  put(j, "formation_baseline_ms", t.formation_baseline_ms);
+  return j;
+}
+
+/// The object of a metrics or timing variant ({} for std::monostate).
+template <class Variant>
+json variant_json(const Variant& v) {
+  return std::visit(
+      [](const auto& x) -> json {
+        if constexpr (std::is_same_v<std::decay_t<decltype(x)>, std::monostate>) return json::object();
+        else return to_json(x);
+      },
+      v);
+}
+
+json time_series(const TimeSeries& s) { return {{"t", s.t}, {"ms", s.ms}}; }
+
+void add_extras(json& j, const ResultExtras& e) {
+  if (e.safety_ellipsoids) {
+    const SafetyEllipsoids& s = *e.safety_ellipsoids;
+    j["safety_ellipsoids"] = {{"vehicle", {{"radius", s.vehicle_radius}, {"half_height", s.vehicle_half_height}}},
+                              {"cable", {{"radius", s.cable_radius}}},
+                              {"load", {{"radius", s.load_radius}}}};
+  }
+  if (e.tension_bounds) j["tension_bounds"] = {{"min", e.tension_bounds->min}, {"max", or_null(e.tension_bounds->max)}};
+  if (e.timing_series)
+    j["timing_series"] = {{"planner", time_series(e.timing_series->planner)}, {"mpc", time_series(e.timing_series->mpc)}};
+  if (e.clearance_series) {
+    const ClearanceSeries& c = *e.clearance_series;
+    j["clearance_series"] = {{"t", c.t}, {"vehicle", c.vehicle}, {"cable", c.cable}, {"load", c.load}};
+  }
+  if (e.formation)
+    j["formation"] = {{"elevation_deg", e.formation->elevation_deg}, {"heading_deg", e.formation->heading_deg}};
+  if (e.corridors) {
+    json cor = json::array();
+    for (const CorridorInfo& c : *e.corridors) {
+      json k = {{"segment", c.segment}, {"t0", c.t0}, {"t1", c.t1}, {"min", vec3(c.min)}, {"max", vec3(c.max)}};
+      if (!c.polytopes.empty()) {
+        json ps = json::array();
+        for (const CorridorPolytope& p : c.polytopes) ps.push_back({{"A", vec3_array(p.A)}, {"b", p.b}});
+        k["polytopes"] = std::move(ps);
+      }
+      if (!c.boxes.empty()) {
+        json bs = json::array();
+        for (const CorridorBox& b : c.boxes) bs.push_back({{"min", vec3(b.min)}, {"max", vec3(b.max)}});
+        k["boxes"] = std::move(bs);
+      }
+      cor.push_back(std::move(k));
+    }
+    j["corridors"] = std::move(cor);
+  }
+  if (e.sectors) {
+    json secs = json::array();
+    for (const SectorInfo& s : *e.sectors)
+      secs.push_back({{"vehicle", s.vehicle}, {"segment", s.segment}, {"t0", s.t0}, {"t1", s.t1}, {"shared", s.shared},
+                      {"free_space", s.free_space}, {"vertices", vec3_array(s.vertices)}});
+    j["sectors"] = std::move(secs);
+  }
+  if (e.elastic_diagnosis) {
+    const ElasticDiagnosisInfo& d = *e.elastic_diagnosis;
+    j["elastic_diagnosis"] = {{"family", d.family},           {"segment", d.segment},
+                              {"vehicle_a", d.vehicle_a},     {"vehicle_b", d.vehicle_b},
+                              {"max_slack_n", d.max_slack_n}, {"total_slack_n", d.total_slack_n}};
+  }
+  if (e.formation_baseline) {
+    const FormationBaselineSummary& f = *e.formation_baseline;
+    j["formation_baseline"] = {{"method", f.method},
+                               {"status", std::string(to_string(f.status))},
+                               {"message", f.message},
+                               {"max_offset_m", f.max_offset_m},
+                               {"separation_m", f.separation_m},
+                               {"obstacle_planes", f.obstacle_planes},
+                               {"cable_planes", f.cable_planes},
+                               {"nominal_plane_violations", f.nominal_plane_violations},
+                               {"min_nominal_plane_margin_m", f.min_nominal_plane_margin_m},
+                               {"min_nominal_separation_m", f.min_nominal_separation_m},
+                               {"cost", f.cost},
+                               {"cost_order", f.cost_order},
+                               {"max_load_force_residual_n", f.max_load_force_residual_n},
+                               {"rms_load_force_residual_n", f.rms_load_force_residual_n},
+                               {"qp_iterations", f.qp_iterations},
+                               {"qp_ms", f.qp_ms},
+                               {"build_ms", f.build_ms},
+                               {"total_ms", f.total_ms}};
+  }
+}
+
 }  // namespace
 
 json trajectory_to_json(const Trajectory& tr) {
@@ -195,23 +462,12 @@ json result_to_json(const Result& r) {
   j["command"] = r.command;
   j["status"] = std::string(to_string(r.status));
   j["message"] = r.message;
-  j["timing"] = r.timing.is_null() ? json::object() : r.timing;
-  j["metrics"] = r.metrics.is_null() ? json::object() : r.metrics;
-  j["scenario"] = r.scenario.is_null() ? json::object() : r.scenario;
+  j["timing"] = variant_json(r.timing);
+  j["metrics"] = variant_json(r.metrics);
+  j["scenario"] = r.scenario ? scenario_to_json(*r.scenario) : json::object();
   j["trajectory"] = trajectory_json(r.trajectory);
   if (r.reference) j["reference"] = trajectory_json(*r.reference);
-  if (!r.extras.is_null()) {
-    if (!r.extras.is_object()) throw std::logic_error("Result::extras must be a JSON object");
-    // Standard keys are reserved even when absent from this result ("reference").
-    static constexpr std::string_view kReserved[] = {"format",   "system",   "command",    "status",   "message",
-                                                      "timing",   "metrics",  "scenario",   "trajectory", "reference"};
-    for (const auto& [key, value] : r.extras.items()) {
-      for (std::string_view reserved : kReserved) {
-        if (key == reserved) throw std::logic_error(fmt::format("Result::extras key '{}' collides with a standard key", key));
-      }
-      j[key] = value;
-    }
-  }
+  add_extras(j, r.extras);  // typed: their keys cannot collide with the standard ones
   std::string path;
   std::vector<std::string> non_finite;
   round_tree(j, path, non_finite);

@@ -55,13 +55,29 @@ Trajectory empty_single_trajectory() {
   return tr;
 }
 
-nlohmann::json safety_extras(const Scenario& sc) {
-  return {{"vehicle", {{"radius", sc.vehicle.radius}, {"half_height", 0.5 * sc.vehicle.height}}},
-          {"cable", {{"radius", sc.cable.radius}}},
-          {"load", {{"radius", sc.load.radius}}}};
+SafetyEllipsoids safety_extras(const Scenario& sc) {
+  SafetyEllipsoids s;
+  s.vehicle_radius = sc.vehicle.radius;
+  s.vehicle_half_height = 0.5 * sc.vehicle.height;
+  s.cable_radius = sc.cable.radius;
+  s.load_radius = sc.load.radius;
+  return s;
 }
 
-nlohmann::json opt_num(bool present, double v) { return present ? nlohmann::json(v) : nlohmann::json(nullptr); }
+std::optional<double> opt_num(bool present, double v) { return present ? std::optional<double>(v) : std::nullopt; }
+
+/// min_clearance of the single-vehicle metrics: null without obstacles; per obstacle the worst of
+/// vehicle, cable and load (`worst` holds three values per obstacle).
+SingleClearances single_clearances(const Scenario& sc, const geometry::Clearance& minc, const std::vector<double>& worst) {
+  const bool has_obs = !sc.obstacles.empty();
+  SingleClearances c;
+  c.vehicle = opt_num(has_obs, minc.vehicle);
+  c.cable = opt_num(has_obs, minc.cable);
+  c.load = opt_num(has_obs, minc.load);
+  for (std::size_t j = 0; j < sc.obstacles.size(); ++j)
+    c.per_obstacle.push_back({j, sc.obstacles[j].name, worst[3 * j], worst[3 * j + 1], worst[3 * j + 2]});
+  return c;
+}
 
 const char* method_name(MinkowskiMethod m) { return m == MinkowskiMethod::TraceMin ? "trace_min" : "directional"; }
 
@@ -98,20 +114,13 @@ SingleCheck check_single(const Scenario& sc, const Trajectory& tr) {
     f_min = std::min(f_min, veh.thrust[i]);
     f_max = std::max(f_max, veh.thrust[i]);
   }
-  nlohmann::json per_obs = nlohmann::json::array();
-  for (std::size_t j = 0; j < n_obs; ++j)
-    per_obs.push_back({{"obstacle", j}, {"name", sc.obstacles[j].name}, {"vehicle", worst[3 * j]},
-                       {"cable", worst[3 * j + 1]}, {"load", worst[3 * j + 2]}});
   auto& m = out.metrics;
-  m["min_clearance"] = {{"vehicle", opt_num(n_obs, minc.vehicle)},
-                        {"cable", opt_num(n_obs, minc.cable)},
-                        {"load", opt_num(n_obs, minc.load)},
-                        {"per_obstacle", per_obs}};
-  m["min_floor_clearance"] = floor_min;
-  m["min_cable_tension"] = tension_min;
-  m["max_tilt_deg"] = tilt_max * 180.0 / M_PI;
-  m["max_cable_angle_deg"] = cable_angle_max * 180.0 / M_PI;  // from the vertical
-  m["thrust_range"] = {f_min, f_max};
+  m.min_clearance = single_clearances(sc, minc, worst);
+  m.min_floor_clearance = floor_min;
+  m.min_cable_tension = tension_min;
+  m.max_tilt_deg = tilt_max * 180.0 / M_PI;
+  m.max_cable_angle_deg = cable_angle_max * 180.0 / M_PI;  // from the vertical
+  m.thrust_range = {f_min, f_max};
   auto fail = [&](std::string why) {
     if (out.ok) out.failure = std::move(why);
     out.ok = false;
@@ -125,7 +134,7 @@ SingleCheck check_single(const Scenario& sc, const Trajectory& tr) {
     fail(fmt::format("tilt {:.1f} deg exceeds max_tilt_deg", tilt_max * 180.0 / M_PI));
   if (f_min < sc.vehicle.thrust_min - 1e-6 || f_max > sc.vehicle.thrust_max + 1e-6)
     fail(fmt::format("thrust [{:.2f}, {:.2f}] N outside thrust_range", f_min, f_max));
-  m["dense_check"] = out.ok ? "passed" : out.failure;
+  m.dense_check = out.ok ? "passed" : out.failure;
   return out;
 }
 
@@ -158,19 +167,20 @@ Result plan_single(const Scenario& sc) {
     r.message = fmt::format("the trajectory ends {:.3f} m from the goal at {:.3f} m/s (tolerances {} m, {} m/s)",
                             end_dist, end_speed, sc.planner.goal_tolerance, sc.planner.goal_speed_tolerance);
   }
-  r.metrics = chk.metrics;
-  r.metrics["planner"] = {{"outer_iterations", p.info.outer_iterations},
-                          {"iterations", p.info.iterations},
-                          {"cost", p.info.cost},
-                          {"max_violation", p.info.max_violation},
-                          {"solves", p.info.attempts},
-                          {"horizon_s", p.dt * static_cast<double>(p.u.size())},
-                          {"minkowski", method_name(sc.planner.minkowski)}};
-  r.metrics["final_goal_distance"] = end_dist;
-  r.metrics["final_speed"] = end_speed;
-  r.timing = {{"planner_ms", p.info.solve_ms}};
-  r.extras["safety_ellipsoids"] = safety_extras(sc);
-  r.extras["tension_bounds"] = {{"min", 0.0}, {"max", nullptr}};
+  SinglePlanMetrics& m = r.metrics.emplace<SinglePlanMetrics>();
+  static_cast<SingleCheckMetrics&>(m) = chk.metrics;
+  m.planner.outer_iterations = p.info.outer_iterations;
+  m.planner.iterations = p.info.iterations;
+  m.planner.cost = p.info.cost;
+  m.planner.max_violation = p.info.max_violation;
+  m.planner.solves = p.info.attempts;
+  m.planner.horizon_s = p.dt * static_cast<double>(p.u.size());
+  m.planner.minkowski = method_name(sc.planner.minkowski);
+  m.final_goal_distance = end_dist;
+  m.final_speed = end_speed;
+  r.timing = SinglePlanTiming{p.info.solve_ms};
+  r.extras.safety_ellipsoids = safety_extras(sc);
+  r.extras.tension_bounds = TensionBounds{0.0, std::nullopt};  // no upper bound
   return r;
 }
 
@@ -362,40 +372,32 @@ Result simulate_single(const Scenario& sc_in, std::uint64_t seed) {
   r.message = message;
   r.reference = std::move(ref_tr);
   const double n = std::max<double>(1.0, static_cast<double>(r.trajectory.size()));
-  nlohmann::json per_obs = nlohmann::json::array();
-  for (std::size_t j = 0; j < sc.obstacles.size(); ++j)
-    per_obs.push_back({{"obstacle", j}, {"name", sc.obstacles[j].name}, {"vehicle", worst[3 * j]},
-                       {"cable", worst[3 * j + 1]}, {"load", worst[3 * j + 2]}});
-  const bool has_obs = !sc.obstacles.empty();
-  r.metrics = {
-      {"load_rmse", std::sqrt(err_l2 / n)},
-      {"vehicle_rmse", std::sqrt(err_v2 / n)},
-      {"load_rmse_axis", {std::sqrt(err_l_axis2.x() / n), std::sqrt(err_l_axis2.y() / n), std::sqrt(err_l_axis2.z() / n)}},
-      {"vehicle_rmse_axis", {std::sqrt(err_v_axis2.x() / n), std::sqrt(err_v_axis2.y() / n), std::sqrt(err_v_axis2.z() / n)}},
-      {"min_clearance", {{"vehicle", opt_num(has_obs, minc.vehicle)}, {"cable", opt_num(has_obs, minc.cable)},
-                         {"load", opt_num(has_obs, minc.load)}, {"per_obstacle", per_obs}}},
-      {"min_floor_clearance", min_floor},
-      {"min_cable_tension", min_tension},
-      {"taut", slack_events == 0},
-      {"slack", {{"events", slack_events}, {"duration_s", slack_total}, {"longest_s", slack_longest}}},
-      {"cable_model", {{"stiffness_n_m", truth.cable().stiffness}, {"damping_n_s_m", truth.cable().damping},
-                       {"rest_length_m", truth.cable().rest_length}}},
-      {"max_cable_angle_deg", max_cable_angle * 180.0 / M_PI},
-      {"goal_reached", status == Status::Reached},
-      {"final_goal_distance", (truth.state().load_position - sc.goal_load).norm()},
-      {"flight_time", truth.time()},
-      {"replans", plan_ms.size()},
-      {"planner_status_counts", plan_status},
-      {"mpc_status_counts", mpc_status},
-      {"mpc_tension_floor_steps", mpc_tension_floor},
-      {"seed", seed},
-  };
-  r.timing = {{"planner_ms", summary_stats(plan_ms)}, {"mpc_ms", summary_stats(mpc_ms)}};
-  r.extras["timing_series"] = {{"planner", {{"t", plan_t}, {"ms", plan_ms}}}, {"mpc", {{"t", mpc_t}, {"ms", mpc_ms}}}};
-  if (has_obs)
-    r.extras["clearance_series"] = {{"t", clr_t}, {"vehicle", clr_v}, {"cable", clr_c}, {"load", clr_l}};
-  r.extras["safety_ellipsoids"] = safety_extras(sc);
-  r.extras["tension_bounds"] = {{"min", 0.0}, {"max", nullptr}};
+  SingleSimMetrics& m = r.metrics.emplace<SingleSimMetrics>();
+  m.load_rmse = std::sqrt(err_l2 / n);
+  m.vehicle_rmse = std::sqrt(err_v2 / n);
+  m.load_rmse_axis = (err_l_axis2 / n).cwiseSqrt();
+  m.vehicle_rmse_axis = (err_v_axis2 / n).cwiseSqrt();
+  m.min_clearance = single_clearances(sc, minc, worst);
+  m.min_floor_clearance = min_floor;
+  m.min_cable_tension = min_tension;
+  m.taut = slack_events == 0;
+  m.slack = {slack_events, slack_total, slack_longest};
+  m.cable_model = {truth.cable().stiffness, truth.cable().damping, truth.cable().rest_length};
+  m.max_cable_angle_deg = max_cable_angle * 180.0 / M_PI;
+  m.goal_reached = status == Status::Reached;
+  m.final_goal_distance = (truth.state().load_position - sc.goal_load).norm();
+  m.flight_time = truth.time();
+  m.replans = plan_ms.size();
+  m.planner_status_counts = plan_status;
+  m.mpc_status_counts = mpc_status;
+  m.mpc_tension_floor_steps = mpc_tension_floor;
+  m.seed = seed;
+  r.timing = SingleSimTiming{summarize(plan_ms), summarize(mpc_ms)};
+  r.extras.timing_series = TimingSeries{{std::move(plan_t), std::move(plan_ms)}, {std::move(mpc_t), std::move(mpc_ms)}};
+  if (!sc.obstacles.empty())
+    r.extras.clearance_series = ClearanceSeries{std::move(clr_t), std::move(clr_v), std::move(clr_c), std::move(clr_l)};
+  r.extras.safety_ellipsoids = safety_extras(sc);
+  r.extras.tension_bounds = TensionBounds{0.0, std::nullopt};  // no upper bound
   return r;
 }
 

@@ -30,10 +30,10 @@ nlohmann::json bench(const Scenario& sc, int repeats) {
   for (int i = 0; i < repeats; ++i) {
     const TeamPlanResult r = plan_team(sc);
     status = std::string(to_string(r.result.status));
-    total.push_back(r.result.timing.value("total_ms", 0.0));
-    if (r.result.timing.contains("stages_ms"))
-      for (const auto& [k, v] : r.result.timing["stages_ms"].items())
-        if (v.is_number()) stages[k].push_back(v.get<double>());
+    const TeamPlanTiming* timing = r.result.timing_as<TeamPlanTiming>();
+    total.push_back(timing ? timing->total_ms : 0.0);
+    if (timing && timing->stages_ms)
+      for (const StageTime& s : *timing->stages_ms) stages[s.name].push_back(s.ms);
     if (command_deadline_passed()) break;  // --time-limit: report what was timed
   }
   nlohmann::json st = nlohmann::json::object();

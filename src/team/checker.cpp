@@ -125,25 +125,26 @@ CheckReport check_team_trajectory(const Scenario& sc, const Trajectory& tr, doub
     fail(false, fmt::format("tilt {:.1f} deg > {:.1f} deg (t = {:.2f} s)", max_tilt * 180 / M_PI,
                             sc.vehicle.max_tilt * 180 / M_PI, t_tilt));
   // null for what does not exist (+inf: no obstacle); a NaN is left for the writer to report
-  auto finite_or_null = [](double v) { return std::isinf(v) ? nlohmann::json(nullptr) : nlohmann::json(v); };
-  rep.metrics = {{"samples", N},
-                 {"max_step_s", max_step},
-                 {"max_cable_length_error_m", max_len_err},
-                 {"max_tension_direction_error_rad", max_dir_err},
-                 {"min_tension_n", min_T},
-                 {"max_tension_n", max_T},
-                 {"tension_min_bound_n", Tmin},
-                 {"tension_max_bound_n", Tmax},
-                 {"min_separation_m", finite_or_null(min_sep)},
-                 {"min_clearance_vehicle_m", finite_or_null(min_clear_vehicle)},
-                 {"min_clearance_cable_m", finite_or_null(min_clear_cable)},
-                 {"min_clearance_load_m", finite_or_null(min_clear_load)},
-                 {"min_floor_clearance_m", min_floor},
-                 {"min_world_bounds_margin_m", finite_or_null(min_bounds)},
-                 {"min_thrust_n", min_thrust},
-                 {"max_thrust_n", max_thrust},
-                 {"max_tilt_deg", max_tilt * 180 / M_PI},
-                 {"passed", rep.failures.empty()}};
+  auto finite_or_null = [](double v) { return std::isinf(v) ? std::nullopt : std::optional<double>(v); };
+  TeamCheckMetrics& m = rep.metrics;
+  m.samples = N;
+  m.max_step_s = max_step;
+  m.max_cable_length_error_m = max_len_err;
+  m.max_tension_direction_error_rad = max_dir_err;
+  m.min_tension_n = min_T;
+  m.max_tension_n = max_T;
+  m.tension_min_bound_n = Tmin;
+  m.tension_max_bound_n = Tmax;
+  m.min_separation_m = finite_or_null(min_sep);
+  m.min_clearance_vehicle_m = finite_or_null(min_clear_vehicle);
+  m.min_clearance_cable_m = finite_or_null(min_clear_cable);
+  m.min_clearance_load_m = finite_or_null(min_clear_load);
+  m.min_floor_clearance_m = min_floor;
+  m.min_world_bounds_margin_m = finite_or_null(min_bounds);
+  m.min_thrust_n = min_thrust;
+  m.max_thrust_n = max_thrust;
+  m.max_tilt_deg = max_tilt * 180 / M_PI;
+  m.passed = rep.failures.empty();
   rep.status = rep.failures.empty() ? Status::Solved : (collision ? Status::Collision : Status::Infeasible);
   return rep;
 }

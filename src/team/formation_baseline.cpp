@@ -71,25 +71,27 @@ double horizontal_support(const Obstacle& ob, const Vec2& n, double z_lo, double
   return -kInf;
 }
 
-nlohmann::json FormationBaselineResult::summary() const {
-  return {{"method", "x-y QP per [45]: jerk/snap cost, leash, separating planes, obstacle half-planes"},
-          {"status", std::string(to_string(status))},
-          {"message", message},
-          {"max_offset_m", max_offset},
-          {"separation_m", separation},
-          {"obstacle_planes", obstacle_planes},
-          {"cable_planes", cable_planes},
-          {"nominal_plane_violations", nominal_plane_violations},
-          {"min_nominal_plane_margin_m", min_nominal_plane_margin},
-          {"min_nominal_separation_m", min_nominal_separation},
-          {"cost", cost},
-          {"cost_order", cost_order},
-          {"max_load_force_residual_n", max_load_force_residual},
-          {"rms_load_force_residual_n", rms_load_force_residual},
-          {"qp_iterations", qp.iterations},
-          {"qp_ms", qp.solve_ms},
-          {"build_ms", build_ms},
-          {"total_ms", total_ms}};
+FormationBaselineSummary FormationBaselineResult::summary() const {
+  FormationBaselineSummary s;
+  s.method = "x-y QP per [45]: jerk/snap cost, leash, separating planes, obstacle half-planes";
+  s.status = status;
+  s.message = message;
+  s.max_offset_m = max_offset;
+  s.separation_m = separation;
+  s.obstacle_planes = obstacle_planes;
+  s.cable_planes = cable_planes;
+  s.nominal_plane_violations = nominal_plane_violations;
+  s.min_nominal_plane_margin_m = min_nominal_plane_margin;
+  s.min_nominal_separation_m = min_nominal_separation;
+  s.cost = cost;
+  s.cost_order = cost_order;
+  s.max_load_force_residual_n = max_load_force_residual;
+  s.rms_load_force_residual_n = rms_load_force_residual;
+  s.qp_iterations = qp.iterations;
+  s.qp_ms = qp.solve_ms;
+  s.build_ms = build_ms;
+  s.total_ms = total_ms;
+  return s;
 }
 
 FormationBaselineResult formation_baseline(const Scenario& sc, const TeamPlanResult& plan,

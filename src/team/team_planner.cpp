@@ -17,8 +17,6 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
-nlohmann::json vec_json(const Vec3& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); }
-
 const char* load_stage_name(LoadStage s) {
   switch (s) {
     case LoadStage::AStarNoPath: return "astar";
@@ -49,7 +47,8 @@ TeamPlanResult plan_team(const Scenario& sc, const TeamPlanSettings& settings) {
     out.failed_stage = d.where;
     out.result.message = fmt::format("the command's time limit ({} s, --time-limit) was reached in the {} stage",
                                      command_time_limit(), d.where);
-    out.result.timing["total_ms"] = ms_since(t_start);
+    out.result.metrics = TeamPlanMetrics{};
+    out.result.timing = TeamPlanTiming{std::nullopt, ms_since(t_start)};
     return out;
   }
 }
@@ -63,7 +62,8 @@ TeamPlanResult plan_team_stages(const Scenario& sc, const TeamPlanSettings& sett
   Result& res = out.result;
   res.system = "team";
   res.command = "plan";
-  nlohmann::json stages = nlohmann::json::object();
+  TeamPlanMetrics& metrics = res.metrics.emplace<TeamPlanMetrics>();
+  std::vector<StageTime> stages;
   auto finish = [&](Status st, const std::string& stage, const std::string& msg) {
     res.status = st;
     out.failed_stage = stage;
@@ -72,8 +72,7 @@ TeamPlanResult plan_team_stages(const Scenario& sc, const TeamPlanSettings& sett
       res.status = Status::TimeLimit;
       res.message = fmt::format("the command's time limit ({} s, --time-limit) was reached; {}", command_time_limit(), msg);
     }
-    res.timing["stages_ms"] = stages;
-    res.timing["total_ms"] = ms_since(t_start);
+    res.timing = TeamPlanTiming{stages, ms_since(t_start)};
     return out;
   };
 
@@ -107,9 +106,8 @@ TeamPlanResult plan_team_stages(const Scenario& sc, const TeamPlanSettings& sett
       out.tension_max = std::max(out.tension_max, (1.0 - settings.thrust_reserve) * sc.vehicle.thrust_max -
                                                       sc.vehicle.mass * sc.gravity);
   }
-  res.extras["tension_bounds"] = {{"min", out.tension_min}, {"max", out.tension_max}};
-  res.extras["formation"] = {{"elevation_deg", out.formation_elevation * 180 / M_PI},
-                             {"heading_deg", out.formation_heading * 180 / M_PI}};
+  res.extras.tension_bounds = TensionBounds{out.tension_min, out.tension_max};
+  res.extras.formation = FormationInfo{out.formation_elevation * 180 / M_PI, out.formation_heading * 180 / M_PI};
 
   // ---- map -> (room level) -> A* -> load trajectory -> tension histories ----
   // Room for the team (docs/team_load.md): the load path is planned first on the load map
@@ -214,16 +212,16 @@ TeamPlanResult plan_team_stages(const Scenario& sc, const TeamPlanSettings& sett
       }
     }
     flatness_ms += ms_since(tf0);
-    res.metrics["duration_s"] = tf;
-    res.metrics["max_moment_nm"] = max_moment;
-    res.metrics["max_body_rate_rad_s"] = max_rate;
+    metrics.duration_s = tf;
+    metrics.max_moment_nm = max_moment;
+    metrics.max_body_rate_rad_s = max_rate;
 
     // ---- dense checker ----
     if (settings.run_checker) {
       const auto tc0 = Clock::now();
       out.check = check_team_trajectory(sc, tr, out.tension_min, out.tension_max, settings.checker);
       checker_ms += ms_since(tc0);
-      res.metrics["check"] = out.check.metrics;
+      metrics.check = out.check.metrics;
       if (!out.check.ok()) {
         std::string msg = "checker:";
         for (std::size_t q = 0; q < out.check.failures.size(); ++q) msg += (q ? "; " : " ") + out.check.failures[q];
@@ -308,86 +306,88 @@ TeamPlanResult plan_team_stages(const Scenario& sc, const TeamPlanSettings& sett
   }
   if ((!out.load.ok() || !out.tension.ok()) && !res.trajectory.t.empty()) {  // an earlier level's
     res.trajectory = Trajectory{};                                               // rejected plan
-    for (const char* k : {"check", "duration_s", "max_moment_nm", "max_body_rate_rad_s"}) res.metrics.erase(k);
+    metrics.check.reset();
+    metrics.duration_s.reset();
+    metrics.max_moment_nm.reset();
+    metrics.max_body_rate_rad_s.reset();
   }
-  if (flatness_ms > 0.0) stages["flatness"] = flatness_ms;
-  if (checker_ms > 0.0) stages["checker"] = checker_ms;
-  stages["map"] = map_ms;
-  stages["astar"] = lsum.astar_ms;
-  stages["load_sampling"] = lsum.sampling_ms;
-  stages["load_corridors"] = lsum.corridor_ms;
-  stages["load_qp"] = lsum.qp_ms;
-  res.metrics["team_room_m"] = out.load.team_clearance;
-  res.metrics["team_room_attempts"] = room_attempts;
+  if (flatness_ms > 0.0) stages.push_back({"flatness", flatness_ms});
+  if (checker_ms > 0.0) stages.push_back({"checker", checker_ms});
+  stages.push_back({"map", map_ms});
+  stages.push_back({"astar", lsum.astar_ms});
+  stages.push_back({"load_sampling", lsum.sampling_ms});
+  stages.push_back({"load_corridors", lsum.corridor_ms});
+  stages.push_back({"load_qp", lsum.qp_ms});
+  metrics.team_room_m = out.load.team_clearance;
+  metrics.team_room_attempts = room_attempts;
   {
-    nlohmann::json cor = nlohmann::json::array();
+    std::vector<CorridorInfo>& cor = res.extras.corridors.emplace();
     const double T = out.load.segment_duration;
     for (std::size_t k = 0; k < out.load.corridors.size(); ++k) {
       const Corridor& c = out.load.corridors[k];
-      nlohmann::json j = {{"segment", k},
-                          {"t0", k * T},
-                          {"t1", (k + 1) * T},
-                          {"min", vec_json(c.lower)},
-                          {"max", vec_json(c.upper)}};
+      CorridorInfo& j = cor.emplace_back();
+      j.segment = k;
+      j.t0 = static_cast<double>(k) * T;
+      j.t1 = static_cast<double>(k + 1) * T;
+      j.min = c.lower;
+      j.max = c.upper;
       if (c.polytope()) {  // {x : A x <= b}: the box rows, then the half-spaces
-        nlohmann::json A = nlohmann::json::array(), b = nlohmann::json::array();
+        CorridorPolytope& p = j.polytopes.emplace_back();
         for (int a = 0; a < 3; ++a) {
           Vec3 e = Vec3::Zero();
           e(a) = 1.0;
-          A.push_back(vec_json(e));
-          b.push_back(c.upper(a));
-          A.push_back(vec_json(-e));
-          b.push_back(-c.lower(a));
+          p.A.push_back(e);
+          p.b.push_back(c.upper(a));
+          p.A.push_back(-e);
+          p.b.push_back(-c.lower(a));
         }
         for (std::size_t r = 0; r < c.normals.size(); ++r) {
-          A.push_back(vec_json(c.normals[r]));
-          b.push_back(c.offsets[r]);
+          p.A.push_back(c.normals[r]);
+          p.b.push_back(c.offsets[r]);
         }
-        j["polytopes"] = nlohmann::json::array({{{"A", A}, {"b", b}}});
       } else {
-        j["boxes"] = nlohmann::json::array({{{"min", vec_json(c.lower)}, {"max", vec_json(c.upper)}}});
+        j.boxes.push_back({c.lower, c.upper});
       }
-      cor.push_back(std::move(j));
     }
-    res.extras["corridors"] = cor;
   }
-  res.metrics["load_samples"] = out.load.samples;
-  res.metrics["load_feasible_samples"] = out.load.feasible_samples;
+  metrics.load_samples = out.load.samples;
+  metrics.load_feasible_samples = out.load.feasible_samples;
   if (!out.load.ok())
     return finish(out.load.status, load_stage_name(out.load.failed_stage),
                   fmt::format("load trajectory: {}", out.load.message));
-  res.metrics["load_cost"] = out.load.cost;
+  metrics.load_cost = out.load.cost;
 
-  stages["tension_sampling"] = tsum.sampling_ms;
-  stages["tension_sectors"] = tsum.sectors_ms;
-  stages["tension_socp"] = tsum.socp_ms;
-  res.metrics["tension_samples"] = out.tension.samples;
-  res.metrics["tension_initialization_feasible"] = out.tension.initial_feasible;
-  res.metrics["socp_passes"] = out.tension.socp_passes;
+  stages.push_back({"tension_sampling", tsum.sampling_ms});
+  stages.push_back({"tension_sectors", tsum.sectors_ms});
+  stages.push_back({"tension_socp", tsum.socp_ms});
+  metrics.tension_samples = out.tension.samples;
+  metrics.tension_initialization_feasible = out.tension.initial_feasible;
+  metrics.socp_passes = out.tension.socp_passes;
   {
-    nlohmann::json secs = nlohmann::json::array();
+    std::vector<SectorInfo>& secs = res.extras.sectors.emplace();
     for (int i = 0; i < n; ++i)
       for (const auto& s : out.tension.sectors) {
-        nlohmann::json verts = nlohmann::json::array();
-        for (const auto& v : s.vertices) verts.push_back(vec_json(sc.cable.length * v));
-        secs.push_back({{"vehicle", i}, {"segment", s.segment}, {"t0", s.t0}, {"t1", s.t1}, {"shared", true},
-                        {"free_space", s.free_space}, {"vertices", verts}});
+        SectorInfo& k = secs.emplace_back();
+        k.vehicle = i;
+        k.segment = s.segment;
+        k.t0 = s.t0;
+        k.t1 = s.t1;
+        k.shared = true;
+        k.free_space = s.free_space;
+        for (const auto& v : s.vertices) k.vertices.push_back(sc.cable.length * v);
       }
-    res.extras["sectors"] = secs;
   }
   if (!out.tension.ok()) {
-    if (out.tension.diagnosis.solved)
-      res.extras["elastic_diagnosis"] = {{"family", out.tension.diagnosis.family},
-                                         {"segment", out.tension.diagnosis.segment},
-                                         {"vehicle_a", out.tension.diagnosis.vehicle_a},
-                                         {"vehicle_b", out.tension.diagnosis.vehicle_b},
-                                         {"max_slack_n", out.tension.diagnosis.max_slack},
-                                         {"total_slack_n", out.tension.diagnosis.total_slack}};
+    if (out.tension.diagnosis.solved) {
+      const ElasticDiagnosis& d = out.tension.diagnosis;
+      res.extras.elastic_diagnosis =
+          ElasticDiagnosisInfo{d.family, d.segment, d.vehicle_a, d.vehicle_b, d.max_slack, d.total_slack};
+    }
     return finish(out.tension.status, to_string(out.tension.failed_stage),
                   room_attempts > 1 ? room_messages : out.tension.message);
   }
-  res.metrics["tension_cost"] = out.tension.cost;
-  res.metrics["socp_iterations"] = out.tension.socp.iterations;
+  metrics.tension_cost = out.tension.cost;
+  metrics.socp_iterations = out.tension.socp.iterations;
   if (outcome.status != Status::Solved)
     return finish(outcome.status, outcome.stage,
                   room_messages.empty() ? outcome.message

@@ -53,10 +53,8 @@ void thrust_attitude(const Vec3& F, double& thrust, Quat& attitude) {
   attitude = sim::quat_from_zyx(roll_t, pitch_t, 0.0);  // yaw 0: ZYX angles = yaw-compensated tilt
 }
 
-nlohmann::json vec_json(const Vec3& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); }
-nlohmann::json rms_json(const Vec3& sum2, double n) {
-  return vec_json(Vec3(std::sqrt(sum2.x() / n), std::sqrt(sum2.y() / n), std::sqrt(sum2.z() / n)));
-}
+/// Root mean square per axis of a sum of squares over n samples.
+Vec3 rms(const Vec3& sum2, double n) { return (sum2 / n).cwiseSqrt(); }
 
 }  // namespace
 
@@ -507,53 +505,46 @@ Result fly_team(const Scenario& sc, const Trajectory& reference, std::uint64_t s
   r.reference = std::move(ref_out);
 
   const double N = std::max<double>(1.0, static_cast<double>(r.trajectory.size()));
-  nlohmann::json veh = nlohmann::json::array();
+  TeamSimMetrics& m = r.metrics.emplace<TeamSimMetrics>();
   Vec3 vmax = Vec3::Zero();
   double vnorm = 0.0;
   for (int i = 0; i < n; ++i) {
     const auto iu = static_cast<std::size_t>(i);
-    veh.push_back({{"vehicle", i}, {"position", rms_json(ep2[iu], N)}, {"velocity", rms_json(ev2[iu], N)},
-                   {"max_abs_observer_estimate_n", vec_json(dhat_max[iu])}});
+    m.rmse.vehicles.push_back({i, rms(ep2[iu], N), rms(ev2[iu], N), dhat_max[iu]});
     vmax = vmax.cwiseMax((ep2[iu] / N).cwiseSqrt());
     vnorm = std::max(vnorm, std::sqrt(ep2[iu].sum() / N));
   }
   // null only for what does not exist (no obstacles, +inf); a NaN stays a NaN for the writer to
   // report as numerical_error
-  auto opt = [&](double v) { return n_obs && !std::isinf(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
-  r.metrics = {
-      {"rmse", {{"load", {{"position", rms_json(el2, N)}, {"velocity", rms_json(elv2, N)}}}, {"vehicles", veh}}},
-      {"load_rmse", std::sqrt(el2.sum() / N)},
-      {"vehicle_rmse", vnorm},
-      {"load_rmse_axis", rms_json(el2, N)},
-      {"vehicle_rmse_axis", vec_json(vmax)},
-      {"min_clearance", {{"vehicle", opt(min_v)}, {"cable", opt(min_c)}, {"load", opt(min_l)}}},
-      {"min_floor_clearance", min_floor},
-      {"min_inter_vehicle_distance", min_sep},
-      {"slack_events", slack},
-      {"taut", slack == 0},
-      {"min_cable_tension", min_T},
-      {"max_cable_tension", max_T},
-      {"goal_reached", status == Status::Reached},
-      {"collision_time", collision_time >= 0 ? nlohmann::json(collision_time) : nlohmann::json(nullptr)},
-      {"final_goal_distance", (truth.load_position() - sc.goal_load).norm()},
-      {"flight_time", truth.time()},
-      {"plan_duration", tf},
-      {"seed", seed},
-      {"disturbances",
-       {{"wind_gust_std_n", ss.wind_gust_std}, {"wind_mean_n", ss.wind_mean}, {"mass_mismatch", ss.mass_mismatch},
-        {"noise_position_m", ss.noise_position}, {"noise_velocity_m_s", ss.noise_velocity},
-        {"noise_attitude_rad", ss.noise_attitude}}},
-      {"cable_model",
-       {{"stiffness_n_m", tp.cable.stiffness}, {"damping_n_s_m", tp.cable.damping}, {"rest_length_m", tp.cable.rest_length}}},
-      {"controller",
-       {{"kp", vec_json(gains.kp)}, {"kd", vec_json(gains.kd)}, {"observer_gain", gains.observer_gain},
-        {"lead_xy_s", gains.lead_xy}, {"lead_z_s", gains.lead_z}, {"truth_rate_hz", rate},
-        {"control_rate_hz", 1.0 / dt_c}}},
-  };
-  if (n_obs) r.extras["clearance_series"] = {{"t", clr_t}, {"vehicle", clr_v}, {"cable", clr_c}, {"load", clr_l}};
-  r.extras["safety_ellipsoids"] = {{"vehicle", {{"radius", sc.vehicle.radius}, {"half_height", 0.5 * sc.vehicle.height}}},
-                                   {"cable", {{"radius", sc.cable.radius}}},
-                                   {"load", {{"radius", sc.load.radius}}}};
+  auto opt = [&](double v) { return n_obs && !std::isinf(v) ? std::optional<double>(v) : std::nullopt; };
+  m.rmse.load = {rms(el2, N), rms(elv2, N)};
+  m.load_rmse = std::sqrt(el2.sum() / N);
+  m.vehicle_rmse = vnorm;
+  m.load_rmse_axis = rms(el2, N);
+  m.vehicle_rmse_axis = vmax;
+  m.min_clearance = {opt(min_v), opt(min_c), opt(min_l)};
+  m.min_floor_clearance = min_floor;
+  m.min_inter_vehicle_distance = min_sep;
+  m.slack_events = slack;
+  m.taut = slack == 0;
+  m.min_cable_tension = min_T;
+  m.max_cable_tension = max_T;
+  m.goal_reached = status == Status::Reached;
+  if (collision_time >= 0) m.collision_time = collision_time;
+  m.final_goal_distance = (truth.load_position() - sc.goal_load).norm();
+  m.flight_time = truth.time();
+  m.plan_duration = tf;
+  m.seed = seed;
+  m.disturbances = {ss.wind_gust_std,  ss.wind_mean,      ss.mass_mismatch,
+                    ss.noise_position, ss.noise_velocity, ss.noise_attitude};
+  m.cable_model = {tp.cable.stiffness, tp.cable.damping, tp.cable.rest_length};
+  m.controller = {gains.kp, gains.kd, gains.observer_gain, gains.lead_xy, gains.lead_z, rate, 1.0 / dt_c};
+  if (n_obs) r.extras.clearance_series = ClearanceSeries{std::move(clr_t), std::move(clr_v), std::move(clr_c), std::move(clr_l)};
+  SafetyEllipsoids& se = r.extras.safety_ellipsoids.emplace();
+  se.vehicle_radius = sc.vehicle.radius;
+  se.vehicle_half_height = 0.5 * sc.vehicle.height;
+  se.cable_radius = sc.cable.radius;
+  se.load_radius = sc.load.radius;
   return r;
 }
 
@@ -583,7 +574,7 @@ Result simulate_team(const Scenario& sc, std::uint64_t seed, TeamBaseline baseli
     return r;
   }
   Trajectory reference;
-  nlohmann::json baseline_info = nullptr;
+  std::optional<FormationBaselineSummary> baseline_info;
   if (baseline == TeamBaseline::Formation) {
     FormationBaselineResult fb = formation_baseline(sc, plan, st.formation);
     baseline_info = fb.summary();
@@ -592,8 +583,8 @@ Result simulate_team(const Scenario& sc, std::uint64_t seed, TeamBaseline baseli
       r.command = "simulate";
       r.status = fb.status;
       r.message = "formation baseline failed, nothing flown: " + fb.message;
-      r.metrics["baseline"] = to_string(baseline);
-      r.extras["formation_baseline"] = baseline_info;
+      if (auto* pm = std::get_if<TeamPlanMetrics>(&r.metrics)) pm->baseline = to_string(baseline);
+      r.extras.formation_baseline = baseline_info;
       return r;
     }
     reference = std::move(fb.trajectory);
@@ -603,11 +594,14 @@ Result simulate_team(const Scenario& sc, std::uint64_t seed, TeamBaseline baseli
     reference = plan.result.trajectory;
   }
   Result r = fly_team(sc, reference, seed, st);
-  r.metrics["baseline"] = to_string(baseline);
-  if (!baseline_info.is_null()) r.extras["formation_baseline"] = baseline_info;
-  r.timing = {{"planner_ms", plan.result.timing.value("total_ms", 0.0)}};
-  if (!baseline_info.is_null()) r.timing["formation_baseline_ms"] = baseline_info["total_ms"];
-  r.extras["tension_bounds"] = {{"min", plan.bounds.tension_min}, {"max", plan.bounds.tension_max}};
+  if (auto* m = std::get_if<TeamSimMetrics>(&r.metrics)) m->baseline = to_string(baseline);
+  r.extras.formation_baseline = baseline_info;
+  const TeamPlanTiming* pt = plan.result.timing_as<TeamPlanTiming>();
+  TeamSimTiming timing;
+  timing.planner_ms = pt ? pt->total_ms : 0.0;
+  if (baseline_info) timing.formation_baseline_ms = baseline_info->total_ms;
+  r.timing = timing;
+  r.extras.tension_bounds = TensionBounds{plan.bounds.tension_min, plan.bounds.tension_max};
   return r;
 }
 

@@ -1,10 +1,12 @@
 #pragma once
-// In-memory result (format `slung-result/1`, docs/formats.md), written by slung/io/result_io.hpp.
-#include <nlohmann/json.hpp>
+// In-memory result (format `slung-result/1`, docs/formats.md), written by slung/io/result_io.hpp
+// (the JSON is built there only: metrics, timing and extras are typed, slung/core/metrics.hpp).
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "slung/core/metrics.hpp"
+#include "slung/core/scenario.hpp"
 #include "slung/core/status.hpp"
 #include "slung/core/types.hpp"
 
@@ -36,12 +38,19 @@ struct Result {
   std::string command = "plan";     // plan | simulate
   Status status = Status::Solved;
   std::string message;
-  nlohmann::json timing = nlohmann::json::object();
-  nlohmann::json metrics = nlohmann::json::object();
+  ResultTiming timing;              // by command, e.g. SinglePlanTiming
+  ResultMetrics metrics;            // by command, e.g. SinglePlanMetrics
   Trajectory trajectory;
   std::optional<Trajectory> reference;  // simulate: what was being tracked at each time
-  nlohmann::json scenario = nlohmann::json::object();  // normalized scenario, for viewers
-  nlohmann::json extras = nlohmann::json::object();    // optional fields (corridors, sectors, ...)
+  std::optional<Scenario> scenario;     // written normalized (io::scenario_to_json), for viewers; absent: {}
+  ResultExtras extras;                  // optional top-level keys (corridors, sectors, ...)
+
+  /// The metrics or timing of one kind, nullptr when the result holds another kind (a team
+  /// simulate whose plan failed holds the plan's).
+  template <class M>
+  const M* metrics_as() const { return std::get_if<M>(&metrics); }
+  template <class T>
+  const T* timing_as() const { return std::get_if<T>(&timing); }
 };
 
 }  // namespace slung

@@ -21,7 +21,7 @@ Trajectory to_trajectory(const model::SlungFirstOrder& m, double t0, double dt, 
 struct SingleCheck {
   bool ok = true;
   std::string failure;          // first failed check, human readable
-  nlohmann::json metrics;       // min clearances, min tension, max tilt, thrust range...
+  SingleCheckMetrics metrics;   // min clearances, min tension, max tilt, thrust range...
 };
 SingleCheck check_single(const Scenario& sc, const Trajectory& tr);
 

@@ -9,8 +9,6 @@
 #include <string>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
 #include "slung/core/result.hpp"
 #include "slung/core/scenario.hpp"
 #include "slung/core/status.hpp"
@@ -29,7 +27,7 @@ struct CheckerSettings {
 struct CheckReport {
   Status status = Status::Solved;   // Solved | Collision (obstacle/floor/separation) | Infeasible
   std::vector<std::string> failures;  // one line per violated check (first occurrence)
-  nlohmann::json metrics = nlohmann::json::object();  // every minimum/maximum, see checker.cpp
+  TeamCheckMetrics metrics;         // every minimum/maximum (metrics.check of a team plan)
   bool ok() const { return failures.empty(); }
 };
 

@@ -27,8 +27,6 @@
 #include <string>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
 #include "slung/bernstein/bernstein.hpp"
 #include "slung/core/result.hpp"
 #include "slung/core/scenario.hpp"
@@ -78,7 +76,7 @@ struct FormationBaselineResult {
   ConvexResult qp;
   double build_ms = 0.0, total_ms = 0.0;
   bool ok() const { return status == Status::Solved; }
-  nlohmann::json summary() const;   // settings/diagnostics for the result's extras
+  FormationBaselineSummary summary() const;  // settings/diagnostics for the result's extras
 };
 
 /// Builds the baseline from a solved team plan (plan.ok(): uses plan.load.trajectory,

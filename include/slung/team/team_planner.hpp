@@ -53,7 +53,7 @@ struct TeamPlanSettings {
 };
 
 struct TeamPlanResult {
-  Result result;                    // system "team", command "plan"; timing["stages_ms"]
+  Result result;                    // system "team", command "plan": TeamPlanMetrics, TeamPlanTiming
   std::string failed_stage;         // "" when solved, else "astar" | "load_sampling" | "load_qp" |
                                     // "tension_sampling" | "tension_sectors" | "tension_socp" |
                                     // "flatness" | "checker"

@@ -1,4 +1,4 @@
-// `slung-result/1` writer: structure, rounding, extras merge, atomic writes.
+// `slung-result/1` writer: structure, rounding, typed metrics/timing/extras, atomic writes.
 #include "slung/io/result_io.hpp"
 #include "slung/core/error.hpp"
 
@@ -90,12 +90,19 @@ TEST(ResultIo, MismatchedTrackLengthIsALogicError) {
 TEST(ResultIo, ResultStructureAndRoundTripThroughText) {
   Result r;
   r.system = "single";
-  r.command = "simulate";
-  r.status = Status::Reached;
-  r.message = "goal reached";
-  r.timing = {{"plan_ms", 12.5}};
-  r.metrics = {{"min_clearance", 0.123456789012345}, {"none", nullptr}};
-  r.scenario = {{"format", "slung-scenario/1"}, {"name", "gap"}};
+  r.command = "plan";
+  r.status = Status::Solved;
+  r.message = "solved";
+  r.timing = SinglePlanTiming{12.5};
+  SinglePlanMetrics m;
+  m.final_goal_distance = 0.123456789012345;
+  m.min_clearance.vehicle = 0.5;  // cable and load: no value (null)
+  m.min_clearance.per_obstacle.push_back({0, "post", 0.5, 0.6, 0.7});
+  m.dense_check = "passed";
+  r.metrics = m;
+  Scenario sc;
+  sc.name = "gap";
+  r.scenario = sc;
   r.trajectory = make_trajectory(4, 1);
   r.reference = make_trajectory(4, 1);
   const json j = result_to_json(r);
@@ -103,12 +110,15 @@ TEST(ResultIo, ResultStructureAndRoundTripThroughText) {
   EXPECT_EQ(back, j);
   EXPECT_EQ(back["format"], "slung-result/1");
   EXPECT_EQ(back["system"], "single");
-  EXPECT_EQ(back["command"], "simulate");
-  EXPECT_EQ(back["status"], "reached");
-  EXPECT_EQ(back["message"], "goal reached");
-  EXPECT_DOUBLE_EQ(back["timing"]["plan_ms"].get<double>(), 12.5);
-  EXPECT_TRUE(back["metrics"]["none"].is_null());  // a null set on purpose stays
-  EXPECT_DOUBLE_EQ(back["metrics"]["min_clearance"].get<double>(), 0.123456789);  // 9 significant digits
+  EXPECT_EQ(back["command"], "plan");
+  EXPECT_EQ(back["status"], "solved");
+  EXPECT_EQ(back["message"], "solved");
+  EXPECT_DOUBLE_EQ(back["timing"]["planner_ms"].get<double>(), 12.5);
+  EXPECT_TRUE(back["metrics"]["min_clearance"]["cable"].is_null());  // a value that does not exist
+  EXPECT_DOUBLE_EQ(back["metrics"]["min_clearance"]["vehicle"].get<double>(), 0.5);
+  EXPECT_EQ(back["metrics"]["min_clearance"]["per_obstacle"][0]["name"], "post");
+  EXPECT_DOUBLE_EQ(back["metrics"]["final_goal_distance"].get<double>(), 0.123456789);  // 9 significant digits
+  EXPECT_EQ(back["metrics"]["dense_check"], "passed");
   EXPECT_EQ(back["scenario"]["name"], "gap");
   EXPECT_EQ(back["trajectory"]["t"].size(), 4u);
   EXPECT_EQ(back["reference"], back["trajectory"]);
@@ -120,17 +130,32 @@ TEST(ResultIo, ResultStructureAndRoundTripThroughText) {
   EXPECT_FALSE(result_to_json(r).contains("reference"));
 }
 
+TEST(ResultIo, UnsetMetricsTimingAndScenarioAreEmptyObjects) {
+  const json j = result_to_json(Result{});
+  for (const char* key : {"timing", "metrics", "scenario"}) EXPECT_EQ(j[key], json::object()) << key;
+  SingleSimTiming t;  // no replan and no MPC tick timed
+  Result r;
+  r.timing = t;
+  EXPECT_EQ(result_to_json(r)["timing"], json({{"planner_ms", json::object()}, {"mpc_ms", json::object()}}));
+}
+
 TEST(ResultIo, NumbersAreRoundedToNineSignificantDigits) {
   Result r;
-  r.metrics = {{"a", 1.0 / 3.0}, {"b", 123456.7890123}, {"c", -2.5e-7 / 3.0}, {"d", 1e300}, {"i", 7},
-               {"inf", std::numeric_limits<double>::infinity()}};
+  SinglePlanMetrics m;
+  m.final_goal_distance = 1.0 / 3.0;
+  m.final_speed = 123456.7890123;
+  m.min_floor_clearance = -2.5e-7 / 3.0;
+  m.min_cable_tension = 1e300;
+  m.planner.iterations = 7;
+  m.max_tilt_deg = std::numeric_limits<double>::infinity();
+  r.metrics = m;
   const json j = result_to_json(r);
-  EXPECT_EQ(j["metrics"]["a"].dump(), "0.333333333");
-  EXPECT_EQ(j["metrics"]["b"].dump(), "123456.789");
-  EXPECT_EQ(j["metrics"]["c"].dump(), "-8.33333333e-08");
-  EXPECT_EQ(j["metrics"]["d"].dump(), "1e+300");
-  EXPECT_EQ(j["metrics"]["i"].dump(), "7");  // integers untouched
-  EXPECT_FALSE(j["metrics"].contains("inf"));
+  EXPECT_EQ(j["metrics"]["final_goal_distance"].dump(), "0.333333333");
+  EXPECT_EQ(j["metrics"]["final_speed"].dump(), "123456.789");
+  EXPECT_EQ(j["metrics"]["min_floor_clearance"].dump(), "-8.33333333e-08");
+  EXPECT_EQ(j["metrics"]["min_cable_tension"].dump(), "1e+300");
+  EXPECT_EQ(j["metrics"]["planner"]["iterations"].dump(), "7");  // integers untouched
+  EXPECT_FALSE(j["metrics"].contains("max_tilt_deg"));
 }
 
 // Non-finite numbers never reach a result (#12): they are removed (a trajectory holding one is
@@ -142,18 +167,22 @@ TEST(ResultIo, NonFiniteValuesBecomeNumericalError) {
   r.command = "plan";
   r.status = Status::Solved;
   r.message = "solved";
-  r.metrics = {{"ok", 1.5}, {"nested", {{"bad", std::numeric_limits<double>::quiet_NaN()}, {"fine", 2.0}}}};
+  SinglePlanMetrics m;
+  m.min_clearance = {{0.1, 0.2, 0.3}, {}};  // no null anywhere
+  m.planner.cost = std::numeric_limits<double>::quiet_NaN();
+  m.planner.horizon_s = 2.0;
+  r.metrics = m;
   r.trajectory = make_trajectory(4, 1);
   r.trajectory.load_position[2].y() = std::numeric_limits<double>::infinity();
   r.reference = make_trajectory(4, 1);
   const json j = result_to_json(r);
   EXPECT_EQ(j["status"], "numerical_error");
   const std::string msg = j["message"];
-  EXPECT_NE(msg.find("metrics.nested.bad"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("metrics.planner.cost"), std::string::npos) << msg;
   EXPECT_NE(msg.find("trajectory.load.position[2][1]"), std::string::npos) << msg;
   EXPECT_NE(msg.find("solved"), std::string::npos) << msg;
-  EXPECT_FALSE(j["metrics"]["nested"].contains("bad"));
-  EXPECT_DOUBLE_EQ(j["metrics"]["nested"]["fine"].get<double>(), 2.0);
+  EXPECT_FALSE(j["metrics"]["planner"].contains("cost"));
+  EXPECT_DOUBLE_EQ(j["metrics"]["planner"]["horizon_s"].get<double>(), 2.0);
   EXPECT_TRUE(j["trajectory"]["t"].empty());
   EXPECT_TRUE(j["trajectory"]["load"]["position"].empty());
   EXPECT_EQ(j["reference"]["t"].size(), 4u);  // untouched: finite
@@ -163,24 +192,25 @@ TEST(ResultIo, NonFiniteValuesBecomeNumericalError) {
   EXPECT_THROW(trajectory_to_json(r.trajectory), std::domain_error);
 }
 
-TEST(ResultIo, ExtrasAreMergedAtTopLevel) {
+TEST(ResultIo, ExtrasAreTopLevelKeysWrittenWhenSet) {
   Result r;
-  r.extras = {{"corridors", json::array({json::array({1.0, 2.0})})}, {"sectors", {{"count", 3}}}};
+  EXPECT_FALSE(result_to_json(r).contains("corridors"));
+  CorridorInfo c;
+  c.segment = 2;
+  c.t0 = 2.0;
+  c.t1 = 3.0;
+  c.boxes.push_back({Vec3(0, 0, 0), Vec3(1, 1, 1)});
+  r.extras.corridors = std::vector<CorridorInfo>{c};
+  r.extras.tension_bounds = TensionBounds{1.0, std::nullopt};
+  r.extras.sectors = std::vector<SectorInfo>{};
   const json j = result_to_json(r);
-  EXPECT_EQ(j["corridors"], json::array({json::array({1.0, 2.0})}));
-  EXPECT_EQ(j["sectors"]["count"], 3);
+  EXPECT_EQ(j["corridors"][0]["segment"], 2);
+  EXPECT_EQ(j["corridors"][0]["boxes"][0]["max"], json::array({1.0, 1.0, 1.0}));
+  EXPECT_FALSE(j["corridors"][0].contains("polytopes"));
+  EXPECT_TRUE(j["tension_bounds"]["max"].is_null());  // no upper bound
+  EXPECT_EQ(j["sectors"], json::array());
   EXPECT_FALSE(j.contains("extras"));
-}
-
-TEST(ResultIo, ExtrasCollidingWithStandardKeysAreRejected) {
-  for (const char* key : {"status", "trajectory", "format", "reference"}) {
-    Result r;
-    r.extras = {{key, 1}};
-    EXPECT_THROW(result_to_json(r), std::logic_error) << key;
-  }
-  Result r;
-  r.extras = json::array({1, 2});
-  EXPECT_THROW(result_to_json(r), std::logic_error);
+  EXPECT_FALSE(j.contains("elastic_diagnosis"));
 }
 
 TEST(ResultIo, WriteResultProducesParseableFile) {

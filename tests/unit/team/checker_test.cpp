@@ -72,8 +72,8 @@ TEST(TeamChecker, HoverPasses) {
   const auto r = check_team_trajectory(f.sc, f.tr, f.Tmin, f.Tmax);
   EXPECT_TRUE(r.ok()) << (r.failures.empty() ? "" : r.failures[0]);
   EXPECT_EQ(r.status, Status::Solved);
-  EXPECT_NEAR(r.metrics.at("min_separation_m").get<double>(), std::sqrt(3.0) * std::cos(55 * M_PI / 180), 1e-9);
-  EXPECT_NEAR(r.metrics.at("max_cable_length_error_m").get<double>(), 0.0, 1e-12);
+  EXPECT_NEAR(r.metrics.min_separation_m.value(), std::sqrt(3.0) * std::cos(55 * M_PI / 180), 1e-9);
+  EXPECT_NEAR(r.metrics.max_cable_length_error_m, 0.0, 1e-12);
 }
 
 TEST(TeamChecker, DetectsEachViolation) {
@@ -82,7 +82,7 @@ TEST(TeamChecker, DetectsEachViolation) {
     f.sc.obstacles = {cylinder(0.75, 0, 0.1)};
     const auto r = check_team_trajectory(f.sc, f.tr, f.Tmin, f.Tmax);
     EXPECT_EQ(r.status, Status::Collision);
-    EXPECT_LT(r.metrics.at("min_clearance_vehicle_m").get<double>(), 0.0);
+    EXPECT_LT(r.metrics.min_clearance_vehicle_m.value(), 0.0);
   }
   {  // an obstacle that touches only cable 0 (below the vehicle, above the load)
     auto f = hover();
@@ -93,7 +93,7 @@ TEST(TeamChecker, DetectsEachViolation) {
     f.sc.obstacles = {b};
     const auto r = check_team_trajectory(f.sc, f.tr, f.Tmin, f.Tmax);
     EXPECT_EQ(r.status, Status::Collision);
-    EXPECT_LT(r.metrics.at("min_clearance_cable_m").get<double>(), 0.0);
+    EXPECT_LT(r.metrics.min_clearance_cable_m.value(), 0.0);
   }
   {  // tension above T_max
     auto f = hover();
@@ -113,7 +113,7 @@ TEST(TeamChecker, DetectsEachViolation) {
     f.tr.vehicles[2].position[10].z() += 0.05;
     const auto r = check_team_trajectory(f.sc, f.tr, f.Tmin, f.Tmax);
     EXPECT_FALSE(r.ok());
-    EXPECT_GT(r.metrics.at("max_cable_length_error_m").get<double>(), 0.01);
+    EXPECT_GT(r.metrics.max_cable_length_error_m, 0.01);
   }
   {  // separation
     auto f = hover();
@@ -126,7 +126,7 @@ TEST(TeamChecker, DetectsEachViolation) {
     f.sc.world.upper.z() = 1.9;
     const auto r = check_team_trajectory(f.sc, f.tr, f.Tmin, f.Tmax);
     EXPECT_EQ(r.status, Status::Collision);
-    EXPECT_LT(r.metrics.at("min_world_bounds_margin_m").get<double>(), 0.0);
+    EXPECT_LT(r.metrics.min_world_bounds_margin_m.value(), 0.0);
   }
   {  // thrust and tilt limits
     auto f = hover();

@@ -27,12 +27,14 @@ void expect_solved(const std::string& name) {
   ASSERT_EQ(r.result.status, Status::Solved) << name << ": " << r.result.message;
   EXPECT_EQ(r.failed_stage, "");
   EXPECT_TRUE(r.check.ok());
-  const auto& m = r.result.metrics.at("check");
-  EXPECT_TRUE(m.at("passed").get<bool>());
-  EXPECT_GE(m.at("min_separation_m").get<double>(), sc.team.min_separation);
-  EXPECT_GE(m.at("min_clearance_vehicle_m").get<double>(), 0.0);
-  EXPECT_GE(m.at("min_tension_n").get<double>(), r.tension_min);
-  EXPECT_LE(m.at("max_tension_n").get<double>(), r.tension_max);
+  const auto* pm = r.result.metrics_as<TeamPlanMetrics>();
+  ASSERT_TRUE(pm && pm->check);
+  const TeamCheckMetrics& m = *pm->check;
+  EXPECT_TRUE(m.passed);
+  EXPECT_GE(m.min_separation_m.value(), sc.team.min_separation);
+  EXPECT_GE(m.min_clearance_vehicle_m.value(), 0.0);
+  EXPECT_GE(m.min_tension_n, r.tension_min);
+  EXPECT_LE(m.max_tension_n, r.tension_max);
   // sampled result
   const auto& tr = r.result.trajectory;
   const int n = sc.team.count;
@@ -56,17 +58,19 @@ void expect_solved(const std::string& name) {
     EXPECT_NEAR(tr.vehicles[i].velocity.back().norm(), 0.0, 1e-6);
   }
   // timings and extras for the CLI / viewer
-  const auto& st = r.result.timing.at("stages_ms");
+  const auto* timing = r.result.timing_as<TeamPlanTiming>();
+  ASSERT_TRUE(timing && timing->stages_ms);
   for (const char* k : {"map", "astar", "load_sampling", "load_qp", "tension_sampling", "tension_sectors",
                         "tension_socp", "flatness", "checker"})
-    EXPECT_TRUE(st.contains(k)) << k;
-  EXPECT_TRUE(r.result.timing.contains("total_ms"));
-  EXPECT_EQ(r.result.extras.at("corridors").size(), static_cast<std::size_t>(sc.team_planner.segments));
-  EXPECT_EQ(r.result.extras.at("sectors").size(),
+    EXPECT_TRUE(timing->stage(k)) << k;
+  EXPECT_GT(timing->total_ms, 0.0);
+  const ResultExtras& ex = r.result.extras;
+  ASSERT_TRUE(ex.corridors && ex.sectors && ex.tension_bounds);
+  EXPECT_EQ(ex.corridors->size(), static_cast<std::size_t>(sc.team_planner.segments));
+  EXPECT_EQ(ex.sectors->size(),
             static_cast<std::size_t>(n * sc.team_planner.segments * TensionSettings{}.sector_pieces));
-  EXPECT_EQ(r.result.extras.at("sectors")[0].at("vertices").size(),
-            static_cast<std::size_t>(sc.team_planner.sector_vertices));
-  EXPECT_NEAR(r.result.extras.at("tension_bounds").at("max").get<double>(), r.tension_max, 1e-12);
+  EXPECT_EQ(ex.sectors->at(0).vertices.size(), static_cast<std::size_t>(sc.team_planner.sector_vertices));
+  EXPECT_NEAR(ex.tension_bounds->max.value(), r.tension_max, 1e-12);
 }
 
 }  // namespace
@@ -102,7 +106,7 @@ TEST(TeamPlanner, SectorFittedCentresPassTheGap) {
   EXPECT_TRUE(b.tension.centres_fitted);
   EXPECT_TRUE(b.tension.initial_feasible);
   EXPECT_TRUE(b.check.ok());
-  EXPECT_GE(b.result.metrics.at("check").at("min_separation_m").get<double>(), sc.team.min_separation);
+  EXPECT_GE(b.check.metrics.min_separation_m.value(), sc.team.min_separation);
   // shrinking: somewhere the whole team is closer to the load's vertical than in formation
   const auto& tr = b.result.trajectory;
   double tightest = 1e9;
@@ -173,7 +177,7 @@ TEST(TeamPlanner, DISABLED_SuccessRateVsSamples) {
         const auto r = plan_team(sc, set);
         solved += r.ok() ? 1 : 0;
         if (!r.ok()) failed[r.failed_stage] += 1;
-        ms.push_back(r.result.timing.at("total_ms").get<double>());
+        ms.push_back(r.result.timing_as<TeamPlanTiming>()->total_ms);
       }
       std::sort(ms.begin(), ms.end());
       std::string why;

@@ -95,7 +95,8 @@ TEST(TeamScenes, SubsetSolvedOrNamed) {
       if (r.ok()) {
         ++solved;
         EXPECT_TRUE(r.check.ok()) << g.scenario.name;
-        EXPECT_TRUE(r.result.metrics.at("check").at("passed").get<bool>());
+        const auto* pm = r.result.metrics_as<TeamPlanMetrics>();
+        EXPECT_TRUE(pm && pm->check && pm->check->passed);
         EXPECT_NEAR((r.result.trajectory.load_position.back() - g.scenario.goal_load).norm(), 0.0, 1e-6);
       } else {
         EXPECT_FALSE(r.failed_stage.empty()) << g.scenario.name;
@@ -130,7 +131,7 @@ TEST(TeamScenes, ElasticDiagnosisAgreesWithTheSolve) {
       EXPECT_GE(r.tension.diagnosis.segment, 0);
       EXPECT_FALSE(r.tension.diagnosis.family.empty());
       EXPECT_NE(r.result.message.find("segment"), std::string::npos) << r.result.message;
-      EXPECT_TRUE(r.result.extras.contains("elastic_diagnosis"));
+      EXPECT_TRUE(r.result.extras.elastic_diagnosis.has_value());
     } else {
       EXPECT_NE(r.result.message.find("segment"), std::string::npos) << r.failed_stage << ": " << r.result.message;
     }
@@ -286,7 +287,9 @@ TEST(TeamScenes, TooManyVehiclesForTheSeparationFailFast) {
   EXPECT_EQ(r.failed_stage, "formation");
   EXPECT_EQ(r.result.status, Status::Infeasible);
   EXPECT_NE(r.result.message.find("vehicles.min_separation"), std::string::npos) << r.result.message;
-  EXPECT_LT(r.result.timing.value("total_ms", 1e9), 1000.0);
+  const auto* timing = r.result.timing_as<TeamPlanTiming>();
+  ASSERT_TRUE(timing);
+  EXPECT_LT(timing->total_ms, 1000.0);
 }
 
 // Failure cause found on family (c): at the tension degree 7 the six cables' histories solved

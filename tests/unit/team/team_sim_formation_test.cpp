@@ -11,6 +11,7 @@
 #include <limits>
 #include <map>
 #include <string>
+#include <variant>
 
 #include "slung/core/error.hpp"
 #include "slung/geometry/shapes.hpp"
@@ -20,6 +21,11 @@
 
 using namespace slung;
 using namespace slung::team;
+
+namespace {
+/// The flight's metrics (throws std::bad_variant_access when the result holds a failed plan's).
+const TeamSimMetrics& flown(const Result& r) { return std::get<TeamSimMetrics>(r.metrics); }
+}  // namespace
 
 namespace {
 
@@ -82,7 +88,11 @@ TEST_P(FormationExamples, ConstraintsHoldOnTheSampledTrajectory) {
   const TeamPlanResult& plan = plan_of(name);
   ASSERT_TRUE(plan.ok()) << plan.result.message;
   const FormationBaselineResult fb = formation_baseline(sc, plan);
-  std::printf("%s: %s\n   %s\n", name.c_str(), fb.message.c_str(), fb.summary().dump().c_str());
+  const FormationBaselineSummary fs = fb.summary();
+  std::printf("%s: %s\n   max offset %.3f m, separation %.3f m, planes %d obstacle / %d cable, %d QP iterations, "
+              "%.1f ms\n",
+              name.c_str(), fb.message.c_str(), fs.max_offset_m, fs.separation_m, fs.obstacle_planes, fs.cable_planes,
+              fs.qp_iterations, fs.total_ms);
   ASSERT_TRUE(fb.ok()) << fb.message;
   const Trajectory& tr = fb.trajectory;
   const Trajectory& nom = plan.result.trajectory;
@@ -165,7 +175,7 @@ TEST(TeamFormationBaselineQp, DISABLED_PrintSensitivity) {
     const Scenario sc = example(name);
     const TeamPlanResult& plan = plan_of(name);
     ASSERT_TRUE(plan.ok());
-    const double proposed = fly_team(sc, plan.result.trajectory, 1).metrics["load_rmse"].get<double>();
+    const double proposed = flown(fly_team(sc, plan.result.trajectory, 1)).load_rmse;
     for (double rmax : {0.5, 0.6, -1.0})
       for (int order : {3, 4}) {
         FormationBaselineSettings st;
@@ -179,13 +189,12 @@ TEST(TeamFormationBaselineQp, DISABLED_PrintSensitivity) {
         TeamSimSettings ts;
         ts.stop_on_collision = false;
         const Result r = fly_team(sc, fb.trajectory, 1, ts);
-        const auto& lp = r.metrics["rmse"]["load"]["position"];
+        const TeamSimMetrics& m = flown(r);
+        const Vec3 lp = m.rmse.load.position;
         std::printf("SENS %s r_max %.3f order %d: load %.4f / %.4f / %.4f norm %.4f ratio %.1f slack %lld %s, "
                     "force residual rms %.2f N\n",
-                    name, fb.max_offset, order, lp[0].get<double>(), lp[1].get<double>(), lp[2].get<double>(),
-                    r.metrics["load_rmse"].get<double>(), r.metrics["load_rmse"].get<double>() / proposed,
-                    r.metrics["slack_events"].get<long long>(), std::string(to_string(r.status)).c_str(),
-                    fb.rms_load_force_residual);
+                    name, fb.max_offset, order, lp[0], lp[1], lp[2], m.load_rmse, m.load_rmse / proposed,
+                    m.slack_events, std::string(to_string(r.status)).c_str(), fb.rms_load_force_residual);
       }
   }
 }
@@ -214,18 +223,17 @@ TEST(TeamFormationBaselineQp, Team4FliesWithoutCollision) {
   const Result b = fly_team(sc, fb.trajectory, 1);
   const Result p = fly_team(sc, plan.result.trajectory, 1);
   std::printf("team_four seed 1: baseline %s (%s), load RMSE %.4f m; proposed %.4f m\n",
-              std::string(to_string(b.status)).c_str(), b.message.c_str(), b.metrics["load_rmse"].get<double>(),
-              p.metrics["load_rmse"].get<double>());
+              std::string(to_string(b.status)).c_str(), b.message.c_str(), flown(b).load_rmse, flown(p).load_rmse);
   EXPECT_NE(b.status, Status::Collision) << b.message;
   EXPECT_NE(b.status, Status::Diverged) << b.message;
-  EXPECT_GT(b.metrics["min_clearance"]["vehicle"].get<double>(), 0.0);
+  ASSERT_TRUE(flown(b).min_clearance.vehicle.has_value());
+  EXPECT_GT(*flown(b).min_clearance.vehicle, 0.0);
   // null: no obstacle ever within a cable's reach of the load
-  const auto& cable = b.metrics["min_clearance"]["cable"];
-  if (!cable.is_null()) {
-    EXPECT_GT(cable.get<double>(), 0.0);
+  if (const auto cable = flown(b).min_clearance.cable) {
+    EXPECT_GT(*cable, 0.0);
   }
-  EXPECT_GT(b.metrics["min_inter_vehicle_distance"].get<double>(), 2 * sc.vehicle.radius);
-  EXPECT_GT(b.metrics["load_rmse"].get<double>(), 2.0 * p.metrics["load_rmse"].get<double>());
+  EXPECT_GT(flown(b).min_inter_vehicle_distance, 2 * sc.vehicle.radius);
+  EXPECT_GT(flown(b).load_rmse, 2.0 * flown(p).load_rmse);
 }
 
 // RMSE tables of docs/team_control.md (slow; run with --gtest_also_run_disabled_tests
@@ -247,19 +255,17 @@ TEST(TeamFormationBaselineQp, DISABLED_PrintRmseTables) {
       const char* method = m == 0 ? "proposed" : m == 1 ? "formation" : "formation_static";
       for (std::uint64_t seed = 1; seed <= 5; ++seed) {
         const Result r = fly_team(sc, ref, seed, st);
-        const auto& mt = r.metrics;
-        auto ax = [&](const nlohmann::json& j) {
-          return fmt::format("{:.4f} {:.4f} {:.4f}", j[0].get<double>(), j[1].get<double>(), j[2].get<double>());
-        };
+        const TeamSimMetrics& mt = flown(r);
+        auto ax = [&](const Vec3& v) { return fmt::format("{:.4f} {:.4f} {:.4f}", v[0], v[1], v[2]); };
+        auto opt = [](const std::optional<double>& v) { return v ? fmt::format("{}", *v) : std::string("null"); };
         std::printf("TABLE %s %s %d %s | load %s | vel %s | veh %s | norm %.4f | slack %lld | clr %s %s | sep %.3f | "
                     "T %.2f..%.2f | coll %s\n",
                     name, method, static_cast<int>(seed), std::string(to_string(r.status)).c_str(),
-                    ax(mt["rmse"]["load"]["position"]).c_str(), ax(mt["rmse"]["load"]["velocity"]).c_str(),
-                    ax(mt["vehicle_rmse_axis"]).c_str(), mt["load_rmse"].get<double>(),
-                    mt["slack_events"].get<long long>(), mt["min_clearance"]["vehicle"].dump().c_str(),
-                    mt["min_clearance"]["cable"].dump().c_str(), mt["min_inter_vehicle_distance"].get<double>(),
-                    mt["min_cable_tension"].get<double>(), mt["max_cable_tension"].get<double>(),
-                    mt["collision_time"].dump().c_str());
+                    ax(mt.rmse.load.position).c_str(), ax(mt.rmse.load.velocity).c_str(),
+                    ax(mt.vehicle_rmse_axis).c_str(), mt.load_rmse, mt.slack_events,
+                    opt(mt.min_clearance.vehicle).c_str(), opt(mt.min_clearance.cable).c_str(),
+                    mt.min_inter_vehicle_distance, mt.min_cable_tension, mt.max_cable_tension,
+                    opt(mt.collision_time).c_str());
       }
     }
   }

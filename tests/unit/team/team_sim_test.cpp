@@ -6,14 +6,19 @@
 #include <cmath>
 #include <cstdio>
 #include <string>
+#include <variant>
+
+#include <fmt/format.h>
 
 #include "slung/core/error.hpp"
+#include "slung/io/result_io.hpp"
 #include "slung/io/scenario_io.hpp"
 #include "slung/team/dob.hpp"
 #include "slung/team/team_sim.hpp"
 
 using namespace slung;
 using namespace slung::team;
+using nlohmann::json;
 
 namespace {
 
@@ -21,26 +26,28 @@ Scenario example(const std::string& name) {
   return io::load_scenario(std::string(SLUNG_SOURCE_DIR) + "/examples/" + name + ".yaml");
 }
 
-Vec3 axis(const nlohmann::json& j) { return Vec3(j[0].get<double>(), j[1].get<double>(), j[2].get<double>()); }
+/// The flight's metrics (throws std::bad_variant_access when the result holds a failed plan's).
+const TeamSimMetrics& flown(const Result& r) { return std::get<TeamSimMetrics>(r.metrics); }
+
+std::string or_null(const std::optional<double>& v) { return v ? fmt::format("{:.3f}", *v) : "null"; }
 
 void print_rmse(const std::string& what, const Result& r) {
-  if (!r.metrics.contains("rmse")) {
+  const auto* m = r.metrics_as<TeamSimMetrics>();
+  if (!m) {
     std::printf("%s: %s %s\n", what.c_str(), std::string(to_string(r.status)).c_str(), r.message.c_str());
     return;
   }
-  const auto& m = r.metrics.at("rmse");
-  const Vec3 lp = axis(m["load"]["position"]), lv = axis(m["load"]["velocity"]);
-  std::printf("%s: %s, slack %d | load pos [%.3f %.3f %.3f] vel [%.3f %.3f %.3f]\n", what.c_str(),
-              std::string(to_string(r.status)).c_str(), r.metrics["slack_events"].get<int>(), lp.x(), lp.y(), lp.z(),
-              lv.x(), lv.y(), lv.z());
-  for (const auto& v : m["vehicles"]) {
-    const Vec3 p = axis(v["position"]), w = axis(v["velocity"]);
-    std::printf("   vehicle %d pos [%.3f %.3f %.3f] vel [%.3f %.3f %.3f]\n", v["vehicle"].get<int>() + 1, p.x(), p.y(),
-                p.z(), w.x(), w.y(), w.z());
+  const Vec3 lp = m->rmse.load.position, lv = m->rmse.load.velocity;
+  std::printf("%s: %s, slack %lld | load pos [%.3f %.3f %.3f] vel [%.3f %.3f %.3f]\n", what.c_str(),
+              std::string(to_string(r.status)).c_str(), m->slack_events, lp.x(), lp.y(), lp.z(), lv.x(), lv.y(), lv.z());
+  for (const auto& v : m->rmse.vehicles) {
+    const Vec3 p = v.position, w = v.velocity;
+    std::printf("   vehicle %d pos [%.3f %.3f %.3f] vel [%.3f %.3f %.3f]\n", v.vehicle + 1, p.x(), p.y(), p.z(), w.x(),
+                w.y(), w.z());
   }
   std::printf("   min clearance vehicle %s cable %s load %s, min vehicle distance %.3f m\n",
-              r.metrics["min_clearance"]["vehicle"].dump().c_str(), r.metrics["min_clearance"]["cable"].dump().c_str(),
-              r.metrics["min_clearance"]["load"].dump().c_str(), r.metrics["min_inter_vehicle_distance"].get<double>());
+              or_null(m->min_clearance.vehicle).c_str(), or_null(m->min_clearance.cable).c_str(),
+              or_null(m->min_clearance.load).c_str(), m->min_inter_vehicle_distance);
 }
 
 // A hover scenario: the team_narrow team at rest at its start, goal = start.
@@ -203,7 +210,7 @@ TEST(TeamSim, HoverRejectsWindAndAGust) {
   st.push_duration = 0.5;
   const Result r = fly_team(sc, ref, 3, st);
   ASSERT_EQ(r.status, Status::Reached) << r.message;
-  EXPECT_EQ(r.metrics["slack_events"].get<int>(), 0);
+  EXPECT_EQ(flown(r).slack_events, 0);
   // steady wind is estimated and compensated: small error before the push and after it
   EXPECT_LT(max_error(r, 0, 2.0, 3.0), 0.02);
   const double peak = max_error(r, 0, 3.0, 4.5);
@@ -229,7 +236,7 @@ TEST(TeamSim, ReproduciblePerSeed) {
     ASSERT_EQ(a.trajectory.load_position[s], b.trajectory.load_position[s]) << s;
     for (int i = 0; i < sc.team.count; ++i) ASSERT_EQ(a.trajectory.vehicles[i].position[s], b.trajectory.vehicles[i].position[s]);
   }
-  EXPECT_EQ(a.metrics.dump(), b.metrics.dump());
+  EXPECT_EQ(io::result_to_json(a)["metrics"].dump(), io::result_to_json(b)["metrics"].dump());
   EXPECT_NE(a.trajectory.load_position.back(), c.trajectory.load_position.back());
 }
 
@@ -244,9 +251,16 @@ TEST(TeamSim, OutputShapeAndBadInput) {
   EXPECT_EQ(r.trajectory.vehicles.size(), 3u);
   EXPECT_EQ(r.trajectory.cables.size(), 3u);
   for (std::size_t s = 1; s < r.trajectory.size(); ++s) EXPECT_LE(r.trajectory.t[s] - r.trajectory.t[s - 1], 0.01 + 1e-9);
+  const auto* m = r.metrics_as<TeamSimMetrics>();
+  ASSERT_TRUE(m);
+  EXPECT_EQ(m->rmse.vehicles.size(), 3u);
+  EXPECT_GT(m->min_inter_vehicle_distance, 0.0);
+  EXPECT_FALSE(m->baseline);  // set by simulate_team
+  ASSERT_TRUE(r.extras.safety_ellipsoids);
+  const json j = io::result_to_json(r)["metrics"];
   for (const char* key : {"rmse", "load_rmse_axis", "vehicle_rmse_axis", "min_clearance", "min_inter_vehicle_distance",
                           "slack_events", "goal_reached"})
-    EXPECT_TRUE(r.metrics.contains(key)) << key;
+    EXPECT_TRUE(j.contains(key)) << key;
   Scenario bad = sc;
   bad.team.count = 4;
   EXPECT_THROW(fly_team(bad, ref, 1), InvalidInput);
@@ -257,8 +271,8 @@ TEST(TeamSim, ExplicitZeroDisturbancesMeanOff) {
   const Trajectory ref = hover_trajectory(sc, sc.start_load, 0.8, 1.0);
   const TeamSimSettings st;
   const Result d = fly_team(sc, ref, 1, st);
-  EXPECT_DOUBLE_EQ(d.metrics["disturbances"]["wind_gust_std_n"].get<double>(), st.default_gust_std);
-  EXPECT_DOUBLE_EQ(d.metrics["disturbances"]["mass_mismatch"].get<double>(), st.default_mass_mismatch);
+  EXPECT_DOUBLE_EQ(flown(d).disturbances.wind_gust_std_n, st.default_gust_std);
+  EXPECT_DOUBLE_EQ(flown(d).disturbances.mass_mismatch, st.default_mass_mismatch);
   // as the reader sets it for `simulation: {wind_gust_std: 0, mass_mismatch: 0}`
   const Scenario zero = io::parse_scenario(
       R"(format: slung-scenario/1
@@ -273,10 +287,10 @@ world: {bounds: [[-3, -3, 0], [3, 3, 3]]}
 simulation: {wind_gust_std: 0, mass_mismatch: 0}
 )");
   const Result z = fly_team(zero, hover_trajectory(zero, zero.start_load, 0.8, 1.0), 1, st);
-  EXPECT_DOUBLE_EQ(z.metrics["disturbances"]["wind_gust_std_n"].get<double>(), 0.0);
-  EXPECT_DOUBLE_EQ(z.metrics["disturbances"]["mass_mismatch"].get<double>(), 0.0);
+  EXPECT_DOUBLE_EQ(flown(z).disturbances.wind_gust_std_n, 0.0);
+  EXPECT_DOUBLE_EQ(flown(z).disturbances.mass_mismatch, 0.0);
   // and 0 flown: without gusts and mass error the hover error is sensor noise only
-  EXPECT_LT(z.metrics["load_rmse"].get<double>(), d.metrics["load_rmse"].get<double>());
+  EXPECT_LT(flown(z).load_rmse, flown(d).load_rmse);
 }
 
 // ---- team examples: proposed method vs formation baseline (seed Tables 4.5/4.6, Section 4.2.4)
@@ -287,29 +301,33 @@ TEST_P(TeamExamples, ProposedMeetsTargetsAndBeatsTheFormationBaseline) {
   const std::string name = GetParam();
   const Scenario sc = example(name);
   const Result r = simulate_team(sc, 1, false);
-  ASSERT_TRUE(r.metrics.contains("rmse")) << name << ": the team planner failed: " << r.message;
+  ASSERT_TRUE(r.metrics_as<TeamSimMetrics>()) << name << ": the team planner failed: " << r.message;
   print_rmse(name + " proposed", r);
   EXPECT_EQ(r.status, Status::Reached) << r.message;
-  EXPECT_EQ(r.metrics["slack_events"].get<int>(), 0);
-  EXPECT_TRUE(r.metrics["goal_reached"].get<bool>());
-  const Vec3 load = axis(r.metrics["rmse"]["load"]["position"]);
-  EXPECT_LE(load.maxCoeff(), 0.06);
-  for (const auto& v : r.metrics["rmse"]["vehicles"]) EXPECT_LE(axis(v["position"]).maxCoeff(), 0.04);
+  EXPECT_EQ(flown(r).slack_events, 0);
+  EXPECT_TRUE(flown(r).goal_reached);
+  EXPECT_EQ(flown(r).baseline, "none");
+  EXPECT_LE(flown(r).rmse.load.position.maxCoeff(), 0.06);
+  for (const auto& v : flown(r).rmse.vehicles) EXPECT_LE(v.position.maxCoeff(), 0.04);
   const Result b = simulate_team(sc, 1, true);
   print_rmse(name + " formation", b);
-  EXPECT_EQ(b.metrics["baseline"], "formation");
-  const double ratio = b.metrics["load_rmse"].get<double>() / r.metrics["load_rmse"].get<double>();
+  ASSERT_TRUE(b.metrics_as<TeamSimMetrics>()) << b.message;
+  EXPECT_EQ(flown(b).baseline, "formation");
+  const double ratio = flown(b).load_rmse / flown(r).load_rmse;
   std::printf("   load RMSE ratio formation / proposed: %.2f\n", ratio);
   // Issue target: >= 2x (seed 1: narrow ~18x, cluttered ~19x, four ~16x; seeds 1-5 in
   // docs/team_control.md). The baseline's reference ignores the load's equation of motion, so
   // slack cables and even collisions are possible outcomes (seed 4.2.4), not failures of the test.
   EXPECT_GE(ratio, 2.0);
   EXPECT_TRUE(b.status == Status::Reached || b.status == Status::Slack || b.status == Status::Collision);
-  EXPECT_TRUE(b.extras.contains("formation_baseline"));
+  EXPECT_TRUE(b.extras.formation_baseline.has_value());
+  const auto* bt = b.timing_as<TeamSimTiming>();
+  ASSERT_TRUE(bt);
+  EXPECT_TRUE(bt->formation_baseline_ms.has_value());
   // the simplified stand-in is still available
   const Result s = simulate_team(sc, 1, TeamBaseline::FormationStatic);
-  EXPECT_EQ(s.metrics["baseline"], "formation_static");
-  EXPECT_GT(s.metrics["load_rmse"].get<double>(), r.metrics["load_rmse"].get<double>());
+  EXPECT_EQ(flown(s).baseline, "formation_static");
+  EXPECT_GT(flown(s).load_rmse, flown(r).load_rmse);
 }
 
 INSTANTIATE_TEST_SUITE_P(Team, TeamExamples, ::testing::Values("team_narrow", "team_cluttered", "team_four"));
