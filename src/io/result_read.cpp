@@ -86,8 +86,6 @@ void check_trajectory(const json& tr, const std::string& path) {
     rows_of(member(vehicles[i], p, "velocity"), p + ".velocity", n, 3);
     rows_of(member(vehicles[i], p, "attitude_wxyz"), p + ".attitude_wxyz", n, 4);
     rows_of(member(vehicles[i], p, "thrust"), p + ".thrust", n, 0);
-    if (!vehicles[i]["thrust"].empty() && static_cast<std::ptrdiff_t>(vehicles[i]["thrust"].size()) != n)
-      bad(p + ".thrust", fmt::format("{} samples, but t has {}", vehicles[i]["thrust"].size(), n));
   }
   const json& cables = member(tr, path, "cables");
   if (!cables.is_array()) bad(path + ".cables", "expected an array");
