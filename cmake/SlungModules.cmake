@@ -9,7 +9,8 @@
 # graph cannot have a cycle). SLUNG_MODULE_DEPS_<m> are the modules whose headers <m> includes
 # directly. Layers (a module sits one above its highest dep):
 #   0 core
-#   1 model  geometry  bernstein  flatness
+#   1 solver (header-only templates: the model concept, iLQR)
+#   1 model (solver)  geometry  bernstein  flatness
 #   2 plan (model, geometry)        io (geometry: YAML reader and JSON writer, no planner)
 #   3 control (plan)                scenes (io)    view (io)
 #   4 sim (control, plan: the closed-loop single-vehicle simulator)
@@ -18,14 +19,15 @@
 # A module that is not built (team without cargo) is still checked.
 # The viewer module has no include/slung/view/: its functions are declared in slung/io/view.hpp.
 
-set(SLUNG_MODULES core model geometry bernstein flatness plan io control scenes view sim team)
+set(SLUNG_MODULES core solver model geometry bernstein flatness plan io control scenes view sim team)
 
 set(SLUNG_MODULE_DEPS_core)
-set(SLUNG_MODULE_DEPS_model     core)
+set(SLUNG_MODULE_DEPS_solver    core)
+set(SLUNG_MODULE_DEPS_model     core solver)
 set(SLUNG_MODULE_DEPS_geometry  core)
 set(SLUNG_MODULE_DEPS_bernstein core)
 set(SLUNG_MODULE_DEPS_flatness  core)
-set(SLUNG_MODULE_DEPS_plan      core model geometry)
+set(SLUNG_MODULE_DEPS_plan      core solver model geometry)
 set(SLUNG_MODULE_DEPS_io        core geometry)
 set(SLUNG_MODULE_DEPS_control   core model plan)
 set(SLUNG_MODULE_DEPS_scenes    core io)

@@ -6,6 +6,7 @@
 
 #include "slung/core/scenario.hpp"
 #include "slung/core/types.hpp"
+#include "slung/solver/model.hpp"
 
 namespace slung::model {
 
@@ -47,7 +48,7 @@ void roll_pitch_from_direction(const Vec3& n, double& roll, double& pitch);
 void dense_weights(double theta, double b[4]);
 
 /// Continuous dynamics xdot = f(x, u) and its analytic Jacobians. Immutable, shareable; no allocation.
-class SlungFirstOrder {
+class SlungFirstOrder : public solver::ModelSizes<kNx, kNu> {
  public:
   explicit SlungFirstOrder(const FirstOrderParams& p);
   const FirstOrderParams& params() const { return p_; }

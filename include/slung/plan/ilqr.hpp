@@ -1,101 +1,24 @@
 #pragma once
-// iLQR / SLQ core shared by the AL-iLQR planner (seed Algorithm 1, inner loop) and the SLQ MPC
-// (seed Algorithm 2): forward rollout with RK4, Gauss-Newton quadratization supplied by a cost
-// object, regularized backward Riccati pass, and a line search on the step length.
-// All buffers are allocated in the constructor; solve() allocates nothing.
-#include <chrono>
-#include <limits>
-#include <vector>
-
-#include <Eigen/Core>
-
+// The iLQR / SLQ solver (slung/solver/ilqr.hpp) for the 14-state first-order model, under the
+// names the planner and the MPC use. Instantiated once, in src/plan/ilqr.cpp.
 #include "slung/model/first_order.hpp"
+#include "slung/solver/ilqr.hpp"
 
 namespace slung::plan {
 
 using model::Input;
+using model::InputMatrix;
 using model::State;
 using model::StateMatrix;
-using model::InputMatrix;
-using InputStateMatrix = Eigen::Matrix<double, model::kNu, model::kNx>;
-using InputSquare = Eigen::Matrix<double, model::kNu, model::kNu>;
+using InputStateMatrix = model::SlungFirstOrder::InputStateMatrix;
+using InputSquare = model::SlungFirstOrder::InputSquare;
 
-/// Quadratic expansion of one stage cost l(x, u) (Gauss-Newton: second-order terms of the
-/// constraint functions are dropped, their outer products kept).
-struct StageExpansion {
-  State lx;
-  Input lu;
-  StateMatrix lxx;
-  InputSquare luu;
-  InputStateMatrix lux;
-};
-
-/// A cost over a horizon of N inputs: sum_k l_k(x_k, u_k) + l_N(x_N).
-class TrajectoryCost {
- public:
-  virtual ~TrajectoryCost() = default;
-  virtual double stage(int k, const State& x, const Input& u) const = 0;
-  virtual double terminal(const State& x) const = 0;
-  virtual void stage_expansion(int k, const State& x, const Input& u, StageExpansion& e) const = 0;
-  virtual void terminal_expansion(const State& x, State& vx, StateMatrix& vxx) const = 0;
-  /// A lower bound of sum_{i >= k} l_i + l_N over every trajectory (k = N: of l_N alone). The line
-  /// search stops a trial rollout as soon as its partial cost plus this bound cannot beat the
-  /// current cost (the same trials are rejected, only earlier). Default: no bound.
-  virtual double suffix_lower_bound(int k) const { return -std::numeric_limits<double>::infinity(); }
-  /// The model's RK4 step from (x, u) if the cost has already computed it for stage k (bitwise
-  /// the same as SlungFirstOrder::step), to save the rollout that work. Default: never.
-  virtual bool known_step(int k, const State& x, const Input& u, State& next) const { return false; }
-};
-
-struct IlqrOptions {
-  int max_iter = 50;
-  double rel_tol = 1e-4;           // stop when the relative cost decrease is below this
-  double abs_tol = 1e-7;
-  int max_line_search = 8;
-  double k_line = 3.0;             // alpha_i = 10^(-k_line (i-1)/(max_line-1)), seed Algorithm 2
-  double reg_init = 1e-6;
-  double reg_max = 1e8;
-  // A decrease below the tolerance after a step shorter than 0.5 counts as convergence only if
-  // the full step's predicted decrease is below this times the tolerance (<= 0: always).
-  double short_step_factor = 0.0;
-  std::chrono::steady_clock::time_point deadline = std::chrono::steady_clock::time_point::max();
-};
-
-struct IlqrInfo {
-  int iterations = 0;
-  double cost = 0.0;
-  bool converged = false;          // relative decrease below rel_tol, or a stall at a stationary point
-  bool stalled = false;            // no step accepted at reg_max and the Newton model still predicted
-                                   // a decrease above the tolerance: not a verified minimum
-  bool numerical_error = false;
-  bool hit_deadline = false;
-};
-
-class Ilqr {
- public:
-  Ilqr(const model::SlungFirstOrder& model, int max_horizon);
-
-  /// Optimizes u_[0..N) in place from x0 (u_ is the initial guess). States in x_[0..N].
-  IlqrInfo solve(const State& x0, int N, double dt, const TrajectoryCost& cost, const IlqrOptions& opt);
-
-  /// Rolls out u_ from x0 into x_ and returns the cost.
-  double rollout(const State& x0, int N, double dt, const TrajectoryCost& cost);
-
-  int max_horizon() const { return static_cast<int>(u_.size()); }
-  std::vector<State> x_;           // N+1 states
-  std::vector<Input> u_;           // N inputs
-  std::vector<InputStateMatrix> K_;  // feedback gains of the last backward pass
-  std::vector<Input> d_;           // feedforward steps of the last backward pass
-
- private:
-  bool backward_pass(int N, const TrajectoryCost& cost, double reg, double& dv1, double& dv2);
-
-  const model::SlungFirstOrder& model_;
-  std::vector<State> xn_;
-  std::vector<Input> un_;
-  std::vector<StateMatrix> A_;
-  std::vector<InputMatrix> B_;
-  StageExpansion e_;
-};
+using Ilqr = solver::Ilqr<model::SlungFirstOrder>;
+using TrajectoryCost = solver::TrajectoryCost<model::SlungFirstOrder>;
+using StageExpansion = solver::StageExpansion<model::SlungFirstOrder>;
+using solver::IlqrInfo;
+using solver::IlqrOptions;
 
 }  // namespace slung::plan
+
+extern template class slung::solver::Ilqr<slung::model::SlungFirstOrder>;
