@@ -1,0 +1,89 @@
+#pragma once
+// Second planning model of one multirotor with a slung load: seed (2.1) translational part with the
+// time-delay force model (2.5)-(2.8): the horizontal components of the thrust vector follow the
+// desired force vector with a pure delay gamma_h, replaced by its first-order Pade approximant; the
+// vertical component follows without delay. Input: the desired force vector. Derivation, signs and
+// the identification of gamma_h against the truth model: docs/model_time_delay.md.
+// q = x_M - x_L (from the load up to the vehicle), |q| = l, as in first_order.hpp.
+#include <Eigen/Core>
+
+#include "slung/core/scenario.hpp"
+#include "slung/core/types.hpp"
+
+namespace slung::model {
+
+inline constexpr int kTdNx = 14;
+inline constexpr int kTdNu = 3;
+using TimeDelayState = Eigen::Matrix<double, kTdNx, 1>;
+using TimeDelayInput = Eigen::Matrix<double, kTdNu, 1>;
+using TimeDelayStateMatrix = Eigen::Matrix<double, kTdNx, kTdNx>;
+using TimeDelayInputMatrix = Eigen::Matrix<double, kTdNx, kTdNu>;
+
+/// Index of each block of the state x = [x_L(3) q(3) v_L(3) w(3) x_Fx x_Fy].
+/// x_Fx, x_Fy [N] are the Pade states of (2.7), scaled so that they equal the delivered horizontal
+/// force in steady state.
+struct TdIdx {
+  static constexpr int xL = 0, q = 3, vL = 6, w = 9, Fx = 12, Fy = 13;
+};
+/// Input u = [F_x,des, F_y,des, F_z,des]: desired thrust force vector in the world frame [N]
+/// (seed (2.8); planned at zero yaw, and invariant to any constant yaw).
+struct TdUIdx {
+  static constexpr int Fx = 0, Fy = 1, Fz = 2;
+};
+
+/// Default horizontal delay gamma_h [s], identified against the truth model's flight controller
+/// with default settings (20 ms setpoint delay, 500 Hz attitude loop) on circular force commands of
+/// periods 5, 7.5 and 10 s (tests/unit/sim/time_delay_identification_test.cpp,
+/// docs/model_time_delay.md). The scenario key vehicle.attitude_response.delay will override it.
+inline constexpr double kDefaultHorizontalDelay = 0.119;
+
+struct TimeDelayParams {
+  double mass_vehicle = 2.473;  // [kg]
+  double mass_load = 0.152;     // [kg]
+  double cable_length = 1.2;    // [m]
+  double gravity = kDefaultGravity;
+  double delay = kDefaultHorizontalDelay;  // [s] gamma_h, > 0
+  /// Masses, cable length and gravity from the scenario; `delay` [s] given here (the scenario has
+  /// no key for it yet).
+  static TimeDelayParams from(const Scenario& sc, double delay = kDefaultHorizontalDelay);
+};
+
+/// Continuous dynamics xdot = f(x, u) and its analytic Jacobians. Immutable, shareable; no allocation.
+class SlungTimeDelay {
+ public:
+  /// Throws InvalidInput for a non-positive delay, mass or cable length.
+  explicit SlungTimeDelay(const TimeDelayParams& p);
+  const TimeDelayParams& params() const { return p_; }
+
+  /// Thrust force delivered by the vehicle, (2.8): F_xy = 2 x_Fxy - F_xy,des (the Pade output
+  /// C x_F + D u with C = 2, D = -1), F_z = F_z,des. [N]
+  static Vec3 force(const TimeDelayState& x, const TimeDelayInput& u);
+
+  void dynamics(const TimeDelayState& x, const TimeDelayInput& u, TimeDelayState& xdot) const;
+  void dynamics_jacobians(const TimeDelayState& x, const TimeDelayInput& u, TimeDelayState& xdot,
+                          TimeDelayStateMatrix& A, TimeDelayInputMatrix& B) const;
+
+  /// One RK4 step of length h (zero-order hold on u), and its exact Jacobians.
+  void step(const TimeDelayState& x, const TimeDelayInput& u, double h, TimeDelayState& next) const;
+  void step_jacobians(const TimeDelayState& x, const TimeDelayInput& u, double h, TimeDelayState& next,
+                      TimeDelayStateMatrix& Ad, TimeDelayInputMatrix& Bd) const;
+
+  /// Hover input [0, 0, (m_M + m_L) g].
+  TimeDelayInput hover_input() const;
+  /// State at rest with the load at x_L, the cable vertical and no horizontal force (x_F = 0).
+  TimeDelayState rest_state(const Vec3& load_position) const;
+
+  /// Cable tension magnitude implied by (x, u) (taut-cable model; negative = would go slack). [N]
+  double tension(const TimeDelayState& x, const TimeDelayInput& u) const;
+  /// Vehicle position x_L + q. [m]
+  static Vec3 vehicle_position(const TimeDelayState& x) {
+    return x.segment<3>(TdIdx::xL) + x.segment<3>(TdIdx::q);
+  }
+  /// Vehicle velocity v_L + w x q. [m/s]
+  static Vec3 vehicle_velocity(const TimeDelayState& x);
+
+ private:
+  TimeDelayParams p_;
+};
+
+}  // namespace slung::model

@@ -1,0 +1,179 @@
+// Time-delay (Pade) slung-load model, derivation in docs/model_time_delay.md.
+#include "slung/model/time_delay.hpp"
+
+#include <cmath>
+#include <string>
+
+#include "slung/core/error.hpp"
+
+namespace slung::model {
+namespace {
+
+inline Mat3 skew(const Vec3& v) {
+  Mat3 s;
+  s << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
+  return s;
+}
+
+void require_positive(double v, const char* name) {
+  if (!(v > 0.0) || !std::isfinite(v)) {
+    throw InvalidInput(name, "must be positive and finite, got " + std::to_string(v));
+  }
+}
+
+}  // namespace
+
+TimeDelayParams TimeDelayParams::from(const Scenario& sc, double delay) {
+  TimeDelayParams p;
+  p.mass_vehicle = sc.vehicle.mass;
+  p.mass_load = sc.load.mass;
+  p.cable_length = sc.cable.length;
+  p.gravity = sc.gravity;
+  p.delay = delay;
+  return p;
+}
+
+SlungTimeDelay::SlungTimeDelay(const TimeDelayParams& p) : p_(p) {
+  require_positive(p.delay, "delay (gamma_h)");
+  require_positive(p.mass_vehicle, "mass_vehicle");
+  require_positive(p.mass_load, "mass_load");
+  require_positive(p.cable_length, "cable_length");
+}
+
+Vec3 SlungTimeDelay::force(const TimeDelayState& x, const TimeDelayInput& u) {
+  return {2.0 * x(TdIdx::Fx) - u(TdUIdx::Fx), 2.0 * x(TdIdx::Fy) - u(TdUIdx::Fy), u(TdUIdx::Fz)};
+}
+
+TimeDelayInput SlungTimeDelay::hover_input() const {
+  return TimeDelayInput(0.0, 0.0, (p_.mass_vehicle + p_.mass_load) * p_.gravity);
+}
+
+TimeDelayState SlungTimeDelay::rest_state(const Vec3& load_position) const {
+  TimeDelayState x = TimeDelayState::Zero();
+  x.segment<3>(TdIdx::xL) = load_position;
+  x(TdIdx::q + 2) = p_.cable_length;
+  return x;
+}
+
+Vec3 SlungTimeDelay::vehicle_velocity(const TimeDelayState& x) {
+  const Vec3 w = x.segment<3>(TdIdx::w), q = x.segment<3>(TdIdx::q);
+  return x.segment<3>(TdIdx::vL) + w.cross(q);
+}
+
+// xdot = f(x, u) with F = force(x, u):  x_L' = v_L,  q' = w x q,  w' = q x F / (m_M l^2),
+// v_L' = (F - m_M q'') / (m_M + m_L) - g e3 with q'' = w' x q + w x (w x q),
+// x_F' = (2 / gamma_h) (F_xy,des - x_F)   (first-order Pade of e^{-gamma_h s}).
+void SlungTimeDelay::dynamics(const TimeDelayState& x, const TimeDelayInput& u, TimeDelayState& xdot) const {
+  const Vec3 q = x.segment<3>(TdIdx::q), w = x.segment<3>(TdIdx::w);
+  const Vec3 F = force(x, u);
+  const double inv_ml2 = 1.0 / (p_.mass_vehicle * p_.cable_length * p_.cable_length);
+  const Vec3 wdot = q.cross(F) * inv_ml2;
+  const Vec3 qdd = wdot.cross(q) + w.cross(w.cross(q));
+  const double m = p_.mass_vehicle + p_.mass_load;
+  const double a = 2.0 / p_.delay;
+  xdot.segment<3>(TdIdx::xL) = x.segment<3>(TdIdx::vL);
+  xdot.segment<3>(TdIdx::q) = w.cross(q);
+  xdot.segment<3>(TdIdx::vL) = (F - p_.mass_vehicle * qdd) / m - Vec3(0, 0, p_.gravity);
+  xdot.segment<3>(TdIdx::w) = wdot;
+  xdot(TdIdx::Fx) = a * (u(TdUIdx::Fx) - x(TdIdx::Fx));
+  xdot(TdIdx::Fy) = a * (u(TdUIdx::Fy) - x(TdIdx::Fy));
+}
+
+// Same blocks as the first-order model (docs/model.md) with the thrust vector F as the input of the
+// translational part; F depends on x only through x_F (dF/dx_F = 2 [e1 e2]) and on u through
+// dF/du = diag(-1, -1, 1).
+void SlungTimeDelay::dynamics_jacobians(const TimeDelayState& x, const TimeDelayInput& u, TimeDelayState& xdot,
+                                        TimeDelayStateMatrix& A, TimeDelayInputMatrix& B) const {
+  dynamics(x, u, xdot);
+  const Vec3 q = x.segment<3>(TdIdx::q), w = x.segment<3>(TdIdx::w);
+  const Vec3 F = force(x, u);
+  const double mM = p_.mass_vehicle, m = p_.mass_vehicle + p_.mass_load;
+  const double inv_ml2 = 1.0 / (mM * p_.cable_length * p_.cable_length);
+  const Vec3 wdot = q.cross(F) * inv_ml2;
+  const double qF = q.dot(F), ww = w.squaredNorm(), wq = w.dot(q), qq = q.squaredNorm();
+  const double cm = -mM / m;
+  const double a = 2.0 / p_.delay;
+
+  // qdd = -[q]x wdot + w x (w x q):
+  //   d qdd/dq = [wdot]x + (F q' - (q.F) I) / (m_M l^2) + w w' - |w|^2 I,
+  //   d qdd/dw = (w.q) I + w q' - 2 q w',  d qdd/dF = -(q q' - |q|^2 I) / (m_M l^2).
+  Mat3 dqdd_dq = inv_ml2 * F * q.transpose() + w * w.transpose() + skew(wdot);
+  dqdd_dq.diagonal().array() -= inv_ml2 * qF + ww;
+  Mat3 dqdd_dw = w * q.transpose() - 2.0 * q * w.transpose();
+  dqdd_dw.diagonal().array() += wq;
+  Mat3 dqdd_dF = -inv_ml2 * q * q.transpose();
+  dqdd_dF.diagonal().array() += inv_ml2 * qq;
+  const Mat3 dv_dF = (Mat3::Identity() - mM * dqdd_dF) / m;
+  const Mat3 dw_dF = inv_ml2 * skew(q);
+
+  A.setZero();
+  A.block<3, 3>(TdIdx::xL, TdIdx::vL).setIdentity();
+  A.block<3, 3>(TdIdx::q, TdIdx::q) = skew(w);
+  A.block<3, 3>(TdIdx::q, TdIdx::w) = -skew(q);
+  A.block<3, 3>(TdIdx::vL, TdIdx::q) = cm * dqdd_dq;
+  A.block<3, 3>(TdIdx::vL, TdIdx::w) = cm * dqdd_dw;
+  A.block<3, 2>(TdIdx::vL, TdIdx::Fx) = 2.0 * dv_dF.leftCols<2>();
+  A.block<3, 3>(TdIdx::w, TdIdx::q) = -inv_ml2 * skew(F);
+  A.block<3, 2>(TdIdx::w, TdIdx::Fx) = 2.0 * dw_dF.leftCols<2>();
+  A(TdIdx::Fx, TdIdx::Fx) = -a;
+  A(TdIdx::Fy, TdIdx::Fy) = -a;
+
+  B.setZero();
+  B.block<3, 2>(TdIdx::vL, TdUIdx::Fx) = -dv_dF.leftCols<2>();
+  B.block<3, 1>(TdIdx::vL, TdUIdx::Fz) = dv_dF.col(2);
+  B.block<3, 2>(TdIdx::w, TdUIdx::Fx) = -dw_dF.leftCols<2>();
+  B.block<3, 1>(TdIdx::w, TdUIdx::Fz) = dw_dF.col(2);
+  B(TdIdx::Fx, TdUIdx::Fx) = a;
+  B(TdIdx::Fy, TdUIdx::Fy) = a;
+}
+
+void SlungTimeDelay::step(const TimeDelayState& x, const TimeDelayInput& u, double h, TimeDelayState& next) const {
+  TimeDelayState k1, k2, k3, k4;
+  dynamics(x, u, k1);
+  dynamics(x + 0.5 * h * k1, u, k2);
+  dynamics(x + 0.5 * h * k2, u, k3);
+  dynamics(x + h * k3, u, k4);
+  next = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+}
+
+// Exact Jacobians of the RK4 map (chain rule through the four stages, u held constant):
+// dk_i/dx = A_i (I + c dk_{i-1}/dx), dk_i/du = B_i + c A_i dk_{i-1}/du. Dense products: this model
+// has no hand-vectorized chain like first_order.cpp (not needed until a solver uses it).
+void SlungTimeDelay::step_jacobians(const TimeDelayState& x, const TimeDelayInput& u, double h,
+                                    TimeDelayState& next, TimeDelayStateMatrix& Ad,
+                                    TimeDelayInputMatrix& Bd) const {
+  TimeDelayState k1, k2, k3, k4;
+  TimeDelayStateMatrix A1, A2, A3, A4, D1, D2, D3, D4;
+  TimeDelayInputMatrix B1, B2, B3, B4, E1, E2, E3, E4;
+  dynamics_jacobians(x, u, k1, A1, B1);
+  dynamics_jacobians(x + 0.5 * h * k1, u, k2, A2, B2);
+  dynamics_jacobians(x + 0.5 * h * k2, u, k3, A3, B3);
+  dynamics_jacobians(x + h * k3, u, k4, A4, B4);
+  next = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+  D1 = A1;
+  E1 = B1;
+  D2 = A2;
+  D2.noalias() += (0.5 * h) * A2 * D1;
+  E2 = B2;
+  E2.noalias() += (0.5 * h) * A2 * E1;
+  D3 = A3;
+  D3.noalias() += (0.5 * h) * A3 * D2;
+  E3 = B3;
+  E3.noalias() += (0.5 * h) * A3 * E2;
+  D4 = A4;
+  D4.noalias() += h * A4 * D3;
+  E4 = B4;
+  E4.noalias() += h * A4 * E3;
+  Ad = TimeDelayStateMatrix::Identity() + (h / 6.0) * (D1 + 2.0 * D2 + 2.0 * D3 + D4);
+  Bd = (h / 6.0) * (E1 + 2.0 * E2 + 2.0 * E3 + E4);
+}
+
+double SlungTimeDelay::tension(const TimeDelayState& x, const TimeDelayInput& u) const {
+  TimeDelayState xdot;
+  dynamics(x, u, xdot);
+  const Vec3 q = x.segment<3>(TdIdx::q);
+  const Vec3 acc = xdot.segment<3>(TdIdx::vL) + Vec3(0, 0, p_.gravity);
+  return p_.mass_load * acc.dot(q) / q.norm();
+}
+
+}  // namespace slung::model
