@@ -9,6 +9,7 @@
 
 #include "slung/core/scenario.hpp"
 #include "slung/core/types.hpp"
+#include "slung/solver/model.hpp"
 
 namespace slung::model {
 
@@ -49,7 +50,7 @@ struct TimeDelayParams {
 };
 
 /// Continuous dynamics xdot = f(x, u) and its analytic Jacobians. Immutable, shareable; no allocation.
-class SlungTimeDelay {
+class SlungTimeDelay : public solver::ModelSizes<kTdNx, kTdNu> {
  public:
   /// Throws InvalidInput for a non-positive delay, mass or cable length.
   explicit SlungTimeDelay(const TimeDelayParams& p);

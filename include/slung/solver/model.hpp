@@ -23,7 +23,8 @@ struct ModelSizes {
 };
 
 /// A discrete-time model x+ = F(x, u; h): `step` (zero-order hold on u over h) and
-/// `step_jacobians` (the same next state, bitwise, and dF/dx, dF/du), and an input to start from.
+/// `step_jacobians` (the same next state up to rounding, and dF/dx, dF/du; the solvers use its
+/// Jacobians only), and an input to start from.
 template <class M>
 concept DynamicsModel = requires(const M& m, const typename M::State& x, const typename M::Input& u, double h,
                                  typename M::State& next, typename M::StateMatrix& A, typename M::InputMatrix& B) {
