@@ -1,6 +1,7 @@
 #include "slung/plan/planner.hpp"
 
 #include "slung/core/settings_table.hpp"
+#include "slung/solver/augmented_lagrangian.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -34,7 +35,9 @@ double ms_since(Clock::time_point t) {
 
 // Augmented Lagrangian (2.24) for constraints c >= 0 in the Powell-Hestenes-Rockafellar form
 //   phi(c) = (max(0, lambda - mu c)^2 - lambda^2) / (2 mu),
-// whose multiplier update lambda <- max(0, lambda - mu c) is (2.26) with the sign kept >= 0.
+// whose multiplier update lambda <- max(0, lambda - mu c) is (2.26) with the sign kept >= 0: the
+// generic layer (multipliers, penalties, updates, bounds) is solver::AlMultipliers; AlCost lays
+// out the slung-specific constraint slots and evaluates them.
 //
 // The seed imposes the collision constraints at the nodes only (every dt = 0.05 s); at 5 m/s the
 // load moves 25 cm between nodes and can cut through a thin obstacle. Here the state constraints
@@ -56,8 +59,7 @@ class Planner::AlCost final : public TrajectoryCost {
     S_ = std::max(1, static_cast<int>(std::lround(s.dt / std::max(s.constraint_substep, 1e-6))));
     stride_ = S_ * ns_ + nu_;
     const std::size_t n = static_cast<std::size_t>((N + 1) * stride_);
-    lambda_.resize(n);
-    mu_.resize(n);
+    al_.resize(n);
     reset_multipliers(s);
     c_buf_.resize(std::max(ns_, nu_));
     sub_.resize(static_cast<std::size_t>(N) * S_);
@@ -88,18 +90,12 @@ class Planner::AlCost final : public TrajectoryCost {
   /// Cold multipliers: lambda = 0; mu = penalty_init, input constraints input_penalty_init (they
   /// are linear or carry their exact Hessian, so a stiffer start does not hurt the conditioning).
   void reset_multipliers(const PlannerSettings& s) {
-    std::fill(lambda_.begin(), lambda_.end(), 0.0);
-    std::fill(mu_.begin(), mu_.end(), s.penalty_init);
+    al_.reset(s.penalty_init);
     for (int k = 0; k <= N_; ++k)
-      for (int j = 0; j < nu_; ++j) mu_[off_input(k) + j] = s.input_penalty_init;
+      for (int j = 0; j < nu_; ++j) al_.mu[off_input(k) + j] = s.input_penalty_init;
   }
-  std::vector<double>& lambda() { return lambda_; }
-  std::vector<double>& mu() { return mu_; }
-
-  static double phi(double c, double lam, double mu) {
-    const double a = std::max(0.0, lam - mu * c);
-    return (a * a - lam * lam) / (2.0 * mu);
-  }
+  std::vector<double>& lambda() { return al_.lambda; }
+  std::vector<double>& mu() { return al_.mu; }
 
   // Tracking terms of (2.14) with a Huber position term: 0.5 dx' W dx on the load position while
   // its W-weighted norm r is below huber_w (huber_radius scaled by sqrt of the largest weight),
@@ -162,7 +158,7 @@ class Planner::AlCost final : public TrajectoryCost {
     s.sub_states = false;
     s.sub_values = false;
     // The state at k = 0 is fixed, so its own constraints cannot be influenced: never evaluated.
-    if (k > 0) safety_.state_constraints(x, &cval_[off(k, 0)], nullptr, &lambda_[off(k, 0)], near_);
+    if (k > 0) safety_.state_constraints(x, &cval_[off(k, 0)], nullptr, &al_.lambda[off(k, 0)], near_);
     s.clear = true;
     if (k < N_) {
       safety_.input_constraints(u, &cval_[off_input(k)], nullptr);
@@ -177,7 +173,7 @@ class Planner::AlCost final : public TrajectoryCost {
     if (S_ <= 1) return true;
     if (!s.clear) return false;
     for (std::size_t o = off(k, 1), o1 = off(k, S_); o < o1; ++o)
-      if (lambda_[o] != 0.0) return false;
+      if (al_.lambda[o] != 0.0) return false;
     return true;
   }
   // The inter-node states of stage k (after values()), sub[b] for b = 1..S-1, with their
@@ -193,21 +189,21 @@ class Planner::AlCost final : public TrajectoryCost {
     }
     if (!s.sub_values) {
       for (int b = 1; b < S_; ++b)
-        safety_.state_constraints(sub[b], &cval_[off(k, b)], nullptr, &lambda_[off(k, b)], near_);
+        safety_.state_constraints(sub[b], &cval_[off(k, b)], nullptr, &al_.lambda[off(k, b)], near_);
       s.sub_values = true;
     }
     return sub;
   }
   double phi_sum(std::size_t o, int n) const {
     double J = 0.0;
-    for (int j = 0; j < n; ++j) J += phi(cval_[o + j], lambda_[o + j], mu_[o + j]);
+    for (int j = 0; j < n; ++j) J += al_.phi(o + j, cval_[o + j]);
     return J;
   }
   // Whether any constraint of the block at o (cached values) is active or near-active.
   bool block_needed(std::size_t o) const {
     for (int j = 0; j < ns_; ++j) {
       const double c = cval_[o + j];
-      if (lambda_[o + j] - mu_[o + j] * c > 0.0 || (near_ > 0.0 && c < near_)) return true;
+      if (al_.weight(o + j, c) > 0.0 || (near_ > 0.0 && c < near_)) return true;
     }
     return false;
   }
@@ -245,7 +241,7 @@ class Planner::AlCost final : public TrajectoryCost {
       double s = 0.0;
       for (int j = 0; j < stride_; ++j) {
         const std::size_t o = static_cast<std::size_t>(k * stride_ + j);
-        s -= lambda_[o] * lambda_[o] / (2.0 * mu_[o]);
+        s += al_.lower_bound(o);
       }
       suffix_lb_[k] = suffix_lb_[k + 1] + s;
     }
@@ -255,17 +251,17 @@ class Planner::AlCost final : public TrajectoryCost {
   // state: the gradient gx of its augmented terms and the rank-one curvatures w[i] G[i] G[i]'
   // (i < returned count; 0 when no constraint is active or near-active).
   int block_terms(std::size_t o, const State& xs, State& gx, double* w, State* G) const {
-    safety_.state_constraints(xs, c_buf_.data(), gx_buf_.data(), &lambda_[o], near_);
+    safety_.state_constraints(xs, c_buf_.data(), gx_buf_.data(), &al_.lambda[o], near_);
     int n = 0;
     for (int j = 0; j < ns_; ++j) {
-      const double a = lambda_[o + j] - mu_[o + j] * c_buf_[j];
+      const double a = al_.weight(o + j, c_buf_[j]);
       const bool active = a > 0.0;
       // Near-active (0 <= c < near_): no gradient, but the curvature mu g g' of the term the step
       // would switch on (see docs/planner.md).
       if (!active && !(near_ > 0.0 && c_buf_[j] < near_)) continue;
       if (n == 0) gx.setZero();
       if (active) gx.noalias() -= a * gx_buf_[j];
-      w[n] = mu_[o + j];
+      w[n] = al_.mu[o + j];
       G[n] = gx_buf_[j];
       ++n;
     }
@@ -336,13 +332,13 @@ class Planner::AlCost final : public TrajectoryCost {
     safety_.input_constraints(u, cu, gu);
     const std::size_t o = off_input(k);
     for (int j = 0; j < kTensionSlot; ++j) {
-      const double a = lambda_[o + j] - mu_[o + j] * cu[j];
+      const double a = al_.weight(o + j, cu[j]);
       if (a <= 0.0) {
-        if (near_ > 0.0 && cu[j] < near_) e.luu.noalias() += mu_[o + j] * gu[j] * gu[j].transpose();
+        if (near_ > 0.0 && cu[j] < near_) e.luu.noalias() += al_.mu[o + j] * gu[j] * gu[j].transpose();
         continue;
       }
       e.lu.noalias() -= a * gu[j];
-      e.luu.noalias() += mu_[o + j] * gu[j] * gu[j].transpose();
+      e.luu.noalias() += al_.mu[o + j] * gu[j] * gu[j].transpose();
       // The input constraints are linear or concave (tilt), so their curvature term -a Hess(c) is
       // positive semi-definite and is kept (exact Hessian of phi), unlike the convex obstacle
       // constraints.
@@ -352,7 +348,7 @@ class Planner::AlCost final : public TrajectoryCost {
     {
       const std::size_t ot = o + kTensionSlot;
       const double c = cval_[ot];
-      const double a = lambda_[ot] - mu_[ot] * c;
+      const double a = al_.weight(ot, c);
       if (a > 0.0 || (near_ > 0.0 && c < near_)) {
         State gx;
         Input gt;
@@ -361,7 +357,7 @@ class Planner::AlCost final : public TrajectoryCost {
           e.lx.noalias() -= a * gx;
           e.lu.noalias() -= a * gt;
         }
-        const double m = mu_[ot];
+        const double m = al_.mu[ot];
         e.lxx.noalias() += (m * gx) * gx.transpose();
         e.lux.noalias() += (m * gt) * gx.transpose();
         e.luu.noalias() += (m * gt) * gt.transpose();
@@ -412,8 +408,7 @@ class Planner::AlCost final : public TrajectoryCost {
     double viol = 0.0;
     for_each(x, u, [&](double c, std::size_t o) {
       viol = std::max(viol, -c);
-      lambda_[o] = std::max(0.0, lambda_[o] - mu_[o] * c);
-      if (c < -tol) mu_[o] = std::min(mu_[o] * scale, mu_max);
+      al_.update(o, c, tol, scale, mu_max);
     });
     refresh_bounds();
     return viol;
@@ -427,8 +422,8 @@ class Planner::AlCost final : public TrajectoryCost {
     });
     if (debug_planner() && viol > 0)
       std::fprintf(stderr, "  worst: stage %zu slot %zu (ns %d S %d) lambda %.3g mu %.3g\n", worst / stride_,
-                   worst % stride_, ns_, S_, lambda_[worst], mu_[worst]);
-    worst_mu_ = viol > 0 ? mu_[worst] : 0.0;
+                   worst % stride_, ns_, S_, al_.lambda[worst], al_.mu[worst]);
+    worst_mu_ = viol > 0 ? al_.mu[worst] : 0.0;
     worst_stage_ = viol > 0 ? static_cast<int>(worst / stride_) : -1;
     return viol;
   }
@@ -451,7 +446,7 @@ class Planner::AlCost final : public TrajectoryCost {
   State Q_, L_, xf_ = State::Zero();
   double hq_ = 0.0, hl_ = 0.0;  // Huber thresholds of the position terms (weighted norm), 0: none
   Input R_, ud_ = Input::Zero();
-  std::vector<double> lambda_, mu_;
+  solver::AlMultipliers al_;  // multipliers and penalties, slot layout off()/off_input()
   mutable std::vector<double> c_buf_;
   mutable std::vector<State> gx_buf_;
   // Inter-node states of stage k (S slots per stage) and the end of its step (see inter_node()).
