@@ -48,8 +48,9 @@ endif()
 # them all. Modules depend one way; the graph is declared once, in cmake/SlungModules.cmake (each
 # module's deps, which slung_module() links), and the ctest entry ModuleLayering fails when a module
 # includes a header of a module it does not depend on. Layers (each module above all of its deps):
-#   core -> model/geometry/bernstein/flatness -> plan/io -> control/scenes/view -> sim -> team
-# with two branches: plan (model, geometry) -> control -> sim -> team (also bernstein, flatness), and
+#   core -> model/geometry/bernstein/flatness -> plan/io -> control/scenes/view -> sim -> team -> jobs
+# with two branches: plan (model, geometry) -> control -> sim -> team (also bernstein, flatness)
+# -> jobs (the CLI's jobs; team optional), and
 # io (geometry) -> scenes, view. io does not depend on the planner or the simulator.
 include(cmake/SlungModules.cmake)
 set(SLUNG_MODULE_TARGETS "")
@@ -62,7 +63,13 @@ function(slung_module name)
   if(NOT name IN_LIST SLUNG_MODULES)
     message(FATAL_ERROR "slung_module(${name}): not a module in cmake/SlungModules.cmake")
   endif()
-  list(TRANSFORM SLUNG_MODULE_DEPS_${name} PREPEND slung_ OUTPUT_VARIABLE M_DEPS)
+  set(M_DEPS "")
+  foreach(d IN LISTS SLUNG_MODULE_DEPS_${name})
+    if(d IN_LIST SLUNG_OPTIONAL_MODULES AND NOT TARGET slung_${d})
+      continue()  # an optional module that this build does not have (team without cargo)
+    endif()
+    list(APPEND M_DEPS slung_${d})
+  endforeach()
   file(GLOB srcs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${name}/*.cpp)
   if(NOT srcs AND NOT M_EXTRA_SOURCES)
     # A module with headers only (or not written yet) is an interface library.
@@ -118,6 +125,9 @@ if(SLUNG_BUILD_VIEWER)
 else()
   slung_module(view)  # render_view_html reports that the viewer is not built
 endif()
+
+# The CLI jobs (plan / simulate / bench of both systems), above sim and team (linked when built).
+slung_module(jobs)
 
 add_library(slung INTERFACE)
 add_library(slung::slung ALIAS slung)

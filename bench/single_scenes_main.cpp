@@ -8,7 +8,7 @@
 //                                   counts as a success; failures listed by cause; both cores.
 //   slung_single_scenes --lengths   cold complete-plan time of straight free moves of 1, 5, 10,
 //                                   20, 50 m (median of 7) and of the gap example
-// Every scene is planned with `slung plan`'s job (sim::plan_single). A scene counts as a success
+// Every scene is planned with `slung plan`'s job (jobs::plan_single). A scene counts as a success
 // when the status is `solved`, the result passes the dense check (sim::check_single, run again
 // here on the written trajectory) and the trajectory ends at the goal at rest (load within
 // planner.goal_tolerance and planner.goal_speed_tolerance). It also counts every `solved`
@@ -28,6 +28,7 @@
 #include "slung/core/parallel.hpp"
 #include "slung/io/scenario_io.hpp"
 #include "slung/scenes/single_scenes.hpp"
+#include "slung/jobs/single.hpp"
 #include "slung/sim/single.hpp"
 
 namespace {
@@ -101,7 +102,7 @@ int main(int argc, char** argv) {
       if (huber >= 0.0) sc.planner.huber_radius = huber;
       if (min_tension >= 0.0) sc.planner.min_tension_ratio = min_tension;
       if (mpc_min_tension >= 0.0) sc.controller.min_tension_ratio = mpc_min_tension;
-      const Result r = sim::simulate_single(sc, seed);
+      const Result r = jobs::simulate_single(sc, seed);
       Run& o = runs[static_cast<std::size_t>(i)];
       o.name = fmt::format("{} seed {}", sc.name, seed);
       o.status = std::string(to_string(r.status));
@@ -134,7 +135,7 @@ int main(int argc, char** argv) {
       std::vector<double> ms;
       Result r;
       for (int i = 0; i < 7; ++i) {
-        r = sim::plan_single(sc);
+        r = jobs::plan_single(sc);
         const auto* t = r.timing_as<SinglePlanTiming>();
         ms.push_back(t ? t->planner_ms : 0.0);
       }
@@ -176,7 +177,7 @@ int main(int argc, char** argv) {
       auto g = scenes::generate_single_scene(fam, seed);
       if (huber >= 0.0) g.scenario.planner.huber_radius = huber;
       if (min_tension >= 0.0) g.scenario.planner.min_tension_ratio = min_tension;
-      const Result r = sim::plan_single(g.scenario);
+      const Result r = jobs::plan_single(g.scenario);
       const auto chk = sim::check_single(g.scenario, r.trajectory);
       const Vec3 end_p = r.trajectory.load_position.back(), end_v = r.trajectory.load_velocity.back();
       const double dist = (end_p - g.scenario.goal_load).norm(), speed = end_v.norm();

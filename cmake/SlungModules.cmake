@@ -12,13 +12,18 @@
 #   1 model  geometry  bernstein  flatness
 #   2 plan (model, geometry)        io (geometry: YAML reader and JSON writer, no planner)
 #   3 control (plan)                scenes (io)    view (io)
-#   4 sim (control, plan: the closed-loop single-vehicle simulator)
-#   5 team (sim: the team simulator reuses its body, cable, attitude controller and disturbances;
-#           bernstein, flatness, geometry: the team planner)
-# A module that is not built (team without cargo) is still checked.
+#   4 sim (control, plan: the closed-loop harness, sim/closed_loop.hpp, and the single-vehicle
+#          simulator on it)
+#   5 team (sim: the team simulator runs on the same harness and reuses its body, cable, attitude
+#           controller and disturbances; bernstein, flatness, geometry: the team planner)
+#   6 jobs (sim, team: the CLI's plan / simulate / bench jobs of both systems)
+# A module that is not built (team without cargo) is still checked. Modules in
+# SLUNG_OPTIONAL_MODULES may be absent from a build: a module that depends on one links it only
+# when it is built (and guards its code with the module's definition, SLUNG_HAVE_TEAM).
 # The viewer module has no include/slung/view/: its functions are declared in slung/io/view.hpp.
 
-set(SLUNG_MODULES core model geometry bernstein flatness plan io control scenes view sim team)
+set(SLUNG_MODULES core model geometry bernstein flatness plan io control scenes view sim team jobs)
+set(SLUNG_OPTIONAL_MODULES team)
 
 set(SLUNG_MODULE_DEPS_core)
 set(SLUNG_MODULE_DEPS_model     core)
@@ -32,3 +37,4 @@ set(SLUNG_MODULE_DEPS_scenes    core io)
 set(SLUNG_MODULE_DEPS_view      core io)
 set(SLUNG_MODULE_DEPS_sim       core model geometry plan control)
 set(SLUNG_MODULE_DEPS_team      core geometry bernstein flatness sim)
+set(SLUNG_MODULE_DEPS_jobs      core model plan control sim team)

@@ -18,8 +18,8 @@
 #include "slung/io/result_io.hpp"
 #include "slung/io/scenario_io.hpp"
 #include "slung/io/view.hpp"
-#include "slung/sim/single.hpp"
-#include "slung/team/api.hpp"
+#include "slung/jobs/single.hpp"
+#include "slung/jobs/team.hpp"
 
 namespace {
 
@@ -65,8 +65,8 @@ auto naming_file(const std::string& file, F&& f) -> decltype(f()) {
 
 slung::Result run_plan(const std::string& file, const slung::Scenario& sc) {
   return naming_file(file, [&] {
-    if (sc.system == slung::SystemKind::Team) return with_scenario(slung::team::plan(sc), sc);
-    return with_scenario(slung::sim::plan_single(sc), sc);
+    if (sc.system == slung::SystemKind::Team) return with_scenario(slung::jobs::plan_team(sc), sc);
+    return with_scenario(slung::jobs::plan_single(sc), sc);
   });
 }
 
@@ -75,8 +75,8 @@ slung::Result run_simulate(const std::string& file, const slung::Scenario& sc, s
   if (sc.system != slung::SystemKind::Team && !baseline.empty())
     throw slung::InvalidInput("--baseline", "only team scenarios have a formation baseline");
   return naming_file(file, [&] {
-    if (sc.system == slung::SystemKind::Team) return with_scenario(slung::team::simulate(sc, seed, baseline), sc);
-    return with_scenario(slung::sim::simulate_single(sc, seed), sc);
+    if (sc.system == slung::SystemKind::Team) return with_scenario(slung::jobs::simulate_team(sc, seed, baseline), sc);
+    return with_scenario(slung::jobs::simulate_single(sc, seed), sc);
   });
 }
 
@@ -211,12 +211,12 @@ int main(int argc, char** argv) {
       const std::string page = (std::filesystem::path(demo_dir) / "gap_simulate.html").string();
       std::cout << "slung demo: the seed's gap scenario (examples/gap.yaml)\n";
       slung::set_command_time_limit(demo_limit);
-      const slung::Result p = with_scenario(slung::sim::plan_single(sc), sc);
+      const slung::Result p = with_scenario(slung::jobs::plan_single(sc), sc);
       const std::string p_status = write_outputs(p, plan_json, "");
       const auto* p_timing = p.timing_as<slung::SinglePlanTiming>();
       std::cout << fmt::format("plan: {} — {} ({:.1f} ms)\nwrote {}\n", p_status, p.message,
                                p_timing ? p_timing->planner_ms : 0.0, plan_json);
-      const slung::Result s = with_scenario(slung::sim::simulate_single(sc, sc.simulation.seed), sc);
+      const slung::Result s = with_scenario(slung::jobs::simulate_single(sc, sc.simulation.seed), sc);
       const bool have_view = slung::io::viewer_available();
       const std::string s_status = write_outputs(s, sim_json, have_view ? page : "");
       const double nan = std::numeric_limits<double>::quiet_NaN();
@@ -233,8 +233,8 @@ int main(int argc, char** argv) {
       const slung::Scenario sc = slung::io::load_scenario(scenario);
       slung::set_command_time_limit(bench_limit);
       const nlohmann::json j = naming_file(scenario, [&] {
-        return sc.system == slung::SystemKind::Team ? slung::team::bench(sc, repeats)
-                                                    : slung::sim::bench_single(sc, repeats);
+        return sc.system == slung::SystemKind::Team ? slung::jobs::bench_team(sc, repeats)
+                                                    : slung::jobs::bench_single(sc, repeats);
       });
       std::cout << j.dump(2) << "\n";
       if (j.value("time_limit_reached", false)) {

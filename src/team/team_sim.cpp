@@ -1,17 +1,20 @@
-// Team closed-loop simulator and formation baseline, see include/slung/team/team_sim.hpp and
-// docs/team_control.md.
+// Team closed-loop simulator (on the harness of slung/sim/closed_loop.hpp) and formation baseline,
+// see include/slung/team/team_sim.hpp and docs/team_control.md.
 #include "slung/team/team_sim.hpp"
 #include "slung/core/settings_table.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
+#include <string>
 
 #include <fmt/format.h>
 
 #include "slung/core/deadline.hpp"
 #include "slung/core/error.hpp"
 #include "slung/geometry/shapes.hpp"
+#include "slung/sim/closed_loop.hpp"
 #include "slung/sim/disturbance.hpp"
 #include "slung/team/formation_baseline.hpp"
 #include "slung/team/team_planner.hpp"
@@ -23,28 +26,7 @@ namespace {
 constexpr int kNv = 13;  // packed vehicle state: p v quat Omega
 constexpr int kLoad = 6;
 
-Trajectory empty_like(int n) {
-  Trajectory tr;
-  tr.vehicles.resize(static_cast<std::size_t>(n));
-  tr.cables.resize(static_cast<std::size_t>(n));
-  return tr;
-}
-
-// Appends sample s of `src` to `dst` at time t.
-void push_sample(Trajectory& dst, const Trajectory& src, std::size_t s, double t) {
-  dst.t.push_back(t);
-  dst.load_position.push_back(src.load_position[s]);
-  dst.load_velocity.push_back(src.load_velocity[s]);
-  for (std::size_t i = 0; i < src.vehicles.size(); ++i) {
-    const auto& v = src.vehicles[i];
-    auto& d = dst.vehicles[i];
-    d.position.push_back(v.position[s]);
-    d.velocity.push_back(v.velocity[s]);
-    d.attitude.push_back(v.attitude[s]);
-    d.thrust.push_back(v.thrust[s]);
-    dst.cables[i].tension.push_back(src.cables[i].tension[s]);
-  }
-}
+Trajectory empty_like(int n) { return sim::empty_trajectory(static_cast<std::size_t>(n)); }
 
 // Thrust and zero-yaw attitude of the thrust vector F [N] (F along body z).
 void thrust_attitude(const Vec3& F, double& thrust, Quat& attitude) {
@@ -53,9 +35,6 @@ void thrust_attitude(const Vec3& F, double& thrust, Quat& attitude) {
   sim::tilt_from_direction(F / thrust, roll_t, pitch_t);
   attitude = sim::quat_from_zyx(roll_t, pitch_t, 0.0);  // yaw 0: ZYX angles = yaw-compensated tilt
 }
-
-/// Root mean square per axis of a sum of squares over n samples.
-Vec3 rms(const Vec3& sum2, double n) { return (sum2 / n).cwiseSqrt(); }
 
 }  // namespace
 
@@ -358,142 +337,131 @@ Result fly_team(const Scenario& sc, const Trajectory& reference, std::uint64_t s
   }
   truth.reset(reference.load_position[0], Vec3::Zero(), x0, sp0);
 
-  Result r;
-  r.system = "team";
-  r.command = "simulate";
-  r.trajectory = empty_like(n);
-  Trajectory ref_out = empty_like(n);
   const std::size_t n_obs = sc.obstacles.size();
   const double rv = sc.vehicle.radius, rc = sc.cable.radius, rL = sc.load.radius;
   constexpr double kInf = std::numeric_limits<double>::infinity();
   double min_v = kInf, min_c = kInf, min_l = kInf, min_floor = kInf, min_sep = kInf, min_T = kInf, max_T = 0.0;
-  Vec3 el2 = Vec3::Zero(), elv2 = Vec3::Zero();
-  std::vector<Vec3> ep2(static_cast<std::size_t>(n), Vec3::Zero()), ev2(static_cast<std::size_t>(n), Vec3::Zero());
+  sim::SquaredError el2, elv2;  // load position, velocity
+  std::vector<sim::SquaredError> ep2(static_cast<std::size_t>(n)), ev2(static_cast<std::size_t>(n));
   std::vector<Vec3> thrust_sum(static_cast<std::size_t>(n), Vec3::Zero()), wf(static_cast<std::size_t>(n), Vec3::Zero());
   std::vector<Vec3> dhat_max(static_cast<std::size_t>(n), Vec3::Zero());
   std::vector<double> clr_t, clr_v, clr_c, clr_l;
   int thrust_count = 0;
-  Status status = Status::NotReached;
-  std::string message;
-  double reached_since = -1.0;
   double collision_time = -1.0;
   std::string collision_msg;
-  const long long max_steps = static_cast<long long>(std::ceil((tf + st.settle_time) / h));
-  long long k = 0;
-  for (; k <= max_steps; ++k) {
-    const double t = truth.time();
-    if (command_deadline_passed()) {  // --time-limit: stop, keep what was flown
-      status = Status::TimeLimit;
-      message = fmt::format("stopped at t = {:.2f} s: the command's time limit ({} s, --time-limit) was reached", t,
-                            command_time_limit());
-      break;
-    }
-    if (k % per_control == 0) {
-      for (int i = 0; i < n; ++i) {
-        const auto iu = static_cast<std::size_t>(i);
-        const sim::RigidBodyState s = truth.vehicle(i);
-        sim::Rng& rng = sensor[iu];
-        const Vec3 p = s.position + rng.normal3(ss.noise_position);
-        const Vec3 v = s.velocity + rng.normal3(ss.noise_velocity);
-        Vec3 tv = thrust_count > 0 ? Vec3(thrust_sum[iu] / thrust_count)
-                                   : Vec3(truth.actuation(i).thrust * sim::MultirotorBody::body_z(s.attitude));
-        tv += rng.normal3(ss.noise_attitude).cross(tv);  // attitude estimate error
-        const auto sp = ctrl[iu].update(dt_c, p, v, tv, ref.at(i, t), ref.at(i, t + gains.lead_xy),
-                                        ref.at(i, t + gains.lead_z));
-        truth.command(i, t, sp);
-        thrust_sum[iu].setZero();
-      }
-      thrust_count = 0;
-      // record flown and planned samples
-      const std::size_t s_ref = std::min(ref.trajectory.size() - 1,
-                                         static_cast<std::size_t>(std::lround(std::max(0.0, t - ref.trajectory.t.front()) / ref.dt)));
-      push_sample(ref_out, ref.trajectory, s_ref, t);
-      const Vec3 xl = truth.load_position(), vl = truth.load_velocity();
-      r.trajectory.t.push_back(t);
-      r.trajectory.load_position.push_back(xl);
-      r.trajectory.load_velocity.push_back(vl);
-      const bool at_end = s_ref + 1 == ref.trajectory.size();
-      const Vec3 el = xl - ref.trajectory.load_position[s_ref];
-      const Vec3 elv = vl - (at_end ? Vec3::Zero() : ref.trajectory.load_velocity[s_ref]);
-      el2 += el.cwiseAbs2();
-      elv2 += elv.cwiseAbs2();
-      double cv = kInf, cc = kInf, cl = kInf, fl = xl.z() - rL - sc.world.floor_z();
-      for (const auto& ob : sc.obstacles) cl = std::min(cl, geometry::signed_distance(ob, xl) - rL);
-      bool finite = xl.allFinite();
-      for (int i = 0; i < n; ++i) {
-        const auto iu = static_cast<std::size_t>(i);
-        const sim::RigidBodyState s = truth.vehicle(i);
-        auto& tv = r.trajectory.vehicles[iu];
-        tv.position.push_back(s.position);
-        tv.velocity.push_back(s.velocity);
-        tv.attitude.push_back(s.attitude);
-        tv.thrust.push_back(truth.actuation(i).thrust);
-        const Vec3 T = truth.cable_force(i);
-        r.trajectory.cables[iu].tension.push_back(T);
-        min_T = std::min(min_T, T.norm());
-        max_T = std::max(max_T, T.norm());
-        const auto& rv_ = ref.trajectory.vehicles[iu];
-        ep2[iu] += (s.position - rv_.position[s_ref]).cwiseAbs2();
-        ev2[iu] += (s.velocity - (at_end ? Vec3::Zero() : rv_.velocity[s_ref])).cwiseAbs2();
-        dhat_max[iu] = dhat_max[iu].cwiseMax(ctrl[iu].residual_estimate().cwiseAbs());
-        finite = finite && s.position.allFinite();
-        fl = std::min(fl, s.position.z() - rv - sc.world.floor_z());
-        for (const auto& ob : sc.obstacles) {
-          cv = std::min(cv, geometry::signed_distance(ob, s.position) - rv);
-          if (geometry::signed_distance(ob, xl) > (s.position - xl).norm() + rc) continue;
-          cc = std::min(cc, geometry::segment_signed_distance(ob, xl, s.position, 0.25) - rc);
-        }
-        for (int j = 0; j < i; ++j) min_sep = std::min(min_sep, (s.position - truth.vehicle(j).position).norm());
-      }
-      min_v = std::min(min_v, cv);
-      min_c = std::min(min_c, cc);
-      min_l = std::min(min_l, cl);
-      min_floor = std::min(min_floor, fl);
-      if (n_obs) {
-        clr_t.push_back(t);
-        clr_v.push_back(cv);
-        clr_c.push_back(std::isfinite(cc) ? cc : 1e9);
-        clr_l.push_back(cl);
-      }
-      if (!finite || (xl - sc.goal_load).norm() > 100.0) {
-        status = Status::Diverged;
-        message = fmt::format("state diverged at t = {:.2f} s", t);
-        break;
-      }
+  sim::TickSchedule sched;
+  sched.per_control = per_control;
+  sched.max_steps = static_cast<long long>(std::ceil((tf + st.settle_time) / h));
+  // Reached: at the goal after the plan's end, held for goal_hold.
+  sim::GoalHold goal;
+  goal.goal = sc.goal_load;
+  goal.tolerance = ss.goal_tolerance;
+  goal.speed_tolerance = ss.goal_speed_tolerance;
+  goal.not_before = tf;
+  goal.hold = st.goal_hold;
+  goal.hold_slack = 1e-9;
+  sim::FlightRecord rec(static_cast<std::size_t>(n));
+  // The last control tick's load state and clearances (for the checks after recording).
+  Vec3 xl = Vec3::Zero();
+  double cv = kInf, cc = kInf, cl = kInf, fl = kInf;
+  bool finite = true;
+  sim::LoopEnd end = sim::run_closed_loop(sched, goal, rec, sim::LoopHooks{
+    .time = [&] { return truth.time(); },
+    .replan = sim::NoHook{},
+    .latch = sim::NoHook{},
+    .control =
+        [&](double t) {
+          for (int i = 0; i < n; ++i) {
+            const auto iu = static_cast<std::size_t>(i);
+            const sim::RigidBodyState s = truth.vehicle(i);
+            sim::Rng& rng = sensor[iu];
+            const Vec3 p = s.position + rng.normal3(ss.noise_position);
+            const Vec3 v = s.velocity + rng.normal3(ss.noise_velocity);
+            Vec3 tv = thrust_count > 0 ? Vec3(thrust_sum[iu] / thrust_count)
+                                       : Vec3(truth.actuation(i).thrust * sim::MultirotorBody::body_z(s.attitude));
+            tv += rng.normal3(ss.noise_attitude).cross(tv);  // attitude estimate error
+            const auto sp = ctrl[iu].update(dt_c, p, v, tv, ref.at(i, t), ref.at(i, t + gains.lead_xy),
+                                            ref.at(i, t + gains.lead_z));
+            truth.command(i, t, sp);
+            thrust_sum[iu].setZero();
+          }
+          thrust_count = 0;
+          // record flown and planned samples
+          const std::size_t s_ref = sim::nearest_sample(ref.trajectory, ref.dt, t);
+          sim::push_sample(rec.reference, ref.trajectory, s_ref, t);
+          xl = truth.load_position();
+          const Vec3 vl = truth.load_velocity();
+          sim::push_load(rec.flown, t, xl, vl);
+          const bool at_end = s_ref + 1 == ref.trajectory.size();
+          el2.add(xl - ref.trajectory.load_position[s_ref]);
+          elv2.add(vl - (at_end ? Vec3::Zero() : ref.trajectory.load_velocity[s_ref]));
+          cv = kInf;
+          cc = kInf;
+          cl = kInf;
+          fl = xl.z() - rL - sc.world.floor_z();
+          for (const auto& ob : sc.obstacles) cl = std::min(cl, geometry::signed_distance(ob, xl) - rL);
+          finite = xl.allFinite();
+          for (int i = 0; i < n; ++i) {
+            const auto iu = static_cast<std::size_t>(i);
+            const sim::RigidBodyState s = truth.vehicle(i);
+            const Vec3 T = truth.cable_force(i);
+            sim::push_vehicle(rec.flown, iu, s.position, s.velocity, s.attitude, truth.actuation(i).thrust, T);
+            min_T = std::min(min_T, T.norm());
+            max_T = std::max(max_T, T.norm());
+            const auto& rv_ = ref.trajectory.vehicles[iu];
+            ep2[iu].add(s.position - rv_.position[s_ref]);
+            ev2[iu].add(s.velocity - (at_end ? Vec3::Zero() : rv_.velocity[s_ref]));
+            dhat_max[iu] = dhat_max[iu].cwiseMax(ctrl[iu].residual_estimate().cwiseAbs());
+            finite = finite && s.position.allFinite();
+            fl = std::min(fl, s.position.z() - rv - sc.world.floor_z());
+            for (const auto& ob : sc.obstacles) {
+              cv = std::min(cv, geometry::signed_distance(ob, s.position) - rv);
+              if (geometry::signed_distance(ob, xl) > (s.position - xl).norm() + rc) continue;
+              cc = std::min(cc, geometry::segment_signed_distance(ob, xl, s.position, 0.25) - rc);
+            }
+            for (int j = 0; j < i; ++j) min_sep = std::min(min_sep, (s.position - truth.vehicle(j).position).norm());
+          }
+          min_v = std::min(min_v, cv);
+          min_c = std::min(min_c, cc);
+          min_l = std::min(min_l, cl);
+          min_floor = std::min(min_floor, fl);
+          if (n_obs) {
+            clr_t.push_back(t);
+            clr_v.push_back(cv);
+            clr_c.push_back(std::isfinite(cc) ? cc : 1e9);
+            clr_l.push_back(cl);
+          }
+        },
+    .check = [&](double t) -> std::optional<sim::LoopEnd> {
+      if (!finite || (xl - sc.goal_load).norm() > 100.0)
+        return sim::LoopEnd{Status::Diverged, fmt::format("state diverged at t = {:.2f} s", t)};
       if (collision_time < 0 && ((n_obs && std::min({cv, cc, cl}) < 0.0) || fl < 0.0 || min_sep < 2.0 * rv)) {
         collision_time = t;
         collision_msg = fmt::format("collision at t = {:.2f} s (vehicle {:.3f} m, cable {:.3f} m, load {:.3f} m, floor {:.3f} m, "
                                     "vehicle distance {:.3f} m)", t, cv, cc, cl, fl, min_sep);
-        if (st.stop_on_collision) {
-          status = Status::Collision;
-          message = collision_msg;
-          break;
-        }
+        if (st.stop_on_collision) return sim::LoopEnd{Status::Collision, collision_msg};
       }
-      const bool at_goal = (xl - sc.goal_load).norm() < ss.goal_tolerance && vl.norm() < ss.goal_speed_tolerance;
-      if (at_goal && t + 1e-9 >= tf && reached_since < 0) reached_since = t;
-      if (!at_goal) reached_since = -1.0;
-      if (reached_since >= 0 && t - reached_since >= st.goal_hold - 1e-9) {
-        status = Status::Reached;
-        message = fmt::format("goal reached at t = {:.2f} s and held for {:.1f} s", reached_since, st.goal_hold);
-        break;
-      }
-    }
-    for (int i = 0; i < n; ++i) {
-      const auto iu = static_cast<std::size_t>(i);
-      wf[iu] = wind[iu].advance(h);
-      if (i == st.push_vehicle && t >= st.push_start && t < st.push_start + st.push_duration) wf[iu] += st.push_force;
-    }
-    truth.step(wf.data());
-    for (int i = 0; i < n; ++i)
-      thrust_sum[static_cast<std::size_t>(i)] +=
-          truth.actuation(i).thrust * sim::MultirotorBody::body_z(truth.vehicle(i).attitude);
-    ++thrust_count;
-  }
+      return std::nullopt;
+    },
+    .advance =
+        [&](double t) {
+          for (int i = 0; i < n; ++i) {
+            const auto iu = static_cast<std::size_t>(i);
+            wf[iu] = wind[iu].advance(h);
+            if (i == st.push_vehicle && t >= st.push_start && t < st.push_start + st.push_duration) wf[iu] += st.push_force;
+          }
+          truth.step(wf.data());
+          for (int i = 0; i < n; ++i)
+            thrust_sum[static_cast<std::size_t>(i)] +=
+                truth.actuation(i).thrust * sim::MultirotorBody::body_z(truth.vehicle(i).attitude);
+          ++thrust_count;
+        },
+  });
+  Status status = end.status;
+  std::string message = std::move(end.message);
   const long long slack = truth.slack_events();
   if (status == Status::NotReached)
-    message = fmt::format("goal not reached within {:.1f} s (load {:.2f} m from the goal)", truth.time(),
-                          (truth.load_position() - sc.goal_load).norm());
+    message = sim::not_reached_message(truth.time(), (truth.load_position() - sc.goal_load).norm());
   if (slack > 0 && (status == Status::Reached || status == Status::NotReached)) {
     status = Status::Slack;
     message = fmt::format("{} slack cable event(s); {}", slack, message);
@@ -502,27 +470,31 @@ Result fly_team(const Scenario& sc, const Trajectory& reference, std::uint64_t s
     status = Status::Collision;  // flown on through it (stop_on_collision = false): no contact model
     message = fmt::format("{}; flown on without a contact model: {}", collision_msg, message);
   }
+  Result r;
+  r.system = "team";
+  r.command = "simulate";
   r.status = status;
   r.message = message;
-  r.reference = std::move(ref_out);
+  const double N = rec.samples();
+  r.trajectory = std::move(rec.flown);
+  r.reference = std::move(rec.reference);
 
-  const double N = std::max<double>(1.0, static_cast<double>(r.trajectory.size()));
   TeamSimMetrics& m = r.metrics.emplace<TeamSimMetrics>();
   Vec3 vmax = Vec3::Zero();
   double vnorm = 0.0;
   for (int i = 0; i < n; ++i) {
     const auto iu = static_cast<std::size_t>(i);
-    m.rmse.vehicles.push_back({i, rms(ep2[iu], N), rms(ev2[iu], N), dhat_max[iu]});
-    vmax = vmax.cwiseMax((ep2[iu] / N).cwiseSqrt());
-    vnorm = std::max(vnorm, std::sqrt(ep2[iu].sum() / N));
+    m.rmse.vehicles.push_back({i, ep2[iu].rms_axis(N), ev2[iu].rms_axis(N), dhat_max[iu]});
+    vmax = vmax.cwiseMax(ep2[iu].rms_axis(N));
+    vnorm = std::max(vnorm, ep2[iu].rms_of_axes(N));
   }
   // null only for what does not exist (no obstacles, +inf); a NaN stays a NaN for the writer to
   // report as numerical_error
   auto opt = [&](double v) { return n_obs && !std::isinf(v) ? std::optional<double>(v) : std::nullopt; };
-  m.rmse.load = {rms(el2, N), rms(elv2, N)};
-  m.load_rmse = std::sqrt(el2.sum() / N);
+  m.rmse.load = {el2.rms_axis(N), elv2.rms_axis(N)};
+  m.load_rmse = el2.rms_of_axes(N);
   m.vehicle_rmse = vnorm;
-  m.load_rmse_axis = rms(el2, N);
+  m.load_rmse_axis = el2.rms_axis(N);
   m.vehicle_rmse_axis = vmax;
   m.min_clearance = {opt(min_v), opt(min_c), opt(min_l)};
   m.min_floor_clearance = min_floor;
@@ -542,11 +514,7 @@ Result fly_team(const Scenario& sc, const Trajectory& reference, std::uint64_t s
   m.cable_model = {tp.cable.stiffness, tp.cable.damping, tp.cable.rest_length};
   m.controller = {gains.kp, gains.kd, gains.observer_gain, gains.lead_xy, gains.lead_z, rate, 1.0 / dt_c};
   if (n_obs) r.extras.clearance_series = ClearanceSeries{std::move(clr_t), std::move(clr_v), std::move(clr_c), std::move(clr_l)};
-  SafetyEllipsoids& se = r.extras.safety_ellipsoids.emplace();
-  se.vehicle_radius = sc.vehicle.radius;
-  se.vehicle_half_height = 0.5 * sc.vehicle.height;
-  se.cable_radius = sc.cable.radius;
-  se.load_radius = sc.load.radius;
+  r.extras.safety_ellipsoids = sim::safety_ellipsoids(sc);
   return r;
 }
 

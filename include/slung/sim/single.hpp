@@ -1,13 +1,14 @@
 #pragma once
-// Single-vehicle jobs behind the CLI: plan once (with a dense independent check), fly the closed
-// loop (planner 10 Hz, MPC 100 Hz, truth model >= 1 kHz), and benchmark.
+// Single-vehicle simulation: the closed loop (planner 10 Hz, MPC 100 Hz, truth model >= 1 kHz) on
+// the harness of slung/sim/closed_loop.hpp, and the model-trajectory conversion and dense check
+// that the CLI jobs (slung/jobs/single.hpp: plan, simulate, bench) build on.
 #include <cstdint>
-
-#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
 
 #include "slung/core/result.hpp"
 #include "slung/core/scenario.hpp"
-#include "slung/plan/planner.hpp"
+#include "slung/model/first_order.hpp"
 
 namespace slung::sim {
 
@@ -25,13 +26,9 @@ struct SingleCheck {
 };
 SingleCheck check_single(const Scenario& sc, const Trajectory& tr);
 
-/// `slung plan`: one cold solve from the start at rest, densely checked.
-Result plan_single(const Scenario& sc);
-
-/// `slung simulate`: closed loop with noise/wind/mass mismatch seeded by `seed`.
-Result simulate_single(const Scenario& sc, std::uint64_t seed);
-
-/// `slung bench`: planner cold/warm and MPC step timings [ms] with median/mean/min/max.
-nlohmann::json bench_single(const Scenario& sc, int repeats = 20);
+/// The closed loop of `slung simulate` (system single) with noise/wind/mass mismatch seeded by
+/// `seed`: replanning, MPC, elastic truth model; trajectory (flown) and reference sampled at the
+/// control rate, metrics, status reached | collision | slack | not_reached | diverged | time_limit.
+Result fly_single(const Scenario& sc, std::uint64_t seed);
 
 }  // namespace slung::sim

@@ -9,6 +9,7 @@
 #include "slung/io/scenario_io.hpp"
 #include "slung/plan/planner.hpp"
 #include "slung/scenes/single_scenes.hpp"
+#include "slung/jobs/single.hpp"
 #include "slung/sim/single.hpp"
 
 using namespace slung;
@@ -118,7 +119,7 @@ TEST(PlanToGoal, GoalNotReachedWhenTheDurationIsCapped) {
   EXPECT_GT(p.info.final_distance + p.info.final_speed, 0.05);
   EXPECT_NE(p.info.message.find("from the goal"), std::string::npos) << p.info.message;
   EXPECT_NE(p.info.message.find("max_duration"), std::string::npos) << p.info.message;
-  const Result r = sim::plan_single(sc);
+  const Result r = jobs::plan_single(sc);
   EXPECT_EQ(r.status, Status::GoalNotReached) << r.message;
 }
 
@@ -144,7 +145,7 @@ TEST(PlanToGoal, GeneratedScenesEndAtTheGoalAtRest) {
     int ok = 0, n = 0;
     for (std::uint64_t seed = 1001; seed <= 1008; ++seed) {
       const auto g = scenes::generate_single_scene(fam, seed);
-      const Result r = sim::plan_single(g.scenario);
+      const Result r = jobs::plan_single(g.scenario);
       const auto chk = sim::check_single(g.scenario, r.trajectory);
       const double dist = (r.trajectory.load_position.back() - g.scenario.goal_load).norm();
       const double speed = r.trajectory.load_velocity.back().norm();
@@ -186,6 +187,6 @@ TEST(PlanToGoal, VeryTallObstacleBesideThePath) {
   tall.z_min = 0.0;
   tall.z_max = 1e6;
   sc.obstacles.push_back(tall);
-  const Result r = sim::plan_single(sc);
+  const Result r = jobs::plan_single(sc);
   EXPECT_EQ(r.status, Status::Solved) << r.message;
 }
