@@ -1,6 +1,8 @@
 // First-order slung-load model, derivation in docs/model.md.
 #include "slung/model/first_order.hpp"
 
+#include "slung/solver/rk4.hpp"
+
 #include <algorithm>
 #include <cmath>
 
@@ -204,12 +206,7 @@ void chain_apply(const JacobianBlocks& J, double a, const Chain& M, double c, Ch
 }
 }  // namespace
 
-void dense_weights(double theta, double b[4]) {
-  const double t2 = theta * theta, t3 = t2 * theta;
-  b[0] = theta - 1.5 * t2 + (2.0 / 3.0) * t3;
-  b[1] = b[2] = t2 - (2.0 / 3.0) * t3;
-  b[3] = -0.5 * t2 + (2.0 / 3.0) * t3;
-}
+void dense_weights(double theta, double b[4]) { solver::rk4_dense_weights(theta, b); }
 
 void SlungFirstOrder::step_dense(const State& x, const Input& u, double h, int n, const double* theta, State& next,
                                  State* out) const {

@@ -1,6 +1,8 @@
 // Time-delay (Pade) slung-load model, derivation in docs/model_time_delay.md.
 #include "slung/model/time_delay.hpp"
 
+#include "slung/solver/rk4.hpp"
+
 #include <cmath>
 #include <string>
 
@@ -127,45 +129,27 @@ void SlungTimeDelay::dynamics_jacobians(const TimeDelayState& x, const TimeDelay
   B(TdIdx::Fy, TdUIdx::Fy) = a;
 }
 
+// RK4, its exact Jacobians and the dense inter-node output: the generic ones (solver/rk4.hpp).
 void SlungTimeDelay::step(const TimeDelayState& x, const TimeDelayInput& u, double h, TimeDelayState& next) const {
-  TimeDelayState k1, k2, k3, k4;
-  dynamics(x, u, k1);
-  dynamics(x + 0.5 * h * k1, u, k2);
-  dynamics(x + 0.5 * h * k2, u, k3);
-  dynamics(x + h * k3, u, k4);
-  next = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+  solver::rk4_step_dense(*this, x, u, h, 0, nullptr, next, nullptr);
 }
 
-// Exact Jacobians of the RK4 map (chain rule through the four stages, u held constant):
-// dk_i/dx = A_i (I + c dk_{i-1}/dx), dk_i/du = B_i + c A_i dk_{i-1}/du. Dense products: this model
-// has no hand-vectorized chain like first_order.cpp (not needed until a solver uses it).
 void SlungTimeDelay::step_jacobians(const TimeDelayState& x, const TimeDelayInput& u, double h,
                                     TimeDelayState& next, TimeDelayStateMatrix& Ad,
                                     TimeDelayInputMatrix& Bd) const {
-  TimeDelayState k1, k2, k3, k4;
-  TimeDelayStateMatrix A1, A2, A3, A4, D1, D2, D3, D4;
-  TimeDelayInputMatrix B1, B2, B3, B4, E1, E2, E3, E4;
-  dynamics_jacobians(x, u, k1, A1, B1);
-  dynamics_jacobians(x + 0.5 * h * k1, u, k2, A2, B2);
-  dynamics_jacobians(x + 0.5 * h * k2, u, k3, A3, B3);
-  dynamics_jacobians(x + h * k3, u, k4, A4, B4);
-  next = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
-  D1 = A1;
-  E1 = B1;
-  D2 = A2;
-  D2.noalias() += (0.5 * h) * A2 * D1;
-  E2 = B2;
-  E2.noalias() += (0.5 * h) * A2 * E1;
-  D3 = A3;
-  D3.noalias() += (0.5 * h) * A3 * D2;
-  E3 = B3;
-  E3.noalias() += (0.5 * h) * A3 * E2;
-  D4 = A4;
-  D4.noalias() += h * A4 * D3;
-  E4 = B4;
-  E4.noalias() += h * A4 * E3;
-  Ad = TimeDelayStateMatrix::Identity() + (h / 6.0) * (D1 + 2.0 * D2 + 2.0 * D3 + D4);
-  Bd = (h / 6.0) * (E1 + 2.0 * E2 + 2.0 * E3 + E4);
+  solver::rk4_step_dense_jacobians(*this, x, u, h, 0, nullptr, next, Ad, Bd, nullptr, nullptr, nullptr);
+}
+
+void SlungTimeDelay::step_dense(const TimeDelayState& x, const TimeDelayInput& u, double h, int n,
+                                const double* theta, TimeDelayState& next, TimeDelayState* out) const {
+  solver::rk4_step_dense(*this, x, u, h, n, theta, next, out);
+}
+
+void SlungTimeDelay::step_dense_jacobians(const TimeDelayState& x, const TimeDelayInput& u, double h, int n,
+                                          const double* theta, TimeDelayState& next, TimeDelayStateMatrix& Ad,
+                                          TimeDelayInputMatrix& Bd, TimeDelayState* out, TimeDelayStateMatrix* Aj,
+                                          TimeDelayInputMatrix* Bj) const {
+  solver::rk4_step_dense_jacobians(*this, x, u, h, n, theta, next, Ad, Bd, out, Aj, Bj);
 }
 
 double SlungTimeDelay::tension(const TimeDelayState& x, const TimeDelayInput& u) const {

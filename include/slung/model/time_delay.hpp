@@ -68,6 +68,14 @@ class SlungTimeDelay : public solver::ModelSizes<kTdNx, kTdNu> {
   void step(const TimeDelayState& x, const TimeDelayInput& u, double h, TimeDelayState& next) const;
   void step_jacobians(const TimeDelayState& x, const TimeDelayInput& u, double h, TimeDelayState& next,
                       TimeDelayStateMatrix& Ad, TimeDelayInputMatrix& Bd) const;
+  /// One RK4 step (next, as step()) and its continuous extension of order 3 at the fractions
+  /// theta[0..n) of the step (solver::rk4_step_dense), and the same with the exact Jacobians of
+  /// next and of every out[j] (solver::rk4_step_dense_jacobians).
+  void step_dense(const TimeDelayState& x, const TimeDelayInput& u, double h, int n, const double* theta,
+                  TimeDelayState& next, TimeDelayState* out) const;
+  void step_dense_jacobians(const TimeDelayState& x, const TimeDelayInput& u, double h, int n, const double* theta,
+                            TimeDelayState& next, TimeDelayStateMatrix& Ad, TimeDelayInputMatrix& Bd,
+                            TimeDelayState* out, TimeDelayStateMatrix* Aj, TimeDelayInputMatrix* Bj) const;
 
   /// Hover input [0, 0, (m_M + m_L) g].
   TimeDelayInput hover_input() const;

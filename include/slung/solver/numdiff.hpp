@@ -52,6 +52,35 @@ StepErrors check_step(const M& m, const typename M::State& x, const typename M::
   return {rel_error(A, An), rel_error(B, Bn), (next - nj).cwiseAbs().maxCoeff()};
 }
 
+/// For a model with dense output (step_dense / step_dense_jacobians, solver/rk4.hpp): the
+/// Jacobians of the state at fraction theta of the step against central differences of
+/// step_dense(). Returns the larger of the two relative errors (x, u).
+template <DynamicsModel M>
+double check_dense(const M& m, const typename M::State& x, const typename M::Input& u, double h, double theta,
+                   double eps = 1e-6) {
+  typename M::State next, out, op, om;
+  typename M::StateMatrix Ad, Aj, An;
+  typename M::InputMatrix Bd, Bj, Bn;
+  m.step_dense_jacobians(x, u, h, 1, &theta, next, Ad, Bd, &out, &Aj, &Bj);
+  for (int i = 0; i < M::nx; ++i) {
+    typename M::State a = x, b = x;
+    a[i] += eps;
+    b[i] -= eps;
+    m.step_dense(a, u, h, 1, &theta, next, &op);
+    m.step_dense(b, u, h, 1, &theta, next, &om);
+    An.col(i) = (op - om) / (2 * eps);
+  }
+  for (int i = 0; i < M::nu; ++i) {
+    typename M::Input a = u, b = u;
+    a[i] += eps;
+    b[i] -= eps;
+    m.step_dense(x, a, h, 1, &theta, next, &op);
+    m.step_dense(x, b, h, 1, &theta, next, &om);
+    Bn.col(i) = (op - om) / (2 * eps);
+  }
+  return std::max(rel_error(Aj, An), rel_error(Bj, Bn));
+}
+
 struct CostErrors {
   double lx = 0.0, lu = 0.0;  // gradients against differences of the value
   double symmetry = 0.0;      // of the stage Hessian [lxx lux'; lux luu]

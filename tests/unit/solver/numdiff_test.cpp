@@ -12,6 +12,7 @@
 #include "slung/plan/planner.hpp"
 #include "slung/solver/ilqr_impl.hpp"
 #include "slung/solver/numdiff.hpp"
+#include "slung/solver/rk4.hpp"
 
 // The time-delay model's instantiation (the first-order one is in the plan module).
 template class slung::solver::Ilqr<slung::model::SlungTimeDelay>;
@@ -148,6 +149,47 @@ TYPED_TEST(EveryModel, IlqrMovesTheLoad) {
     x = next;
   }
   EXPECT_EQ((x - ilqr.x_[N]).cwiseAbs().maxCoeff(), 0.0);
+}
+
+// The dense inter-node states' Jacobians against differences of the dense states (theta in
+// (0, 1)), on every model.
+TYPED_TEST(EveryModel, DenseOutputJacobiansMatchFiniteDifferences) {
+  using M = TypeParam;
+  const Scenario sc = example("gap");
+  const M m = make_model(sc, static_cast<M*>(nullptr));
+  Random rng(9);
+  for (int trial = 0; trial < 15; ++trial) {
+    const auto x = random_state(m, rng, sc.cable.length);
+    const auto u = random_input(m, rng);
+    for (double theta : {0.2, 0.5, 0.8})
+      EXPECT_LT(solver::numdiff::check_dense(m, x, u, 0.05, theta), 2e-6) << "trial " << trial << " theta " << theta;
+  }
+}
+
+// The first-order model's hand-vectorized RK4 Jacobian chain agrees with the generic one
+// (solver/rk4.hpp) on its own dynamics, node and inter-node states alike.
+TEST(Rk4, FirstOrderChainAgreesWithTheGenericOne) {
+  const Scenario sc = example("gap");
+  const model::SlungFirstOrder m(model::FirstOrderParams::from(sc));
+  Random rng(13);
+  const double theta[2] = {0.3, 0.7};
+  for (int trial = 0; trial < 10; ++trial) {
+    const auto x = random_state(m, rng, sc.cable.length);
+    const auto u = random_input(m, rng);
+    model::State n1, n2, o1[2], o2[2];
+    model::StateMatrix A1, A2, Aj1[2], Aj2[2];
+    model::InputMatrix B1, B2, Bj1[2], Bj2[2];
+    m.step_dense_jacobians(x, u, 0.05, 2, theta, n1, A1, B1, o1, Aj1, Bj1);
+    solver::rk4_step_dense_jacobians(m, x, u, 0.05, 2, theta, n2, A2, B2, o2, Aj2, Bj2);
+    EXPECT_LT((n1 - n2).cwiseAbs().maxCoeff(), 1e-12);
+    EXPECT_LT(solver::numdiff::rel_error(A1, A2), 1e-12);
+    EXPECT_LT(solver::numdiff::rel_error(B1, B2), 1e-12);
+    for (int j = 0; j < 2; ++j) {
+      EXPECT_LT((o1[j] - o2[j]).cwiseAbs().maxCoeff(), 1e-12);
+      EXPECT_LT(solver::numdiff::rel_error(Aj1[j], Aj2[j]), 1e-12);
+      EXPECT_LT(solver::numdiff::rel_error(Bj1[j], Bj2[j]), 1e-12);
+    }
+  }
 }
 
 // The planner's augmented-Lagrangian cost (tracking, Huber, node, inter-node and input constraint
