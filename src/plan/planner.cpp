@@ -467,14 +467,23 @@ class Planner::AlCost final : public TrajectoryCost {
 };
 
 namespace {
-PlannerSettings checked(const PlannerSettings& s) {
+// The scenario's settings are checked by their table; `horizon` (> 0) replaces the scenario's
+// receding horizon when plan_to_goal grows it to the task (up to max_duration / dt, beyond the
+// range a scenario may give: the property harness found plans answering exit 2 after the table
+// took over the checks).
+PlannerSettings checked(const PlannerSettings& s, int horizon) {
   settings::validate(s);
-  return s;
+  PlannerSettings out = s;
+  if (horizon > 0) {
+    SLUNG_ASSERT(horizon >= 2);
+    out.horizon = horizon;
+  }
+  return out;
 }
 }  // namespace
 
-Planner::Planner(const Scenario& sc)
-    : settings_(checked(sc.planner)),
+Planner::Planner(const Scenario& sc, int horizon)
+    : settings_(checked(sc.planner, horizon)),
       model_(model::FirstOrderParams::from(sc)),
       safety_(sc, settings_),
       cost_(std::make_unique<AlCost>(model_, safety_, settings_, settings_.horizon)),
@@ -665,9 +674,7 @@ Plan plan_to_goal(const Scenario& sc_in, const State& x0, const Vec3& goal_load)
   // One solve at horizon n (from `w` if given), resuming an exhausted iteration budget where it
   // stopped (inputs, multipliers and penalties), twice at most.
   auto solve = [&](int n, const Plan* w) {
-    Scenario sc = sc_in;
-    sc.planner.horizon = n;
-    Planner planner(sc);
+    Planner planner(sc_in, n);
     planner.set_time_budget(0.0);
     Plan p = planner.plan(x0, goal_load, 0.0, w);
     ++attempts;

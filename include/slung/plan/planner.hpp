@@ -42,7 +42,9 @@ struct Plan {
 class Planner {
  public:
   /// Allocates every buffer (horizon from scenario.planner). Throws InvalidInput on bad settings.
-  explicit Planner(const Scenario& sc);
+  /// Checks sc.planner (settings::validate). `horizon` > 0 overrides sc.planner.horizon (the
+  /// complete-plan search grows it up to max_duration / dt, beyond the scenario key's range).
+  explicit Planner(const Scenario& sc, int horizon = 0);
   ~Planner();
   Planner(const Planner&) = delete;
   Planner& operator=(const Planner&) = delete;

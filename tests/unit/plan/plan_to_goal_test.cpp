@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "slung/control/reference.hpp"
+#include "slung/core/error.hpp"
 #include "slung/core/random.hpp"
 #include "slung/io/scenario_io.hpp"
 #include "slung/plan/planner.hpp"
@@ -189,4 +190,22 @@ TEST(PlanToGoal, VeryTallObstacleBesideThePath) {
   sc.obstacles.push_back(tall);
   const Result r = jobs::plan_single(sc);
   EXPECT_EQ(r.status, Status::Solved) << r.message;
+}
+
+// The complete-plan search grows the horizon beyond the range of the scenario key
+// (planner.horizon <= 2000, up to max_duration / dt): the planner checks the scenario's settings
+// and runs the grown horizon (found by the property harness: a far start answered exit 2
+// "planner.horizon: must be in [2, 2000], got 2400" once the settings table did the checks).
+TEST(PlanToGoal, GrownHorizonBeyondTheKeyRangeIsAccepted) {
+  const Scenario sc = example("free");
+  plan::Planner grown(sc, 2400);
+  EXPECT_EQ(grown.settings().horizon, 2400);
+  Scenario bad = sc;
+  bad.planner.horizon = 2400;  // as a scenario value it is out of range
+  try {
+    plan::Planner p(bad);
+    ADD_FAILURE() << "accepted planner.horizon = 2400";
+  } catch (const InvalidInput& e) {
+    EXPECT_EQ(e.field(), "planner.horizon");
+  }
 }
