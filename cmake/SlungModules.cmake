@@ -21,7 +21,6 @@
 # A module that is not built (team without cargo) is still checked. Modules in
 # SLUNG_OPTIONAL_MODULES may be absent from a build: a module that depends on one links it only
 # when it is built (and guards its code with the module's definition, SLUNG_HAVE_TEAM).
-# The viewer module has no include/slung/view/: its functions are declared in slung/io/view.hpp.
 
 set(SLUNG_MODULES core solver model geometry bernstein flatness plan io control scenes view sim team jobs)
 set(SLUNG_OPTIONAL_MODULES team)

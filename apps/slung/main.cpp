@@ -17,7 +17,7 @@
 #include "slung/core/error.hpp"
 #include "slung/io/result_io.hpp"
 #include "slung/io/scenario_io.hpp"
-#include "slung/io/view.hpp"
+#include "slung/view/view.hpp"
 #include "slung/jobs/single.hpp"
 #include "slung/jobs/team.hpp"
 
@@ -37,7 +37,7 @@ std::string write_outputs(const slung::Result& r, const std::string& out, const 
   const nlohmann::json j = slung::io::result_to_json(r);
   try {
     slung::io::write_file_atomic(out, j.dump());
-    if (!html.empty()) slung::io::write_file_atomic(html, slung::io::render_view_html(j));
+    if (!html.empty()) slung::io::write_file_atomic(html, slung::view::render_view_html(j));
   } catch (const std::exception& e) {
     throw IoError(e.what());
   }
@@ -217,7 +217,7 @@ int main(int argc, char** argv) {
       std::cout << fmt::format("plan: {} — {} ({:.1f} ms)\nwrote {}\n", p_status, p.message,
                                p_timing ? p_timing->planner_ms : 0.0, plan_json);
       const slung::Result s = with_scenario(slung::jobs::simulate_single(sc, sc.simulation.seed), sc);
-      const bool have_view = slung::io::viewer_available();
+      const bool have_view = slung::view::viewer_available();
       const std::string s_status = write_outputs(s, sim_json, have_view ? page : "");
       const double nan = std::numeric_limits<double>::quiet_NaN();
       const auto* m = s.metrics_as<slung::SingleSimMetrics>();
@@ -250,7 +250,7 @@ int main(int argc, char** argv) {
       const nlohmann::json j = slung::io::load_result(view_in);
       check_outputs(view_in, view_out, "");
       try {
-        slung::io::write_file_atomic(view_out, slung::io::render_view_html(j));
+        slung::io::write_file_atomic(view_out, slung::view::render_view_html(j));
       } catch (const std::exception& e) {
         throw IoError(e.what());
       }

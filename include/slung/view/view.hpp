@@ -4,7 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
-namespace slung::io {
+namespace slung::view {
 
 /// True when the viewer bundle was built into this library (SLUNG_BUILD_VIEWER with npm).
 bool viewer_available();
@@ -13,4 +13,4 @@ bool viewer_available();
 /// Throws std::runtime_error when the viewer is not available.
 std::string render_view_html(const nlohmann::json& result);
 
-}  // namespace slung::io
+}  // namespace slung::view

@@ -5,7 +5,7 @@
 #include <string>
 
 #include "slung/core/error.hpp"
-#include "slung/io/view.hpp"
+#include "slung/view/view.hpp"
 
 namespace {
 
@@ -35,9 +35,9 @@ std::string data_block(const std::string& html) {
 }
 
 TEST(View, ThrowsWhenBuiltWithoutViewer) {
-  if (slung::io::viewer_available()) GTEST_SKIP() << "viewer is built in";
+  if (slung::view::viewer_available()) GTEST_SKIP() << "viewer is built in";
   try {
-    (void)slung::io::render_view_html(tiny_result());
+    (void)slung::view::render_view_html(tiny_result());
     FAIL() << "expected an exception";
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("without the viewer"), std::string::npos) << e.what();
@@ -45,9 +45,9 @@ TEST(View, ThrowsWhenBuiltWithoutViewer) {
 }
 
 TEST(View, EmbedsTheResultOnce) {
-  if (!slung::io::viewer_available()) GTEST_SKIP() << "built without the viewer";
+  if (!slung::view::viewer_available()) GTEST_SKIP() << "built without the viewer";
   const json r = tiny_result();
-  const std::string html = slung::io::render_view_html(r);
+  const std::string html = slung::view::render_view_html(r);
   EXPECT_EQ(html.rfind("<!doctype html>", 0), 0u);
   EXPECT_EQ(html.find("__SLUNG_RESULT__"), std::string::npos);
   const std::string block = data_block(html);
@@ -59,11 +59,11 @@ TEST(View, EmbedsTheResultOnce) {
 }
 
 TEST(View, EscapesScriptEndInStrings) {
-  if (!slung::io::viewer_available()) GTEST_SKIP() << "built without the viewer";
+  if (!slung::view::viewer_available()) GTEST_SKIP() << "built without the viewer";
   json r = tiny_result();
   r["message"] = "bad </script><script>alert(1)</script> <!-- and </SCRIPT >";
   r["scenario"]["name"] = "</script";
-  const std::string html = slung::io::render_view_html(r);
+  const std::string html = slung::view::render_view_html(r);
   const std::string block = data_block(html);
   EXPECT_EQ(block.find('<'), std::string::npos) << "a '<' inside the data block";
   const json back = json::parse(block);
@@ -72,16 +72,16 @@ TEST(View, EscapesScriptEndInStrings) {
 }
 
 TEST(View, NonFiniteNumbersBecomeNull) {
-  if (!slung::io::viewer_available()) GTEST_SKIP() << "built without the viewer";
+  if (!slung::view::viewer_available()) GTEST_SKIP() << "built without the viewer";
   json r = tiny_result();
   r["metrics"] = {{"cost", std::numeric_limits<double>::quiet_NaN()}};
-  const json back = json::parse(data_block(slung::io::render_view_html(r)));
+  const json back = json::parse(data_block(slung::view::render_view_html(r)));
   EXPECT_TRUE(back["metrics"]["cost"].is_null());
 }
 
 TEST(View, RejectsANonObject) {
-  if (!slung::io::viewer_available()) GTEST_SKIP() << "built without the viewer";
-  EXPECT_THROW((void)slung::io::render_view_html(json::array({1, 2})), slung::InvalidInput);
+  if (!slung::view::viewer_available()) GTEST_SKIP() << "built without the viewer";
+  EXPECT_THROW((void)slung::view::render_view_html(json::array({1, 2})), slung::InvalidInput);
 }
 
 }  // namespace
