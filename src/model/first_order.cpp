@@ -1,5 +1,6 @@
 // First-order slung-load model, derivation in docs/model.md.
 #include "slung/model/first_order.hpp"
+#include "slung/model/slung_state.hpp"
 
 #include "slung/solver/rk4.hpp"
 
@@ -44,17 +45,13 @@ Input SlungFirstOrder::hover_input() const {
   return Input((p_.mass_vehicle + p_.mass_load) * p_.gravity, 0.0, 0.0);
 }
 
+static_assert(Idx::xL == 0 && Idx::q == 3 && Idx::vL == 6 && Idx::w == 9, "the shared layout of slung_state.hpp");
+
 State SlungFirstOrder::rest_state(const Vec3& load_position) const {
-  State x = State::Zero();
-  x.segment<3>(Idx::xL) = load_position;
-  x(Idx::q + 2) = p_.cable_length;
-  return x;
+  return rest_state_of<State>(load_position, p_.cable_length);
 }
 
-Vec3 SlungFirstOrder::vehicle_velocity(const State& x) {
-  const Vec3 w = x.segment<3>(Idx::w), q = x.segment<3>(Idx::q);
-  return x.segment<3>(Idx::vL) + w.cross(q);
-}
+Vec3 SlungFirstOrder::vehicle_velocity(const State& x) { return vehicle_velocity_of(x); }
 
 // xdot = f(x, u):  x_L' = v_L,  q' = w x q,  w' = q x F / (m_M l^2),
 // v_L' = (F - m_M q'') / (m_M + m_L) - g e3 with q'' = w' x q + w x (w x q),

@@ -1,5 +1,6 @@
 // Time-delay (Pade) slung-load model, derivation in docs/model_time_delay.md.
 #include "slung/model/time_delay.hpp"
+#include "slung/model/slung_state.hpp"
 
 #include "slung/solver/rk4.hpp"
 
@@ -50,17 +51,13 @@ TimeDelayInput SlungTimeDelay::hover_input() const {
   return TimeDelayInput(0.0, 0.0, (p_.mass_vehicle + p_.mass_load) * p_.gravity);
 }
 
+static_assert(TdIdx::xL == 0 && TdIdx::q == 3 && TdIdx::vL == 6 && TdIdx::w == 9, "the shared layout of slung_state.hpp");
+
 TimeDelayState SlungTimeDelay::rest_state(const Vec3& load_position) const {
-  TimeDelayState x = TimeDelayState::Zero();
-  x.segment<3>(TdIdx::xL) = load_position;
-  x(TdIdx::q + 2) = p_.cable_length;
-  return x;
+  return rest_state_of<TimeDelayState>(load_position, p_.cable_length);
 }
 
-Vec3 SlungTimeDelay::vehicle_velocity(const TimeDelayState& x) {
-  const Vec3 w = x.segment<3>(TdIdx::w), q = x.segment<3>(TdIdx::q);
-  return x.segment<3>(TdIdx::vL) + w.cross(q);
-}
+Vec3 SlungTimeDelay::vehicle_velocity(const TimeDelayState& x) { return vehicle_velocity_of(x); }
 
 // xdot = f(x, u) with F = force(x, u):  x_L' = v_L,  q' = w x q,  w' = q x F / (m_M l^2),
 // v_L' = (F - m_M q'') / (m_M + m_L) - g e3 with q'' = w' x q + w x (w x q),

@@ -18,6 +18,20 @@ double rel_error(const A& analytic, const B& numeric) {
   return ((analytic - numeric).array().abs() / (1.0 + numeric.array().abs())).maxCoeff();
 }
 
+/// Central differences of a function g of a fixed-size vector v (g returns a vector or a number):
+/// column i is (g(v + eps e_i) - g(v - eps e_i)) / (2 eps).
+template <class Out, class Vec, class G>
+Out central_difference(const Vec& v, double eps, G&& g) {
+  Out d;
+  for (int i = 0; i < Vec::RowsAtCompileTime; ++i) {
+    Vec a = v, b = v;
+    a[i] += eps;
+    b[i] -= eps;
+    d.col(i) = (g(a) - g(b)) / (2 * eps);
+  }
+  return d;
+}
+
 struct StepErrors {
   double dx = 0.0;  // of dF/dx
   double du = 0.0;  // of dF/du
@@ -28,28 +42,17 @@ struct StepErrors {
 template <DynamicsModel M>
 StepErrors check_step(const M& m, const typename M::State& x, const typename M::Input& u, double h,
                       double eps = 1e-6) {
-  typename M::State next, nj, xp, xm;
-  typename M::StateMatrix A, An;
-  typename M::InputMatrix B, Bn;
+  using State = typename M::State;
+  State next, nj;
+  typename M::StateMatrix A;
+  typename M::InputMatrix B;
   m.step(x, u, h, next);
   m.step_jacobians(x, u, h, nj, A, B);
-  for (int i = 0; i < M::nx; ++i) {
-    typename M::State a = x, b = x;
-    a[i] += eps;
-    b[i] -= eps;
-    m.step(a, u, h, xp);
-    m.step(b, u, h, xm);
-    An.col(i) = (xp - xm) / (2 * eps);
-  }
-  for (int i = 0; i < M::nu; ++i) {
-    typename M::Input a = u, b = u;
-    a[i] += eps;
-    b[i] -= eps;
-    m.step(x, a, h, xp);
-    m.step(x, b, h, xm);
-    Bn.col(i) = (xp - xm) / (2 * eps);
-  }
-  return {rel_error(A, An), rel_error(B, Bn), (next - nj).cwiseAbs().maxCoeff()};
+  const auto step_x = [&](const State& xi) { State n; m.step(xi, u, h, n); return n; };
+  const auto step_u = [&](const typename M::Input& ui) { State n; m.step(x, ui, h, n); return n; };
+  return {rel_error(A, central_difference<typename M::StateMatrix>(x, eps, step_x)),
+          rel_error(B, central_difference<typename M::InputMatrix>(u, eps, step_u)),
+          (next - nj).cwiseAbs().maxCoeff()};
 }
 
 /// For a model with dense output (step_dense / step_dense_jacobians, solver/rk4.hpp): the
@@ -58,27 +61,15 @@ StepErrors check_step(const M& m, const typename M::State& x, const typename M::
 template <DynamicsModel M>
 double check_dense(const M& m, const typename M::State& x, const typename M::Input& u, double h, double theta,
                    double eps = 1e-6) {
-  typename M::State next, out, op, om;
-  typename M::StateMatrix Ad, Aj, An;
-  typename M::InputMatrix Bd, Bj, Bn;
+  using State = typename M::State;
+  State next, out;
+  typename M::StateMatrix Ad, Aj;
+  typename M::InputMatrix Bd, Bj;
   m.step_dense_jacobians(x, u, h, 1, &theta, next, Ad, Bd, &out, &Aj, &Bj);
-  for (int i = 0; i < M::nx; ++i) {
-    typename M::State a = x, b = x;
-    a[i] += eps;
-    b[i] -= eps;
-    m.step_dense(a, u, h, 1, &theta, next, &op);
-    m.step_dense(b, u, h, 1, &theta, next, &om);
-    An.col(i) = (op - om) / (2 * eps);
-  }
-  for (int i = 0; i < M::nu; ++i) {
-    typename M::Input a = u, b = u;
-    a[i] += eps;
-    b[i] -= eps;
-    m.step_dense(x, a, h, 1, &theta, next, &op);
-    m.step_dense(x, b, h, 1, &theta, next, &om);
-    Bn.col(i) = (op - om) / (2 * eps);
-  }
-  return std::max(rel_error(Aj, An), rel_error(Bj, Bn));
+  const auto dense_x = [&](const State& xi) { State n, o; m.step_dense(xi, u, h, 1, &theta, n, &o); return o; };
+  const auto dense_u = [&](const typename M::Input& ui) { State n, o; m.step_dense(x, ui, h, 1, &theta, n, &o); return o; };
+  return std::max(rel_error(Aj, central_difference<typename M::StateMatrix>(x, eps, dense_x)),
+                  rel_error(Bj, central_difference<typename M::InputMatrix>(u, eps, dense_u)));
 }
 
 struct CostErrors {
@@ -93,20 +84,13 @@ CostErrors check_stage(const TrajectoryCost<M>& cost, int k, const typename M::S
                        double eps = 1e-6) {
   StageExpansion<M> e;
   cost.stage_expansion(k, x, u, e);
-  typename M::State gx;
-  typename M::Input gu;
-  for (int i = 0; i < M::nx; ++i) {
-    typename M::State a = x, b = x;
-    a[i] += eps;
-    b[i] -= eps;
-    gx[i] = (cost.stage(k, a, u) - cost.stage(k, b, u)) / (2 * eps);
-  }
-  for (int i = 0; i < M::nu; ++i) {
-    typename M::Input a = u, b = u;
-    a[i] += eps;
-    b[i] -= eps;
-    gu[i] = (cost.stage(k, x, a) - cost.stage(k, x, b)) / (2 * eps);
-  }
+  // Gradients as 1-row Jacobians (transposed): differences of the scalar stage cost.
+  using RowX = Eigen::Matrix<double, 1, M::nx>;
+  using RowU = Eigen::Matrix<double, 1, M::nu>;
+  const auto lx = [&](const typename M::State& xi) { return Eigen::Matrix<double, 1, 1>(cost.stage(k, xi, u)); };
+  const auto lu = [&](const typename M::Input& ui) { return Eigen::Matrix<double, 1, 1>(cost.stage(k, x, ui)); };
+  const typename M::State gx = central_difference<RowX>(x, eps, lx).transpose();
+  const typename M::Input gu = central_difference<RowU>(u, eps, lu).transpose();
   Eigen::Matrix<double, M::nx + M::nu, M::nx + M::nu> H;
   H.template topLeftCorner<M::nx, M::nx>() = e.lxx;
   H.template topRightCorner<M::nx, M::nu>() = e.lux.transpose();
@@ -124,15 +108,11 @@ CostErrors check_stage(const TrajectoryCost<M>& cost, int k, const typename M::S
 /// The terminal gradient against central differences of cost.terminal(.).
 template <DynamicsModel M>
 double check_terminal(const TrajectoryCost<M>& cost, const typename M::State& x, double eps = 1e-6) {
-  typename M::State vx, g;
+  typename M::State vx;
   typename M::StateMatrix vxx;
   cost.terminal_expansion(x, vx, vxx);
-  for (int i = 0; i < M::nx; ++i) {
-    typename M::State a = x, b = x;
-    a[i] += eps;
-    b[i] -= eps;
-    g[i] = (cost.terminal(a) - cost.terminal(b)) / (2 * eps);
-  }
+  const auto lN = [&](const typename M::State& xi) { return Eigen::Matrix<double, 1, 1>(cost.terminal(xi)); };
+  const typename M::State g = central_difference<Eigen::Matrix<double, 1, M::nx>>(x, eps, lN).transpose();
   return rel_error(vx, g);
 }
 

@@ -46,15 +46,21 @@ auto hooks_for(Toy& p, FlightRecord& rec, std::optional<LoopEnd> (*check)(const 
   };
 }
 
+// Reached when within `tolerance` and slower than `speed` for 0.5 s.
+GoalHold goal_at(const Vec3& p, double tolerance, double speed) {
+  GoalHold g;
+  g.goal = p;
+  g.tolerance = tolerance;
+  g.speed_tolerance = speed;
+  g.hold = 0.5;
+  return g;
+}
+
 TEST(ClosedLoop, TicksInOrderAndRunsOutAsNotReached) {
   Toy p;
   p.speed = 0.0;  // never moves: runs out of steps
   FlightRecord rec(0);
-  GoalHold goal;
-  goal.goal = Vec3(1, 0, 0);
-  goal.tolerance = 0.05;
-  goal.speed_tolerance = 0.1;
-  goal.hold = 0.5;
+  GoalHold goal = goal_at(Vec3(1, 0, 0), 0.05, 0.1);
   const TickSchedule s{.max_steps = 1000, .per_control = 10, .per_replan = 100};
   const LoopEnd end = run_closed_loop(s, goal, rec, hooks_for(p, rec));
   EXPECT_EQ(end.status, Status::NotReached);
@@ -70,11 +76,7 @@ TEST(ClosedLoop, TicksInOrderAndRunsOutAsNotReached) {
 TEST(ClosedLoop, ReachedOnlyAfterTheHold) {
   Toy p;
   FlightRecord rec(0);
-  GoalHold goal;
-  goal.goal = Vec3(1, 0, 0);
-  goal.tolerance = 0.01;
-  goal.speed_tolerance = 0.1;
-  goal.hold = 0.5;
+  GoalHold goal = goal_at(Vec3(1, 0, 0), 0.01, 0.1);
   const TickSchedule s{.max_steps = 5000, .per_control = 10, .per_replan = 0};
   const LoopEnd end = run_closed_loop(s, goal, rec, hooks_for(p, rec));
   ASSERT_EQ(end.status, Status::Reached) << end.message;
@@ -85,11 +87,7 @@ TEST(ClosedLoop, ReachedOnlyAfterTheHold) {
 }
 
 TEST(ClosedLoop, LeavingTheGoalResetsTheHold) {
-  GoalHold goal;
-  goal.goal = Vec3::Zero();
-  goal.tolerance = 0.1;
-  goal.speed_tolerance = 1.0;
-  goal.hold = 0.5;
+  GoalHold goal = goal_at(Vec3::Zero(), 0.1, 1.0);
   EXPECT_FALSE(goal.update(0.0, Vec3::Zero(), Vec3::Zero()));
   EXPECT_FALSE(goal.update(0.4, Vec3::Zero(), Vec3::Zero()));
   EXPECT_FALSE(goal.update(0.45, Vec3(1, 0, 0), Vec3::Zero()));  // left: the hold restarts
@@ -106,11 +104,7 @@ TEST(ClosedLoop, LeavingTheGoalResetsTheHold) {
 TEST(ClosedLoop, ACheckStopsTheFlightWithItsStatus) {
   Toy p;
   FlightRecord rec(0);
-  GoalHold goal;
-  goal.goal = Vec3(5, 0, 0);
-  goal.tolerance = 0.01;
-  goal.speed_tolerance = 0.1;
-  goal.hold = 0.5;
+  GoalHold goal = goal_at(Vec3(5, 0, 0), 0.01, 0.1);
   const TickSchedule s{.max_steps = 5000, .per_control = 10, .per_replan = 0};
   const LoopEnd end = run_closed_loop(s, goal, rec, hooks_for(p, rec, [](const Toy& q) -> std::optional<LoopEnd> {
     if (q.x > 0.3) return LoopEnd{Status::Collision, "hit the wall"};
@@ -124,11 +118,7 @@ TEST(ClosedLoop, ACheckStopsTheFlightWithItsStatus) {
 TEST(ClosedLoop, TheCommandDeadlineEndsTheFlightAsTimeLimit) {
   Toy p;
   FlightRecord rec(0);
-  GoalHold goal;
-  goal.goal = Vec3(1, 0, 0);
-  goal.tolerance = 0.01;
-  goal.speed_tolerance = 0.1;
-  goal.hold = 0.5;
+  GoalHold goal = goal_at(Vec3(1, 0, 0), 0.01, 0.1);
   set_command_time_limit(1e-3);
   std::this_thread::sleep_for(std::chrono::milliseconds(5));
   const LoopEnd end = run_closed_loop(TickSchedule{.max_steps = 100, .per_control = 10}, goal, rec, hooks_for(p, rec));
