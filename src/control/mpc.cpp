@@ -19,14 +19,19 @@ using model::State;
 // Tracking cost (2.27) around a time-varying reference (x*, u*). The seed regularizes toward the
 // hover input u_des; we regularize toward the planned input u*, which is the planner's feedforward
 // (identical to u_des at rest). docs/controller.md.
-class Mpc::TrackingCost final : public plan::TrajectoryCost {
+template <class M>
+class BasicMpc<M>::TrackingCost final : public solver::TrajectoryCost<M> {
  public:
   TrackingCost(const ControllerSettings& s, int hmax) : dt_(s.dt), xr_(hmax + 1), ur_(hmax + 1) {
+    constexpr bool td = std::is_same_v<M, model::SlungTimeDelay>;
+    const auto& q = td ? s.time_delay_q_diag : s.q_diag;
+    const auto& l = td ? s.time_delay_l_diag : s.l_diag;
+    const auto& r = td ? s.time_delay_r_diag : s.r_diag;
     for (int i = 0; i < model::kNx; ++i) {
-      Q_(i) = s.q_diag[i];
-      L_(i) = s.l_diag[i];
+      Q_(i) = q[i];
+      L_(i) = l[i];
     }
-    for (int i = 0; i < model::kNu; ++i) R_(i) = s.r_diag[i];
+    for (int i = 0; i < model::kNu; ++i) R_(i) = r[i];
   }
   double stage(int k, const State& x, const Input& u) const override {
     const State dx = x - xr_[k];
@@ -37,7 +42,7 @@ class Mpc::TrackingCost final : public plan::TrajectoryCost {
     const State dx = x - xr_[H_];
     return 0.5 * dx.dot(L_.cwiseProduct(dx));
   }
-  void stage_expansion(int k, const State& x, const Input& u, plan::StageExpansion& e) const override {
+  void stage_expansion(int k, const State& x, const Input& u, solver::StageExpansion<M>& e) const override {
     e.lx = dt_ * Q_.cwiseProduct(x - xr_[k]);
     e.lxx = (dt_ * Q_).asDiagonal();
     e.lu = dt_ * R_.cwiseProduct(u - ur_[k]);
@@ -63,21 +68,22 @@ ControllerSettings checked(const ControllerSettings& s) {
 }
 }  // namespace
 
-Mpc::Mpc(const Scenario& sc)
+template <class M>
+BasicMpc<M>::BasicMpc(const Scenario& sc)
     : s_(checked(sc.controller)),
-      model_(model::FirstOrderParams::from(sc)),
+      model_(M::from(sc)),
       nominal_(model_),
       cost_(std::make_unique<TrackingCost>(s_, s_.horizon_max)),
       slq_(model_, s_.horizon_max),
       goal_(sc.goal_load),
       u_prev_(s_.horizon_max) {
-  f_min_ = sc.vehicle.thrust_min;
-  f_max_ = sc.vehicle.thrust_max > sc.vehicle.thrust_min ? sc.vehicle.thrust_max
-                                                         : 2.0 * (sc.vehicle.mass + sc.load.mass) * sc.gravity;
-  max_tilt_ = plan::tilt_setpoint_limit(sc);
-  m_vehicle_ = sc.vehicle.mass;
-  m_load_ = sc.load.mass;
-  tension_min_ = s_.min_tension_ratio * sc.load.mass * sc.gravity;
+  limits_.f_min = sc.vehicle.thrust_min;
+  limits_.f_max = sc.vehicle.thrust_max > sc.vehicle.thrust_min ? sc.vehicle.thrust_max
+                                                                : 2.0 * (sc.vehicle.mass + sc.load.mass) * sc.gravity;
+  limits_.max_tilt = plan::tilt_setpoint_limit(sc);
+  limits_.m_vehicle = sc.vehicle.mass;
+  limits_.m_load = sc.load.mass;
+  limits_.tension_min = s_.min_tension_ratio * sc.load.mass * sc.gravity;
 }
 
 const char* to_string(MpcStatus s) {
@@ -90,9 +96,11 @@ const char* to_string(MpcStatus s) {
   return "unknown";
 }
 
-Mpc::~Mpc() = default;
+template <class M>
+BasicMpc<M>::~BasicMpc() = default;
 
-Input Mpc::commanded_at(double t) const {
+template <class M>
+Input BasicMpc<M>::commanded_at(double t) const {
   // Latest command issued at or before t (hover if none).
   for (int i = 0; i < hist_n_; ++i) {
     const int j = (hist_head_ - 1 - i + kHistory) % kHistory;
@@ -101,7 +109,8 @@ Input Mpc::commanded_at(double t) const {
   return model_.hover_input();
 }
 
-Input Mpc::step(double t_now, const State& x_now, MpcStepInfo* info) {
+template <class M>
+Input BasicMpc<M>::step(double t_now, const State& x_now, MpcStepInfo* info) {
   const double dt = s_.dt;
   // Delay compensation: the input computed now acts from t_now + delay, so predict the state there
   // with the inputs already on their way (commanded during the last `delay` seconds) and solve from it.
@@ -144,8 +153,8 @@ Input Mpc::step(double t_now, const State& x_now, MpcStepInfo* info) {
   } else {
     State xs = x, xn;
     for (int k = 0; k < H; ++k) {
-      const Vec3 acc = (c.xr_[k + 1].segment<3>(Idx::vL) - c.xr_[k].segment<3>(Idx::vL)) / dt;
-      slq_.u_[k] = nominal_.control(xs, c.xr_[k], acc);
+      const Vec3 acc = (c.xr_[k + 1].template segment<3>(Idx::vL) - c.xr_[k].template segment<3>(Idx::vL)) / dt;
+      slq_.u_[k] = model_.input_for_force(nominal_.force(xs, c.xr_[k], acc));
       model_.step(xs, slq_.u_[k], dt, xn);
       xs = xn;
     }
@@ -159,8 +168,8 @@ Input Mpc::step(double t_now, const State& x_now, MpcStepInfo* info) {
   Input u = slq_.u_[0];
   bool fallback = false;
   if (r.numerical_error || !u.allFinite()) {
-    const Vec3 acc = (c.xr_[1].segment<3>(Idx::vL) - c.xr_[0].segment<3>(Idx::vL)) / dt;
-    u = nominal_.control(x, c.xr_[0], acc);
+    const Vec3 acc = (c.xr_[1].template segment<3>(Idx::vL) - c.xr_[0].template segment<3>(Idx::vL)) / dt;
+    u = model_.input_for_force(nominal_.force(x, c.xr_[0], acc));
     have_prev_ = false;
     fallback = true;
   } else {
@@ -169,24 +178,7 @@ Input Mpc::step(double t_now, const State& x_now, MpcStepInfo* info) {
     t_prev_ = t;
     have_prev_ = true;
   }
-  // Limits: the minimum cable tension (the thrust it needs at the state the input acts on; T is
-  // affine in f), the thrust range, and the planner's tilt cone r^2 + p^2 <= t^2 on the setpoints
-  // (plan::tilt_setpoint_limit), applied as a saturating low-level interface.
-  bool tension_floor = false;
-  if (tension_min_ > 0.0) {
-    const double f_t = plan::thrust_for_tension(x, tension_min_, m_vehicle_, m_load_);
-    if (u(0) < f_t) {
-      u(0) = f_t;
-      tension_floor = true;
-    }
-  }
-  u(0) = std::clamp(u(0), f_min_, f_max_);
-  const double tilt = std::hypot(u(1), u(2));
-  if (tilt > max_tilt_) {
-    const double s = max_tilt_ / tilt;
-    u(1) *= s;
-    u(2) *= s;
-  }
+  const bool tension_floor = limit_input(model_, limits_, x, u);
   hist_t_[hist_head_] = t_now;
   hist_u_[hist_head_] = u;
   hist_head_ = (hist_head_ + 1) % kHistory;
@@ -205,5 +197,61 @@ Input Mpc::step(double t_now, const State& x_now, MpcStepInfo* info) {
   }
   return u;
 }
+
+bool limit_input(const model::SlungFirstOrder&, const InputLimits& lim, const State& x, Input& u) {
+  // The minimum cable tension (the thrust it needs at the state the input acts on; T is affine in
+  // f), the thrust range, and the planner's tilt cone r^2 + p^2 <= t^2 on the setpoints.
+  bool tension_floor = false;
+  if (lim.tension_min > 0.0) {
+    const double f_t = plan::thrust_for_tension(x, lim.tension_min, lim.m_vehicle, lim.m_load);
+    if (u(0) < f_t) {
+      u(0) = f_t;
+      tension_floor = true;
+    }
+  }
+  u(0) = std::clamp(u(0), lim.f_min, lim.f_max);
+  const double tilt = std::hypot(u(1), u(2));
+  if (tilt > lim.max_tilt) {
+    const double s = lim.max_tilt / tilt;
+    u(1) *= s;
+    u(2) *= s;
+  }
+  return tension_floor;
+}
+
+bool limit_input(const model::SlungTimeDelay&, const InputLimits& lim, const State& x, Input& u) {
+  using model::TdIdx;
+  bool tension_floor = false;
+  // Tension with the delivered force F = (2 x_F - u_xy, u_z): affine in u_z with slope k q^_z.
+  if (lim.tension_min > 0.0) {
+    const Vec3 q = x.segment<3>(Idx::q), w = x.segment<3>(Idx::w);
+    const double l = q.norm(), wq = w.dot(q);
+    const Vec3 qh = q / l;
+    if (qh.z() > 1e-6) {
+      const double k = lim.m_load / (lim.m_vehicle + lim.m_load);
+      const double need = lim.tension_min / k - lim.m_vehicle * (l * w.squaredNorm() - wq * wq / l);
+      const double fx = 2.0 * x(TdIdx::Fx) - u.x(), fy = 2.0 * x(TdIdx::Fy) - u.y();
+      const double uz = (need - fx * qh.x() - fy * qh.y()) / qh.z();
+      if (u.z() < uz) {
+        u.z() = uz;
+        tension_floor = true;
+      }
+    }
+  }
+  u.z() = std::clamp(u.z(), lim.f_min, lim.f_max);
+  // |u| <= f_max and the tilt cone |u_xy| <= tan(t) u_z: the horizontal part is scaled down.
+  const double r = std::hypot(u.x(), u.y());
+  const double r_max = std::min(std::sqrt(std::max(0.0, lim.f_max * lim.f_max - u.z() * u.z())),
+                                std::tan(lim.max_tilt) * u.z());
+  if (r > r_max) {
+    const double s = r_max / r;
+    u.x() *= s;
+    u.y() *= s;
+  }
+  return tension_floor;
+}
+
+template class BasicMpc<model::SlungFirstOrder>;
+template class BasicMpc<model::SlungTimeDelay>;
 
 }  // namespace slung::control

@@ -28,7 +28,8 @@ void Reference::sample(double t, model::State& xs, model::Input& us) const {
 
 namespace slung::control {
 
-void make_reference(const model::SlungFirstOrder& m, const plan::Plan& plan, double dt, Reference& out) {
+template <class M>
+void make_reference(const M& m, const plan::Plan& plan, double dt, Reference& out) {
   const int sub = std::max(1, static_cast<int>(std::lround(plan.dt / dt)));
   const double h = plan.dt / sub;
   const int N = static_cast<int>(plan.u.size());
@@ -50,10 +51,16 @@ void make_reference(const model::SlungFirstOrder& m, const plan::Plan& plan, dou
   out.u[i] = plan.u.empty() ? m.hover_input() : plan.u.back();
 }
 
-Reference make_reference(const model::SlungFirstOrder& m, const plan::Plan& plan, double dt) {
+template <class M>
+Reference make_reference(const M& m, const plan::Plan& plan, double dt) {
   Reference r;
   make_reference(m, plan, dt, r);
   return r;
 }
+
+template void make_reference(const model::SlungFirstOrder&, const plan::Plan&, double, Reference&);
+template void make_reference(const model::SlungTimeDelay&, const plan::Plan&, double, Reference&);
+template Reference make_reference(const model::SlungFirstOrder&, const plan::Plan&, double);
+template Reference make_reference(const model::SlungTimeDelay&, const plan::Plan&, double);
 
 }  // namespace slung::control

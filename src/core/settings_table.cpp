@@ -51,9 +51,12 @@ const Field<P> kPlanner[] = {
     {"goal_tolerance", &P::goal_tolerance, positive(), "m", "a complete plan (`slung plan`) ends with the load this close to the goal"},
     {"goal_speed_tolerance", &P::goal_speed_tolerance, positive(), "m/s", "... and load and vehicle slower than this"},
     {"max_duration", &P::max_duration, left_open(0, 3600), "s", "longest complete plan (its horizon grows up to this); >= `horizon` x `dt`"},
-    {"q_diag", &P::q_diag, non_negative(), "", "state weights of (2.14), Table 4.1; order [x_L q v_L w roll~ pitch~]"},
-    {"l_diag", &P::l_diag, non_negative(), "", "terminal state weights"},
-    {"r_diag", &P::r_diag, positive(), "", "input weights [thrust, roll, pitch]"},
+    {"q_diag", &P::q_diag, non_negative(), "", "first-order model: state weights of (2.14), Table 4.1; order [x_L q v_L w roll~ pitch~]"},
+    {"l_diag", &P::l_diag, non_negative(), "", "first-order model: terminal state weights"},
+    {"r_diag", &P::r_diag, positive(), "", "first-order model: input weights [thrust, roll, pitch]"},
+    {"time_delay_q_diag", &P::time_delay_q_diag, non_negative(), "", "time-delay model: state weights; order [x_L q v_L w x_Fx x_Fy] (x_F in N)"},
+    {"time_delay_l_diag", &P::time_delay_l_diag, non_negative(), "", "time-delay model: terminal state weights"},
+    {"time_delay_r_diag", &P::time_delay_r_diag, positive(), "", "time-delay model: input weights [F_x,des, F_y,des, F_z,des] (per N^2)"},
 };
 
 void planner_relations(const P& p) {
@@ -82,9 +85,12 @@ const Field<C> kController[] = {
     {"k_line", &C::k_line, non_negative(), "", "step i is 10^(-k_line (i-1)/(max_line_search-1))"},
     {"stop_tol", &C::stop_tol, positive(), "", "relative cost decrease that ends the SLQ iterations"},
     {"min_tension_ratio", &C::min_tension_ratio, fraction(), "", "the thrust is raised so that the model's cable tension stays >= this x m_L g (0: off)"},
-    {"q_diag", &C::q_diag, non_negative(), "", "state weights"},
-    {"l_diag", &C::l_diag, non_negative(), "", "terminal state weights"},
-    {"r_diag", &C::r_diag, positive(), "", "input weights [thrust, roll, pitch]"},
+    {"q_diag", &C::q_diag, non_negative(), "", "first-order model: state weights"},
+    {"l_diag", &C::l_diag, non_negative(), "", "first-order model: terminal state weights"},
+    {"r_diag", &C::r_diag, positive(), "", "first-order model: input weights [thrust, roll, pitch]"},
+    {"time_delay_q_diag", &C::time_delay_q_diag, non_negative(), "", "time-delay model: state weights; order [x_L q v_L w x_Fx x_Fy]"},
+    {"time_delay_l_diag", &C::time_delay_l_diag, non_negative(), "", "time-delay model: terminal state weights"},
+    {"time_delay_r_diag", &C::time_delay_r_diag, positive(), "", "time-delay model: input weights [F_x,des, F_y,des, F_z,des]"},
 };
 
 void controller_relations(const C& c) {

@@ -339,25 +339,52 @@ void parse_settings(const Ctx& ctx, const Section& root, S& out) {
 
 void parse_vehicle(const Ctx& ctx, const YAML::Node& node, SystemKind system, VehicleParams& v, bool& has_thrust) {
   const Section s(ctx, node, "vehicle");
-  s.allow({"mass", "radius", "height", "attitude_response", "thrust_range", "max_tilt_deg", "inertia"});
+  s.allow({"mass", "radius", "height", "attitude_model", "attitude_response", "thrust_range", "max_tilt_deg",
+           "inertia"});
   v.mass = s.required_number("mass");
   v.radius = s.required_number("radius");
   v.height = s.required_number("height");
   s.positive("mass", v.mass);
   s.positive("radius", v.radius);
   s.positive("height", v.height);
-  if (system == SystemKind::Single && !s.has("attitude_response")) {
-    ctx.fail(s.key_path("attitude_response"), "required key is missing (system: single)");
+  if (s.has("attitude_model")) {
+    const std::string m = ctx.string(s.get("attitude_model"), s.key_path("attitude_model"));
+    if (m == "first_order") {
+      v.attitude_model = AttitudeModel::FirstOrder;
+    } else if (m == "time_delay") {
+      v.attitude_model = AttitudeModel::TimeDelay;
+    } else {
+      ctx.fail(s.key_path("attitude_model"), fmt::format("must be first_order or time_delay, got '{}'", m));
+    }
+    if (system == SystemKind::Team && v.attitude_model == AttitudeModel::TimeDelay)
+      ctx.fail(s.key_path("attitude_model"), "time_delay is a single-vehicle planning model (system: team plans with "
+                                             "differential flatness; remove the key)");
+  }
+  // a and b are the first-order model's; the time-delay model needs only its delay (defaulted).
+  const bool first_order = v.attitude_model == AttitudeModel::FirstOrder;
+  if (system == SystemKind::Single && first_order && !s.has("attitude_response")) {
+    ctx.fail(s.key_path("attitude_response"), "required key is missing (system: single, attitude_model: first_order)");
   }
   if (s.has("attitude_response")) {
     const Section a(ctx, s.get("attitude_response"), s.key_path("attitude_response"));
-    a.allow({"a", "b"});
-    v.attitude_a = a.required_number("a");
-    v.attitude_b = a.required_number("b");
+    a.allow({"a", "b", "delay"});
+    if (system == SystemKind::Single && first_order) {
+      v.attitude_a = a.required_number("a");
+      v.attitude_b = a.required_number("b");
+    } else {
+      a.read("a", v.attitude_a);
+      a.read("b", v.attitude_b);
+    }
+    v.attitude_ab_given = a.has("a") && a.has("b");
+    if (a.has("a") != a.has("b"))
+      ctx.fail(a.key_path(a.has("a") ? "b" : "a"), "required key is missing (a and b come together)");
     if (!(v.attitude_a < 0.0)) {
       ctx.fail(a.key_path("a"), fmt::format("must be < 0 (a stable attitude response), got {}", v.attitude_a));
     }
     a.positive("b", v.attitude_b);
+    a.read("delay", v.attitude_delay);
+    if (!(v.attitude_delay > 0.0 && v.attitude_delay <= 1.0))
+      ctx.fail(a.key_path("delay"), fmt::format("must be in (0, 1] s, got {}", v.attitude_delay));
   }
   has_thrust = s.has("thrust_range");
   if (has_thrust) {
@@ -714,7 +741,8 @@ nlohmann::json scenario_to_json(const Scenario& sc) {
   j["vehicle"] = {{"mass", v.mass},
                   {"radius", v.radius},
                   {"height", v.height},
-                  {"attitude_response", {{"a", v.attitude_a}, {"b", v.attitude_b}}},
+                  {"attitude_model", v.attitude_model == AttitudeModel::TimeDelay ? "time_delay" : "first_order"},
+                  {"attitude_response", {{"a", v.attitude_a}, {"b", v.attitude_b}, {"delay", v.attitude_delay}}},
                   {"thrust_range", json::array({v.thrust_min, v.thrust_max})},
                   {"max_tilt_deg", v.max_tilt / kDeg},
                   {"inertia", vec_json(v.inertia)}};

@@ -14,6 +14,7 @@
 #include "slung/core/deadline.hpp"
 #include "slung/core/stats.hpp"
 #include "slung/model/first_order.hpp"
+#include "slung/model/time_delay.hpp"
 #include "slung/plan/planner.hpp"
 #include "slung/sim/closed_loop.hpp"
 #include "slung/sim/disturbance.hpp"
@@ -39,12 +40,15 @@ const char* method_name(MinkowskiMethod m) { return m == MinkowskiMethod::TraceM
 
 }  // namespace
 
-Result plan_single(const Scenario& sc) {
+namespace {
+
+template <class M>
+Result plan_single_with(const Scenario& sc) {
   // A complete plan (plan::plan_to_goal): horizon from the task, iteration budgets only, so that
   // the result does not depend on the machine's load.
-  const model::SlungFirstOrder mdl(model::FirstOrderParams::from(sc));
+  const M mdl = M::from(sc);
   const State x0 = mdl.rest_state(sc.start_load);
-  const plan::Plan p = plan::plan_to_goal(sc, x0, sc.goal_load);
+  const plan::Plan p = plan::plan_to_goal<M>(sc, x0, sc.goal_load);
   const control::Reference ref = control::make_reference(mdl, p, 0.01);
   Result r;
   r.system = "single";
@@ -85,10 +89,20 @@ Result plan_single(const Scenario& sc) {
   return r;
 }
 
+}  // namespace
+
+Result plan_single(const Scenario& sc) {
+  return sc.vehicle.attitude_model == AttitudeModel::TimeDelay ? plan_single_with<model::SlungTimeDelay>(sc)
+                                                               : plan_single_with<model::SlungFirstOrder>(sc);
+}
+
 Result simulate_single(const Scenario& sc, std::uint64_t seed) { return sim::fly_single(sc, seed); }
 
-nlohmann::json bench_single(const Scenario& sc, int repeats) {
-  plan::Planner planner(sc);
+namespace {
+
+template <class M>
+nlohmann::json bench_single_with(const Scenario& sc, int repeats) {
+  plan::BasicPlanner<M> planner(sc);
   const auto& mdl = planner.model();
   const State x0 = mdl.rest_state(sc.start_load);
   std::vector<double> cold, warm, mpc_ms;
@@ -102,7 +116,7 @@ nlohmann::json bench_single(const Scenario& sc, int repeats) {
   std::vector<double> complete;
   std::string complete_status;
   for (int i = 0; i < std::min(repeats, 5); ++i) {
-    const plan::Plan c = plan::plan_to_goal(sc, x0, sc.goal_load);
+    const plan::Plan c = plan::plan_to_goal<M>(sc, x0, sc.goal_load);
     complete.push_back(c.info.solve_ms);
     complete_status = std::string(to_string(c.info.status));
     if (command_deadline_passed()) break;
@@ -121,7 +135,7 @@ nlohmann::json bench_single(const Scenario& sc, int repeats) {
     if (t > ref.t_end() - 0.5 || command_deadline_passed()) break;
   }
   // MPC: step along the cold plan's reference from slightly perturbed states.
-  control::Mpc mpc(sc);
+  control::BasicMpc<M> mpc(sc);
   mpc.set_goal(sc.goal_load);
   mpc.set_reference(&ref);
   sim::Rng rng(1, 7);
@@ -145,6 +159,13 @@ nlohmann::json bench_single(const Scenario& sc, int repeats) {
           {"complete_plan_ms", summary_stats(complete)},
           {"complete_plan_status", complete_status},
           {"time_limit_reached", command_deadline_passed()}};
+}
+
+}  // namespace
+
+nlohmann::json bench_single(const Scenario& sc, int repeats) {
+  return sc.vehicle.attitude_model == AttitudeModel::TimeDelay ? bench_single_with<model::SlungTimeDelay>(sc, repeats)
+                                                               : bench_single_with<model::SlungFirstOrder>(sc, repeats);
 }
 
 }  // namespace slung::jobs

@@ -53,6 +53,38 @@ State SlungFirstOrder::rest_state(const Vec3& load_position) const {
 
 Vec3 SlungFirstOrder::vehicle_velocity(const State& x) { return vehicle_velocity_of(x); }
 
+void SlungFirstOrder::thrust_axis(const State& x, const Input*, Vec3& n, Eigen::Matrix<double, 3, 2>* dn_dtail,
+                                  Mat3* dn_du) {
+  const double roll = x(Idx::roll), pitch = x(Idx::pitch);
+  const double cr = std::cos(roll), sr = std::sin(roll), cp = std::cos(pitch), sp = std::sin(pitch);
+  n = Vec3(sp * cr, -sr, cp * cr);
+  if (dn_dtail) {
+    dn_dtail->col(0) = Vec3(-sp * sr, -cr, -cp * sr);
+    dn_dtail->col(1) = Vec3(cp * cr, 0.0, -sp * cr);
+  }
+  if (dn_du) dn_du->setZero();
+}
+
+Input SlungFirstOrder::input_for_force(const Vec3& F) const {
+  Input u;
+  u(UIdx::f) = F.norm();
+  double roll, pitch;
+  roll_pitch_from_direction(F / u(UIdx::f), roll, pitch);
+  // Static gain of the first-order attitude response is -b/a; invert it.
+  const double k = -p_.a / p_.b;
+  u(UIdx::roll) = std::clamp(k * roll, -0.6, 0.6);
+  u(UIdx::pitch) = std::clamp(k * pitch, -0.6, 0.6);
+  return u;
+}
+
+Input SlungFirstOrder::tilted_hover(double ax, double ay) const {
+  // n ~ [pitch, -roll, 1] for small angles.
+  Input u = hover_input();
+  u(UIdx::pitch) = ax;
+  u(UIdx::roll) = -ay;
+  return u;
+}
+
 // xdot = f(x, u):  x_L' = v_L,  q' = w x q,  w' = q x F / (m_M l^2),
 // v_L' = (F - m_M q'') / (m_M + m_L) - g e3 with q'' = w' x q + w x (w x q),
 // roll~' = a roll~ + b roll~_des, pitch~' = a pitch~ + b pitch~_des, F = f n(roll~, pitch~).

@@ -26,13 +26,13 @@ void require_positive(double v, const char* name) {
 
 }  // namespace
 
-TimeDelayParams TimeDelayParams::from(const Scenario& sc, double delay) {
+TimeDelayParams TimeDelayParams::from(const Scenario& sc) {
   TimeDelayParams p;
   p.mass_vehicle = sc.vehicle.mass;
   p.mass_load = sc.load.mass;
   p.cable_length = sc.cable.length;
   p.gravity = sc.gravity;
-  p.delay = delay;
+  p.delay = sc.vehicle.attitude_delay;
   return p;
 }
 
@@ -58,6 +58,31 @@ TimeDelayState SlungTimeDelay::rest_state(const Vec3& load_position) const {
 }
 
 Vec3 SlungTimeDelay::vehicle_velocity(const TimeDelayState& x) { return vehicle_velocity_of(x); }
+
+void SlungTimeDelay::thrust_axis(const TimeDelayState& x, const TimeDelayInput* u, Vec3& n,
+                                 Eigen::Matrix<double, 3, 2>* dn_dtail, Mat3* dn_du) const {
+  const Vec3 F = force(x, u ? *u : hover_input());
+  const double f = F.norm();
+  if (!(f > 1e-9)) {
+    n = Vec3::UnitZ();
+    if (dn_dtail) dn_dtail->setZero();
+    if (dn_du) dn_du->setZero();
+    return;
+  }
+  n = F / f;
+  const Mat3 P = (Mat3::Identity() - n * n.transpose()) / f;  // dn/dF
+  // dF/d(x_Fx, x_Fy) = 2 [e1 e2], dF/du = diag(-1, -1, 1).
+  if (dn_dtail) *dn_dtail = 2.0 * P.leftCols<2>();
+  if (dn_du) {
+    *dn_du = P;
+    dn_du->leftCols<2>() *= -1.0;
+  }
+}
+
+TimeDelayInput SlungTimeDelay::tilted_hover(double ax, double ay) const {
+  const double f = (p_.mass_vehicle + p_.mass_load) * p_.gravity;
+  return TimeDelayInput(f * ax, f * ay, f);
+}
 
 // xdot = f(x, u) with F = force(x, u):  x_L' = v_L,  q' = w x q,  w' = q x F / (m_M l^2),
 // v_L' = (F - m_M q'') / (m_M + m_L) - g e3 with q'' = w' x q + w x (w x q),

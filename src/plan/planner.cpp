@@ -44,16 +44,68 @@ double ms_since(Clock::time_point t) {
 // are also imposed at the intermediate times t_k + j dt/S, j = 1..S-1 (S = dt / 0.01 s), on the
 // continuous extension of the RK4 step from (x_k, u_k). That state depends only on the stage
 // variables, so the stage-wise structure of iLQR is kept (docs/planner.md).
-class Planner::AlCost final : public TrajectoryCost {
+namespace {
+// The weights of (2.14) for model M (PlannerSettings: q_diag... for the first-order model,
+// time_delay_q_diag... for the time-delay model).
+template <class M>
+void weights_of(const PlannerSettings& s, State& Q, State& L, Input& R) {
+  constexpr bool td = std::is_same_v<M, model::SlungTimeDelay>;
+  const auto& q = td ? s.time_delay_q_diag : s.q_diag;
+  const auto& l = td ? s.time_delay_l_diag : s.l_diag;
+  const auto& r = td ? s.time_delay_r_diag : s.r_diag;
+  for (int i = 0; i < model::kNx; ++i) {
+    Q(i) = q[i];
+    L(i) = l[i];
+  }
+  for (int i = 0; i < model::kNu; ++i) R(i) = r[i];
+}
+
+// The stage block of model M after the state constraints: its input limits and the minimum
+// tension, c(x_k, u_k) >= 0. `state_dependent(j)`: slot j depends on x (Gauss-Newton terms in x
+// and u), else on u alone (its gradient in u and, as the limits are linear or concave, the
+// curvature -a Hess c that the AL term's exact Hessian keeps).
+template <class M>
+struct StageBlock;
+template <>
+struct StageBlock<model::SlungFirstOrder> {
+  static constexpr int n = SafetyModel::num_input() + 1;  // thrust min, max, tilt; tension
+  static constexpr bool state_dependent(int j) { return j == n - 1; }
+  static void values(const SafetyModel& s, const State& x, const Input& u, double* c) {
+    s.input_constraints(u, c, nullptr);
+    c[n - 1] = s.tension_constraint(x, u, nullptr, nullptr);
+  }
+  static void gradients(const SafetyModel& s, const State& x, const Input& u, State* gx, Input* gu) {
+    double c[n];
+    s.input_constraints(u, c, gu);
+    s.tension_constraint(x, u, &gx[n - 1], &gu[n - 1]);
+  }
+  static Input curvature(const SafetyModel& s, int j) { return s.input_curvature(j); }
+};
+template <>
+struct StageBlock<model::SlungTimeDelay> {
+  static constexpr int n = SafetyModel::kTimeDelayStage;
+  static constexpr bool state_dependent(int j) { return j >= 3; }
+  static void values(const SafetyModel& s, const State& x, const Input& u, double* c) {
+    s.time_delay_stage(x, u, c, nullptr, nullptr);
+  }
+  static void gradients(const SafetyModel& s, const State& x, const Input& u, State* gx, Input* gu) {
+    double c[n];
+    s.time_delay_stage(x, u, c, gx, gu);
+  }
+  static Input curvature(const SafetyModel&, int) { return Input::Zero(); }  // Gauss-Newton only
+};
+}  // namespace
+
+template <class M>
+class BasicPlanner<M>::AlCost final : public solver::TrajectoryCost<M> {
  public:
-  AlCost(const model::SlungFirstOrder& m, const SafetyModel& safety, const PlannerSettings& s, int N)
-      : model_(m), safety_(safety), near_(s.near_active), N_(N), ns_(safety.num_state()), nu_(SafetyModel::num_input() + 1),
+  using Block = StageBlock<M>;
+  using StageExpansion = solver::StageExpansion<M>;
+  static constexpr bool kInputAxis = M::kAxisFromInput;
+  AlCost(const M& m, const SafetyModel& safety, const PlannerSettings& s, int N)
+      : model_(m), safety_(safety), near_(s.near_active), N_(N), ns_(safety.num_state()), nu_(Block::n),
         dt_(s.dt) {
-    for (int i = 0; i < model::kNx; ++i) {
-      Q_(i) = s.q_diag[i];
-      L_(i) = s.l_diag[i];
-    }
-    for (int i = 0; i < model::kNu; ++i) R_(i) = s.r_diag[i];
+    weights_of<M>(s, Q_, L_, R_);
     hq_ = s.huber_radius * std::sqrt(Q_.head<3>().maxCoeff());
     hl_ = s.huber_radius * std::sqrt(L_.head<3>().maxCoeff());
     S_ = std::max(1, static_cast<int>(std::lround(s.dt / std::max(s.constraint_substep, 1e-6))));
@@ -78,6 +130,10 @@ class Planner::AlCost final : public TrajectoryCost {
     cval_.assign(n, 0.0);
     suffix_lb_.assign(N + 2, 0.0);
     gx_buf_.resize(ns_);
+    gu_buf_.resize(ns_);
+    sgu_.resize(S_);
+    tgu_.resize(tg_.size());
+    hover_ = model_.hover_input();
   }
 
   void set_goal(const State& xf, const Input& ud) { xf_ = xf; ud_ = ud; }
@@ -128,9 +184,10 @@ class Planner::AlCost final : public TrajectoryCost {
   }
   std::size_t off(int k, int b) const { return static_cast<std::size_t>(k * stride_ + b * ns_); }
   std::size_t off_input(int k) const { return static_cast<std::size_t>(k * stride_ + S_ * ns_); }
-  // The stage block after the node and inter-node blocks: the input constraints, then the
-  // minimum-tension constraint (state and input).
-  static constexpr int kTensionSlot = SafetyModel::num_input();
+  // The stage block after the node and inter-node blocks: StageBlock<M>.
+  // The input of stage k for the state constraints (the vehicle axis may depend on it); the
+  // terminal node has none.
+  const Input* stage_input(int k, const Input& u) const { return k < N_ ? &u : nullptr; }
 
   // Constraint values at (x_k, u_k) of the node block, the inputs and, on first use, the
   // inter-node states, cached per stage. The accepted line-search rollout, the next expansion,
@@ -158,12 +215,13 @@ class Planner::AlCost final : public TrajectoryCost {
     s.sub_states = false;
     s.sub_values = false;
     // The state at k = 0 is fixed, so its own constraints cannot be influenced: never evaluated.
-    if (k > 0) safety_.state_constraints(x, &cval_[off(k, 0)], nullptr, &al_.lambda[off(k, 0)], near_);
+    if (k > 0)
+      safety_.state_constraints(x, stage_input(k, u), &cval_[off(k, 0)], nullptr, nullptr, &al_.lambda[off(k, 0)],
+                                near_);
     s.clear = true;
     if (k < N_) {
-      safety_.input_constraints(u, &cval_[off_input(k)], nullptr);
-      cval_[off_input(k) + kTensionSlot] = safety_.tension_constraint(x, u, nullptr, nullptr);
-      if (S_ > 1) s.clear = safety_.certified_clear(x, u, dt_, s.c_lower);
+      Block::values(safety_, x, u, &cval_[off_input(k)]);
+      if (S_ > 1) s.clear = safety_.certified_clear_thrust(x, M::thrust_bound(x, u), dt_, s.c_lower);
     }
     return s;
   }
@@ -189,7 +247,7 @@ class Planner::AlCost final : public TrajectoryCost {
     }
     if (!s.sub_values) {
       for (int b = 1; b < S_; ++b)
-        safety_.state_constraints(sub[b], &cval_[off(k, b)], nullptr, &al_.lambda[off(k, b)], near_);
+        safety_.state_constraints(sub[b], &s.u, &cval_[off(k, b)], nullptr, nullptr, &al_.lambda[off(k, b)], near_);
       s.sub_values = true;
     }
     return sub;
@@ -227,7 +285,7 @@ class Planner::AlCost final : public TrajectoryCost {
     return J + phi_sum(off_input(k), nu_);
   }
   double terminal(const State& x) const override {
-    values(N_, x, Input::Zero());
+    values(N_, x, hover_);
     return quad_terminal(x) + phi_sum(off(N_, 0), ns_);
   }
 
@@ -248,10 +306,15 @@ class Planner::AlCost final : public TrajectoryCost {
   }
 
   // Gauss-Newton terms of the active and near-active constraints of one state block, in that
-  // state: the gradient gx of its augmented terms and the rank-one curvatures w[i] G[i] G[i]'
-  // (i < returned count; 0 when no constraint is active or near-active).
-  int block_terms(std::size_t o, const State& xs, State& gx, double* w, State* G) const {
-    safety_.state_constraints(xs, c_buf_.data(), gx_buf_.data(), &al_.lambda[o], near_);
+  // state (under the stage input us, null: none): the gradient gx of its augmented terms and the
+  // rank-one curvatures w[i] G[i] G[i]' (i < returned count; 0 when no constraint is active or
+  // near-active). With an input-dependent axis (and gu non-null), also the gradient gu in u and
+  // the terms' input parts Gu[i].
+  int block_terms(std::size_t o, const State& xs, const Input* us, State& gx, double* w, State* G,
+                  Input* gu = nullptr, Input* Gu = nullptr) const {
+    const bool with_u = kInputAxis && gu != nullptr;
+    safety_.state_constraints(xs, us, c_buf_.data(), gx_buf_.data(), with_u ? gu_buf_.data() : nullptr,
+                              &al_.lambda[o], near_);
     int n = 0;
     for (int j = 0; j < ns_; ++j) {
       const double a = al_.weight(o + j, c_buf_[j]);
@@ -259,10 +322,17 @@ class Planner::AlCost final : public TrajectoryCost {
       // Near-active (0 <= c < near_): no gradient, but the curvature mu g g' of the term the step
       // would switch on (see docs/planner.md).
       if (!active && !(near_ > 0.0 && c_buf_[j] < near_)) continue;
-      if (n == 0) gx.setZero();
+      if (n == 0) {
+        gx.setZero();
+        if (with_u) gu->setZero();
+      }
       if (active) gx.noalias() -= a * gx_buf_[j];
       w[n] = al_.mu[o + j];
       G[n] = gx_buf_[j];
+      if (with_u) {
+        if (active) gu->noalias() -= a * gu_buf_[j];
+        Gu[n] = gu_buf_[j];
+      }
       ++n;
     }
     return n;
@@ -281,8 +351,8 @@ class Planner::AlCost final : public TrajectoryCost {
       Vec3 g;
       Mat3 H;
       huber(dx.head<3>(), Q_.head<3>(), hq_, &g, &H);
-      e.lx.head<3>() = dt_ * g;
-      e.lxx.topLeftCorner<3, 3>() = dt_ * H;
+      e.lx.template head<3>() = dt_ * g;
+      e.lxx.template topLeftCorner<3, 3>() = dt_ * H;
     }
     e.lu = dt_ * R_.cwiseProduct(u - ud_);
     e.luu = (dt_ * R_).asDiagonal();
@@ -291,8 +361,18 @@ class Planner::AlCost final : public TrajectoryCost {
     const StageCache& s = values(k, x, u);
     // Blocks without an active or near-active constraint (cached values) contribute nothing.
     if (k > 0 && block_needed(off(k, 0))) {
-      const int n = block_terms(off(k, 0), x, g, tw_.data(), tg_.data());
+      Input gu;
+      const int n = block_terms(off(k, 0), x, &u, g, tw_.data(), tg_.data(), kInputAxis ? &gu : nullptr, tgu_.data());
       if (n > 0) add_node_terms(e, g, n, tw_.data(), tg_.data());
+      if constexpr (kInputAxis) {
+        if (n > 0) {
+          e.lu += gu;
+          for (int i = 0; i < n; ++i) {
+            e.lux.noalias() += (tw_[i] * tgu_[i]) * tg_[i].transpose();
+            e.luu.noalias() += (tw_[i] * tgu_[i]) * tgu_[i].transpose();
+          }
+        }
+      }
     }
     // Inter-node blocks: their terms first, then the Jacobians of those states (one call), chained
     // rank one at a time: A' (w G G') A = w (A'G)(A'G)'.
@@ -300,7 +380,8 @@ class Planner::AlCost final : public TrajectoryCost {
     int nb = 0;
     for (int b = 1; sub && b < S_; ++b) {
       if (!block_needed(off(k, b))) continue;
-      const int n = block_terms(off(k, b), sub[b], sg_[nb], &tw_[nb * ns_], &tg_[nb * ns_]);
+      const int n = block_terms(off(k, b), sub[b], &u, sg_[nb], &tw_[nb * ns_], &tg_[nb * ns_],
+                                kInputAxis ? &sgu_[nb] : nullptr, &tgu_[nb * ns_]);
       if (n == 0) continue;
       sel_theta_[nb] = theta_[b];
       sel_n_[nb] = n;
@@ -316,10 +397,12 @@ class Planner::AlCost final : public TrajectoryCost {
         const InputMatrix& Bs = sB_[i];
         e.lx.noalias() += As.transpose() * sg_[i];
         e.lu.noalias() += Bs.transpose() * sg_[i];
+        if constexpr (kInputAxis) e.lu += sgu_[i];
         for (int t = 0; t < sel_n_[i]; ++t) {
           const State& G = tg_[i * ns_ + t];
           const State v = As.transpose() * G;
-          const Input r = Bs.transpose() * G;
+          Input r = Bs.transpose() * G;
+          if constexpr (kInputAxis) r += tgu_[i * ns_ + t];
           const double w = tw_[i * ns_ + t];
           e.lxx.noalias() += (w * v) * v.transpose();
           e.lux.noalias() += (w * r) * v.transpose();
@@ -327,40 +410,44 @@ class Planner::AlCost final : public TrajectoryCost {
         }
       }
     }
-    Input gu[3];
-    double cu[3];
-    safety_.input_constraints(u, cu, gu);
+    // The stage block (StageBlock<M>): gradients once, if any slot is active or near-active.
     const std::size_t o = off_input(k);
-    for (int j = 0; j < kTensionSlot; ++j) {
-      const double a = al_.weight(o + j, cu[j]);
-      if (a <= 0.0) {
-        if (near_ > 0.0 && cu[j] < near_) e.luu.noalias() += al_.mu[o + j] * gu[j] * gu[j].transpose();
-        continue;
-      }
-      e.lu.noalias() -= a * gu[j];
-      e.luu.noalias() += al_.mu[o + j] * gu[j] * gu[j].transpose();
-      // The input constraints are linear or concave (tilt), so their curvature term -a Hess(c) is
-      // positive semi-definite and is kept (exact Hessian of phi), unlike the convex obstacle
-      // constraints.
-      e.luu.diagonal().noalias() += a * safety_.input_curvature(j);
+    bool any = false;
+    for (int j = 0; j < nu_ && !any; ++j) {
+      const double c = cval_[o + j];
+      any = al_.weight(o + j, c) > 0.0 || (near_ > 0.0 && c < near_);
     }
-    // Minimum tension, a function of x and u: gradient and Gauss-Newton curvature mu g g' in both.
-    {
-      const std::size_t ot = o + kTensionSlot;
-      const double c = cval_[ot];
-      const double a = al_.weight(ot, c);
-      if (a > 0.0 || (near_ > 0.0 && c < near_)) {
-        State gx;
-        Input gt;
-        safety_.tension_constraint(x, u, &gx, &gt);
-        if (a > 0.0) {
-          e.lx.noalias() -= a * gx;
-          e.lu.noalias() -= a * gt;
+    if (any) {
+      State gx[Block::n];
+      Input gu[Block::n];
+      Block::gradients(safety_, x, u, gx, gu);
+      for (int j = 0; j < nu_; ++j) {
+        const double c = cval_[o + j];
+        const double a = al_.weight(o + j, c);
+        const double m = al_.mu[o + j];
+        if (!Block::state_dependent(j)) {
+          if (a <= 0.0) {
+            if (near_ > 0.0 && c < near_) e.luu.noalias() += m * gu[j] * gu[j].transpose();
+            continue;
+          }
+          e.lu.noalias() -= a * gu[j];
+          e.luu.noalias() += m * gu[j] * gu[j].transpose();
+          // Linear or concave input limits: their curvature term -a Hess(c) is positive
+          // semi-definite and is kept (exact Hessian of phi), unlike the convex obstacle
+          // constraints.
+          e.luu.diagonal().noalias() += a * Block::curvature(safety_, j);
+          continue;
         }
-        const double m = al_.mu[ot];
-        e.lxx.noalias() += (m * gx) * gx.transpose();
-        e.lux.noalias() += (m * gt) * gx.transpose();
-        e.luu.noalias() += (m * gt) * gt.transpose();
+        // A function of x and u (the tension; the delivered force's limits): gradient and
+        // Gauss-Newton curvature mu g g' in both.
+        if (!(a > 0.0 || (near_ > 0.0 && c < near_))) continue;
+        if (a > 0.0) {
+          e.lx.noalias() -= a * gx[j];
+          e.lu.noalias() -= a * gu[j];
+        }
+        e.lxx.noalias() += (m * gx[j]) * gx[j].transpose();
+        e.lux.noalias() += (m * gu[j]) * gx[j].transpose();
+        e.luu.noalias() += (m * gu[j]) * gu[j].transpose();
       }
     }
   }
@@ -375,10 +462,10 @@ class Planner::AlCost final : public TrajectoryCost {
       vx.head<3>() = g;
       vxx.topLeftCorner<3, 3>() = H;
     }
-    values(N_, x, Input::Zero());
+    values(N_, x, hover_);
     if (!block_needed(off(N_, 0))) return;
     State g;
-    const int n = block_terms(off(N_, 0), x, g, tw_.data(), tg_.data());
+    const int n = block_terms(off(N_, 0), x, nullptr, g, tw_.data(), tg_.data());
     if (n == 0) return;
     vx += g;
     for (int i = 0; i < n; ++i) vxx.noalias() += (tw_[i] * tg_[i]) * tg_[i].transpose();
@@ -388,7 +475,7 @@ class Planner::AlCost final : public TrajectoryCost {
   template <class F>
   void for_each(const std::vector<State>& x, const std::vector<Input>& u, F&& f) const {
     for (int k = 0; k <= N_; ++k) {
-      const StageCache& s = values(k, x[k], k < N_ ? u[k] : Input::Zero());
+      const StageCache& s = values(k, x[k], k < N_ ? u[k] : hover_);
       if (k > 0)
         for (int j = 0; j < ns_; ++j) f(cval_[off(k, 0) + j], off(k, 0) + j);
       if (k == N_) break;
@@ -438,8 +525,9 @@ class Planner::AlCost final : public TrajectoryCost {
   }
 
  private:
-  const model::SlungFirstOrder& model_;
+  const M& model_;
   const SafetyModel& safety_;
+  Input hover_ = Input::Zero();  // the terminal node's stand-in input
   double near_ = 0.0;  // PlannerSettings::near_active
   int N_, ns_, nu_, S_ = 1, stride_ = 0;
   double dt_;
@@ -449,6 +537,7 @@ class Planner::AlCost final : public TrajectoryCost {
   solver::AlMultipliers al_;  // multipliers and penalties, slot layout off()/off_input()
   mutable std::vector<double> c_buf_;
   mutable std::vector<State> gx_buf_;
+  mutable std::vector<Input> gu_buf_, sgu_, tgu_;  // input parts (input-dependent vehicle axis)
   // Inter-node states of stage k (S slots per stage) and the end of its step (see inter_node()).
   mutable std::vector<State> sub_, sub_next_;
   std::vector<double> theta_;  // b / S, b = 0..S-1: the inter-node fractions of a step
@@ -482,23 +571,31 @@ PlannerSettings checked(const PlannerSettings& s, int horizon) {
 }
 }  // namespace
 
-Planner::Planner(const Scenario& sc, int horizon)
+template <class M>
+BasicPlanner<M>::BasicPlanner(const Scenario& sc, int horizon)
     : settings_(checked(sc.planner, horizon)),
-      model_(model::FirstOrderParams::from(sc)),
-      safety_(sc, settings_),
+      model_(M::from(sc)),
+      axis_(model_),
+      safety_(sc, settings_, &axis_),
       cost_(std::make_unique<AlCost>(model_, safety_, settings_, settings_.horizon)),
       ilqr_(model_, settings_.horizon) {}
 
-Planner::~Planner() = default;
+template <class M>
+BasicPlanner<M>::~BasicPlanner() = default;
 
-const TrajectoryCost& Planner::trajectory_cost() const { return *cost_; }
+template <class M>
+const typename BasicPlanner<M>::Cost& BasicPlanner<M>::trajectory_cost() const {
+  return *cost_;
+}
 
-double Planner::max_violation(const std::vector<State>& x, const std::vector<Input>& u) const {
+template <class M>
+double BasicPlanner<M>::max_violation(const std::vector<State>& x, const std::vector<Input>& u) const {
   cost_->reset_cache();  // the safety model may have changed since the values were cached
   return cost_->violation(x, u);
 }
 
-Plan Planner::plan(const State& x0, const Vec3& goal_load, double t0, const Plan* warm) {
+template <class M>
+Plan BasicPlanner<M>::plan(const State& x0, const Vec3& goal_load, double t0, const Plan* warm) {
   const auto start = Clock::now();
   const int N = settings_.horizon;
   const double dt = settings_.dt;
@@ -632,6 +729,9 @@ Plan Planner::plan(const State& x0, const Vec3& goal_load, double t0, const Plan
   return out;
 }
 
+template class BasicPlanner<model::SlungFirstOrder>;
+template class BasicPlanner<model::SlungTimeDelay>;
+
 }  // namespace slung::plan
 
 namespace slung::plan {
@@ -657,6 +757,7 @@ double end_residual(const State& s, const Vec3& goal) {
 }
 }  // namespace
 
+template <class M>
 Plan plan_to_goal(const Scenario& sc_in, const State& x0, const Vec3& goal_load) {
   const auto start = Clock::now();
   const PlannerSettings& ps = sc_in.planner;
@@ -674,7 +775,7 @@ Plan plan_to_goal(const Scenario& sc_in, const State& x0, const Vec3& goal_load)
   // One solve at horizon n (from `w` if given), resuming an exhausted iteration budget where it
   // stopped (inputs, multipliers and penalties), twice at most.
   auto solve = [&](int n, const Plan* w) {
-    Planner planner(sc_in, n);
+    BasicPlanner<M> planner(sc_in, n);
     planner.set_time_budget(0.0);
     Plan p = planner.plan(x0, goal_load, 0.0, w);
     ++attempts;
@@ -689,7 +790,7 @@ Plan plan_to_goal(const Scenario& sc_in, const State& x0, const Vec3& goal_load)
     }
     return p;
   };
-  const model::SlungFirstOrder mdl(model::FirstOrderParams::from(sc_in));
+  const M mdl = M::from(sc_in);
   // The states at the nodes of the inputs integrated with RK4 at 0.01 s (as control::make_reference).
   auto fine_nodes = [&](const Plan& p) {
     const int sub = std::max(1, static_cast<int>(std::lround(dt / 0.01)));
@@ -736,11 +837,9 @@ Plan plan_to_goal(const Scenario& sc_in, const State& x0, const Vec3& goal_load)
         guess.x.assign(1, x0);
         guess.u.assign(static_cast<std::size_t>(N), mdl.hover_input());
         const int n_side = std::min(N, static_cast<int>(std::lround(1.0 / dt)));
-        for (int k2 = 0; k2 < n_side; ++k2) {
-          // n ~ [pitch, -roll, 1] for small angles: tilt 0.15 rad towards sign * side.
-          guess.u[static_cast<std::size_t>(k2)](model::UIdx::pitch) = 0.15 * sign * side.x();
-          guess.u[static_cast<std::size_t>(k2)](model::UIdx::roll) = -0.15 * sign * side.y();
-        }
+        // Tilt 0.15 rad towards sign * side.
+        for (int k2 = 0; k2 < n_side; ++k2)
+          guess.u[static_cast<std::size_t>(k2)] = mdl.tilted_hover(0.15 * sign * side.x(), 0.15 * sign * side.y());
         Plan q = solve(N, &guess);
         if (q.info.status == Status::Solved) {
           p = std::move(q);
@@ -825,5 +924,8 @@ Plan plan_to_goal(const Scenario& sc_in, const State& x0, const Vec3& goal_load)
   info.solve_ms = ms_since(start);
   return best;
 }
+
+template Plan plan_to_goal<model::SlungFirstOrder>(const Scenario&, const State&, const Vec3&);
+template Plan plan_to_goal<model::SlungTimeDelay>(const Scenario&, const State&, const Vec3&);
 
 }  // namespace slung::plan

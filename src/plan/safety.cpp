@@ -12,7 +12,20 @@ namespace slung::plan {
 using model::Idx;
 using model::State;
 
-SafetyModel::SafetyModel(const Scenario& sc, const PlannerSettings& s)
+namespace {
+// The first-order model's axis, for a SafetyModel built without one (needs no model instance).
+class FirstOrderAxis final : public ThrustAxis {
+ public:
+  void axis(const State& x, const model::Input* u, Vec3& n, Eigen::Matrix<double, 3, 2>* dn_dtail,
+            Mat3* dn_du) const override {
+    model::SlungFirstOrder::thrust_axis(x, u, n, dn_dtail, dn_du);
+  }
+  bool from_input() const override { return false; }
+};
+const FirstOrderAxis kFirstOrderAxis;
+}  // namespace
+
+SafetyModel::SafetyModel(const Scenario& sc, const PlannerSettings& s, const ThrustAxis* axis)
     : method_(s.minkowski),
       r_vehicle_(sc.vehicle.radius),
       h_vehicle_(0.5 * sc.vehicle.height),
@@ -24,6 +37,7 @@ SafetyModel::SafetyModel(const Scenario& sc, const PlannerSettings& s)
       f_max_(sc.vehicle.thrust_max),
       tilt_input_(tilt_setpoint_limit(sc)) {
   // The attitude settles at (-b/a) times its setpoint, so the setpoint bound is scaled by -a/b.
+  axis_ = axis ? axis : &kFirstOrderAxis;
   m_vehicle_ = sc.vehicle.mass;
   m_load_ = sc.load.mass;
   m_total_ = sc.vehicle.mass + sc.load.mass;
@@ -99,21 +113,20 @@ void SafetyModel::set_method(MinkowskiMethod m) {
   for (auto& oe : obstacles_) set_global_bound(oe);
 }
 
-void SafetyModel::state_constraints(const State& x, double* c, State* grad, const double* lambda,
-                                    double skip_above) const {
+void SafetyModel::state_constraints(const State& x, const model::Input* u, double* c, State* grad,
+                                    model::Input* grad_u, const double* lambda, double skip_above) const {
   const Vec3 xL = x.segment<3>(Idx::xL), q = x.segment<3>(Idx::q);
   // The thrust axis (trigonometry) and the cable direction are computed on first use: far from
   // every obstacle all pairs take the far-field bound and need neither.
   bool have_nv = false, have_nc = false;
-  Vec3 nv, dn_droll, dn_dpitch, nc;
+  Vec3 nv, nc;
+  Eigen::Matrix<double, 3, 2> dn_dtail;
+  Mat3 dn_du;
+  const bool with_u = grad_u != nullptr && axis_->from_input();
   double ql = 0.0;
   auto vehicle_axis = [&]() {
     if (have_nv) return;
-    const double roll = x(Idx::roll), pitch = x(Idx::pitch);
-    const double cr = std::cos(roll), sr = std::sin(roll), cp = std::cos(pitch), sp = std::sin(pitch);
-    nv = Vec3(sp * cr, -sr, cp * cr);
-    dn_droll = Vec3(-sp * sr, -cr, -cp * sr);
-    dn_dpitch = Vec3(cp * cr, 0.0, -sp * cr);
+    axis_->axis(x, u, nv, &dn_dtail, with_u ? &dn_du : nullptr);
     have_nv = true;
   };
   auto cable_axis = [&]() {
@@ -138,11 +151,13 @@ void SafetyModel::state_constraints(const State& x, double* c, State* grad, cons
         if (lb > skip_above) {
           c[j + b] = lb;  // a lower bound of the true value, > 0: the term is inactive
           if (grad) grad[j + b].setZero();
+          if (grad_u) grad_u[j + b].setZero();
           continue;
         }
       }
       State* g = grad ? &grad[j + b] : nullptr;
       if (g) g->setZero();
+      if (grad_u) grad_u[j + b].setZero();
       if (b == 0) vehicle_axis();
       else cable_axis();
       if (b == 0) {
@@ -152,8 +167,9 @@ void SafetyModel::state_constraints(const State& x, double* c, State* grad, cons
         if (g) {
           g->segment<3>(Idx::xL) = sv.dc_dp;
           g->segment<3>(Idx::q) = sv.dc_dp;
-          (*g)(Idx::roll) = sv.dc_dn.dot(dn_droll);
-          (*g)(Idx::pitch) = sv.dc_dn.dot(dn_dpitch);
+          (*g)(model::kNx - 2) = sv.dc_dn.dot(dn_dtail.col(0));
+          (*g)(model::kNx - 1) = sv.dc_dn.dot(dn_dtail.col(1));
+          if (with_u) grad_u[j] = dn_du.transpose() * sv.dc_dn;
         }
       } else if (b == 1) {
         // Cable: spheroid (r_C across, l/2 along the cable) at x_L + q/2.
@@ -176,6 +192,10 @@ void SafetyModel::state_constraints(const State& x, double* c, State* grad, cons
   // Floor: load sphere and vehicle ellipsoid above the floor.
   c[j] = xL.z() - r_load_ - floor_;
   c[j + 1] = pv.z() - h_vehicle_ - floor_;
+  if (grad_u) {
+    grad_u[j].setZero();
+    grad_u[j + 1].setZero();
+  }
   if (grad) {
     grad[j].setZero();
     grad[j](Idx::xL + 2) = 1.0;
@@ -246,6 +266,83 @@ void SafetyModel::input_constraints(const model::Input& u, double* c, model::Inp
   }
 }
 
+namespace {
+constexpr double kTiltMargin = 0.5 * M_PI / 180.0;  // [rad] see time_delay_stage
+// sin(t - angle(v)) for the cone angle(v, e3) <= t, = (sin t v_z - cos t |v_xy|) / |v|, and its
+// gradient with respect to v (g != nullptr).
+double tilt_cone(const Vec3& v, double t, Vec3* g) {
+  const double r = std::hypot(v.x(), v.y()), n = v.norm();
+  if (!(n > 1e-9)) {
+    if (g) g->setZero();
+    return std::sin(t);
+  }
+  const double st = std::sin(t), ct = std::cos(t);
+  const double c = (st * v.z() - ct * r) / n;
+  if (g) {
+    const Vec3 dr = r > 1e-12 ? Vec3(v.x() / r, v.y() / r, 0.0) : Vec3::Zero();
+    *g = (Vec3(0, 0, st) - ct * dr) / n - c * v / (n * n);
+  }
+  return c;
+}
+}  // namespace
+
+double SafetyModel::tension_of_force(const State& x, const Vec3& F) const {
+  const Vec3 q = x.segment<3>(Idx::q), w = x.segment<3>(Idx::w);
+  const double l = q.norm(), wq = w.dot(q);
+  return m_load_ / m_total_ * (F.dot(q) / l + m_vehicle_ * (l * w.squaredNorm() - wq * wq / l));
+}
+
+void SafetyModel::time_delay_stage(const State& x, const model::Input& u, double* c, State* gx,
+                                   model::Input* gu) const {
+  using model::TdIdx;
+  const Vec3 F = model::SlungTimeDelay::force(x, u);
+  const double s = 1.0 / (0.5 * (f_min_ + f_max_));
+  const double t = tilt_input_;
+  // dF/d(x_Fx, x_Fy) = 2 [e1 e2], dF/du = diag(-1, -1, 1): chain a gradient g_F into x and u.
+  auto chain = [&](int j, const Vec3& gF) {
+    gx[j].setZero();
+    gx[j](TdIdx::Fx) = 2.0 * gF.x();
+    gx[j](TdIdx::Fy) = 2.0 * gF.y();
+    gu[j] = model::Input(-gF.x(), -gF.y(), gF.z());
+  };
+  const bool grad = gx != nullptr && gu != nullptr;
+  c[0] = (u.z() - f_min_) * s;
+  const double un = u.norm(), Fn = F.norm();
+  c[1] = (f_max_ - un) * s;
+  Vec3 g2, g4;
+  c[2] = tilt_cone(u, t, grad ? &g2 : nullptr);
+  // The delivered force's limits keep a margin for the discretization: with a = 2 / gamma_h the
+  // Pade pole makes a dt ~ 0.8 at dt = 0.05 s, where the RK4 step's x_F differs from the 0.01 s
+  // re-integration that `slung plan` writes (and the dense check reads) by ~0.3 % of the step's
+  // force change (measured: 0.1 deg of tilt on the gap example without it).
+  c[3] = (0.99 * f_max_ - Fn) * s;
+  c[4] = tilt_cone(F, t - kTiltMargin, grad ? &g4 : nullptr);
+  // Minimum tension with the delivered force.
+  const double sT = 1.0 / (m_load_ * gravity_);
+  c[5] = (tension_of_force(x, F) - tension_min_) * sT;
+  if (!grad) return;
+  gx[0].setZero();
+  gu[0] = model::Input(0.0, 0.0, s);
+  gx[1].setZero();
+  gu[1] = un > 1e-12 ? model::Input(-s * u / un) : model::Input::Zero();
+  gx[2].setZero();
+  gu[2] = g2;
+  chain(3, Fn > 1e-12 ? Vec3(-s * F / Fn) : Vec3::Zero());
+  chain(4, g4);
+  {
+    const Vec3 q = x.segment<3>(Idx::q), w = x.segment<3>(Idx::w);
+    const double l = q.norm(), wq = w.dot(q);
+    const Vec3 qh = q / l;
+    const double k = m_load_ / m_total_;
+    chain(5, k * sT * qh);  // dT/dF = k q^
+    const Vec3 dq = (F - F.dot(qh) * qh) / l +
+                    m_vehicle_ * (w.squaredNorm() * qh - 2.0 * wq * w / l + wq * wq * qh / (l * l));
+    const Vec3 dw = m_vehicle_ * (2.0 * l * w - 2.0 * wq * qh);
+    gx[5].segment<3>(Idx::q) = k * sT * dq;
+    gx[5].segment<3>(Idx::w) = k * sT * dw;
+  }
+}
+
 }  // namespace slung::plan
 
 namespace slung::plan {
@@ -283,10 +380,10 @@ double SafetyModel::far_field(const ObstacleEllipsoid& ob, int b, const Vec3& pt
   return std::sqrt(pt.cwiseAbs2().dot(w.cwiseInverse())) - reach / std::sqrt(w.minCoeff());
 }
 
-bool SafetyModel::certified_clear(const State& x, const model::Input& u, double T, double& c_lower) const {
+bool SafetyModel::certified_clear_thrust(const State& x, double f, double T, double& c_lower) const {
   const Vec3 xL = x.segment<3>(Idx::xL), q = x.segment<3>(Idx::q), vL = x.segment<3>(Idx::vL);
   const Vec3 w = x.segment<3>(Idx::w);
-  const double f = std::abs(u(0)), l = cable_length_;
+  const double l = cable_length_;
   // |q| is constant along the flow (q' = w x q), and equals l only for a consistent state, so it
   // is used as is: |w'| <= |q| f / (m_M l^2); |q''| <= |q| |w'| + |w|^2 |q|;
   // |a_L| <= (f + m_M |q''|) / m + g.

@@ -33,15 +33,74 @@ double ms_between(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double, std::milli>(b - a).count();
 }
 
-Quat attitude_of(const State& x) {
-  return Quat(Eigen::AngleAxisd(x(Idx::pitch), Vec3::UnitY()) * Eigen::AngleAxisd(x(Idx::roll), Vec3::UnitX()));
+Quat tilt_quat(double roll, double pitch) {
+  return Quat(Eigen::AngleAxisd(pitch, Vec3::UnitY()) * Eigen::AngleAxisd(roll, Vec3::UnitX()));
 }
 
-void push_model_sample(Trajectory& tr, const model::SlungFirstOrder& m, double t, const State& x, const Input& u) {
+// What the closed loop and the trajectories need of each planning model: the vehicle's attitude
+// (zero yaw) and thrust at (x, u), the model state from a measurement (the sensor model measures
+// the first-order layout: roll~, pitch~ in the last two entries), and the setpoint of an input.
+Quat attitude_of(const model::SlungFirstOrder&, const State& x, const Input&) {
+  return tilt_quat(x(Idx::roll), x(Idx::pitch));
+}
+Quat attitude_of(const model::SlungTimeDelay& m, const State& x, const Input& u) {
+  Vec3 n;
+  m.thrust_axis(x, &u, n, nullptr, nullptr);
+  double roll, pitch;
+  model::roll_pitch_from_direction(n, roll, pitch);
+  return tilt_quat(roll, pitch);
+}
+double thrust_of(const model::SlungFirstOrder&, const State&, const Input& u) { return u(model::UIdx::f); }
+double thrust_of(const model::SlungTimeDelay&, const State& x, const Input& u) {
+  return model::SlungTimeDelay::force(x, u).norm();
+}
+// The model state from a measurement: the first-order model's is the measurement itself.
+struct MeasuredState {
+  State operator()(const State& measured) const { return measured; }
+  void commanded(const Input&, double) {}
+};
+template <class M>
+struct ModelEstimator : MeasuredState {
+  explicit ModelEstimator(const M&) {}
+};
+// The time-delay model's Pade states x_F are not physical: they are the internal state of the
+// delay's approximant, driven by the commanded force alone (x_F' = a (u_xy - x_F)), so the
+// controller integrates them exactly from its own commands (zero-order hold) and takes the rest of
+// the state from the measurement.
+template <>
+struct ModelEstimator<model::SlungTimeDelay> {
+  explicit ModelEstimator(const model::SlungTimeDelay& m) : a(2.0 / m.params().delay) {}
+  double a;
+  double fx = 0.0, fy = 0.0;
+  State operator()(const State& measured) const {
+    State x = measured;
+    x(model::TdIdx::Fx) = fx;
+    x(model::TdIdx::Fy) = fy;
+    return x;
+  }
+  /// u is applied for the next h seconds.
+  void commanded(const Input& u, double h) {
+    const double k = 1.0 - std::exp(-a * h);
+    fx += k * (u.x() - fx);
+    fy += k * (u.y() - fy);
+  }
+};
+AttitudeSetpoint setpoint_of(const model::SlungFirstOrder&, const Input& u) {
+  return setpoint_from_tilt(u(0), u(1), u(2), 0.0);
+}
+AttitudeSetpoint setpoint_of(const model::SlungTimeDelay&, const Input& u) {
+  const double f = u.norm();
+  double roll = 0.0, pitch = 0.0;
+  if (f > 1e-9) model::roll_pitch_from_direction(u / f, roll, pitch);
+  return setpoint_from_tilt(f, roll, pitch, 0.0);
+}
+
+template <class M>
+void push_model_sample(Trajectory& tr, const M& m, double t, const State& x, const Input& u) {
   push_load(tr, t, x.segment<3>(Idx::xL), x.segment<3>(Idx::vL));
   const Vec3 q = x.segment<3>(Idx::q);
-  push_vehicle(tr, 0, model::SlungFirstOrder::vehicle_position(x), model::SlungFirstOrder::vehicle_velocity(x),
-               attitude_of(x), u(0), m.tension(x, u) * q / q.norm());
+  push_vehicle(tr, 0, M::vehicle_position(x), M::vehicle_velocity(x), attitude_of(m, x, u), thrust_of(m, x, u),
+               m.tension(x, u) * q / q.norm());
 }
 
 std::optional<double> opt_num(bool present, double v) { return present ? std::optional<double>(v) : std::nullopt; }
@@ -61,13 +120,17 @@ SingleClearances single_clearances(const Scenario& sc, const geometry::Clearance
 
 }  // namespace
 
-Trajectory to_trajectory(const model::SlungFirstOrder& m, double t0, double dt, const std::vector<State>& x,
-                         const std::vector<Input>& u) {
+template <class M>
+Trajectory to_trajectory(const M& m, double t0, double dt, const std::vector<State>& x, const std::vector<Input>& u) {
   Trajectory tr = empty_trajectory(1);
   for (std::size_t i = 0; i < x.size(); ++i)
     push_model_sample(tr, m, t0 + dt * static_cast<double>(i), x[i], u[std::min(i, u.size() - 1)]);
   return tr;
 }
+template Trajectory to_trajectory(const model::SlungFirstOrder&, double, double, const std::vector<State>&,
+                                  const std::vector<Input>&);
+template Trajectory to_trajectory(const model::SlungTimeDelay&, double, double, const std::vector<State>&,
+                                  const std::vector<Input>&);
 
 SingleCheck check_single(const Scenario& sc, const Trajectory& tr) {
   SingleCheck out;
@@ -116,14 +179,17 @@ SingleCheck check_single(const Scenario& sc, const Trajectory& tr) {
   return out;
 }
 
-Result fly_single(const Scenario& sc_in, std::uint64_t seed) {
+namespace {
+
+template <class M>
+Result fly_single_with(const Scenario& sc_in, std::uint64_t seed) {
   Scenario sc = sc_in;
   sc.simulation.seed = seed;
   const SimulationSettings& ss = sc.simulation;
   ElasticSlungTruthModel truth = ElasticSlungTruthModel::from(sc);
-  plan::Planner planner(sc);
+  plan::BasicPlanner<M> planner(sc);
   planner.set_time_budget(0.0);
-  control::Mpc mpc(sc);
+  control::BasicMpc<M> mpc(sc);
   mpc.set_goal(sc.goal_load);
   WindModel wind(ss, seed);
   SensorModel sensor(ss, seed);
@@ -162,6 +228,7 @@ Result fly_single(const Scenario& sc_in, std::uint64_t seed) {
   goal.speed_tolerance = ss.goal_speed_tolerance;
   goal.hold = 0.5;
   Input u = mdl.hover_input();
+  ModelEstimator<M> estimator(mdl);
   ExternalForces ext;
   double step_min_tension = 1e9;
   // The planning model's cable has the nominal length: the measured cable direction at that length
@@ -171,7 +238,7 @@ Result fly_single(const Scenario& sc_in, std::uint64_t seed) {
     State xm = sensor.measure(truth.state());
     const double lq = xm.segment<3>(Idx::q).norm();
     if (lq > 1e-9) xm.segment<3>(Idx::q) *= l_nom / lq;
-    return xm;
+    return estimator(xm);
   };
   // Slack intervals of the elastic cable: counted, timed; a flight fails with `slack` only when
   // one lasts longer than simulation.max_slack_duration (it did not recover).
@@ -216,11 +283,12 @@ Result fly_single(const Scenario& sc_in, std::uint64_t seed) {
           const auto t0 = Clock::now();
           control::MpcStepInfo mi;
           u = mpc.step(t, xm, &mi);
+          estimator.commanded(u, 1.0 / ss.control_rate);
           mpc_status[control::to_string(mi.status)]++;
           mpc_tension_floor += mi.tension_floor;
           mpc_ms.push_back(ms_between(t0, Clock::now()));
           mpc_t.push_back(t);
-          truth.command(t, setpoint_from_tilt(u(0), u(1), u(2), 0.0));
+          truth.command(t, setpoint_of(mdl, u));
           // Record the truth state and the reference being tracked.
           const TruthState& ts = truth.state();
           push_load(rec.flown, t, ts.load_position, ts.load_velocity);
@@ -232,7 +300,7 @@ Result fly_single(const Scenario& sc_in, std::uint64_t seed) {
           active_ref.sample(t, xr, ur);
           push_model_sample(rec.reference, mdl, t, xr, ur);
           err_l.add(ts.load_position - xr.segment<3>(Idx::xL));
-          err_v.add(ts.vehicle_position() - model::SlungFirstOrder::vehicle_position(xr));
+          err_v.add(ts.vehicle_position() - M::vehicle_position(xr));
           c = cc.obstacles(ts.load_position, ts.vehicle_position(), ts.attitude, per.data());
           for (std::size_t j = 0; j < per.size(); ++j) worst[j] = std::min(worst[j], per[j]);
           minc.vehicle = std::min(minc.vehicle, c.vehicle);
@@ -316,6 +384,13 @@ Result fly_single(const Scenario& sc_in, std::uint64_t seed) {
   r.extras.safety_ellipsoids = safety_ellipsoids(sc);
   r.extras.tension_bounds = TensionBounds{0.0, std::nullopt};  // no upper bound
   return r;
+}
+
+}  // namespace
+
+Result fly_single(const Scenario& sc, std::uint64_t seed) {
+  return sc.vehicle.attitude_model == AttitudeModel::TimeDelay ? fly_single_with<model::SlungTimeDelay>(sc, seed)
+                                                               : fly_single_with<model::SlungFirstOrder>(sc, seed);
 }
 
 }  // namespace slung::sim

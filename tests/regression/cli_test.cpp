@@ -81,6 +81,46 @@ TEST_P(SingleExample, FliesInSimulate) {
 
 INSTANTIATE_TEST_SUITE_P(Examples, SingleExample, ::testing::Values("gap.yaml", "zigzag.yaml", "free.yaml"));
 
+// The time-delay planning model (vehicle.attitude_model: time_delay, seed (2.8)) plans each
+// example (densely checked) and flies it: reached, no collision, taut (issue #13).
+class TimeDelayExample : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(TimeDelayExample, PlansAndFlies) {
+  std::ifstream in(example(GetParam()));
+  std::stringstream text;
+  text << in.rdbuf();
+  std::string yaml = text.str();
+  const std::size_t at = yaml.find("vehicle: {");
+  ASSERT_NE(at, std::string::npos);
+  yaml.insert(at + std::string("vehicle: {").size(), "attitude_model: time_delay, ");
+  const fs::path sc = tmpdir() / (std::string("td_") + GetParam());
+  std::ofstream(sc) << yaml;
+  const fs::path plan = tmpdir() / (std::string("td_plan_") + GetParam() + ".json");
+  const CliRun p = run("plan " + sc.string() + " -o " + plan.string());
+  ASSERT_EQ(p.code, 0) << p.output;
+  const auto jp = read_json(plan);
+  EXPECT_EQ(jp["status"], "solved");
+  EXPECT_EQ(jp["metrics"]["dense_check"], "passed");
+  EXPECT_EQ(jp["scenario"]["vehicle"]["attitude_model"], "time_delay");
+  const fs::path out = tmpdir() / (std::string("td_sim_") + GetParam() + ".json");
+  const CliRun r = run("simulate " + sc.string() + " -o " + out.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  const auto j = read_json(out);
+  EXPECT_EQ(j["status"], "reached");
+  const auto& m = j["metrics"];
+  EXPECT_TRUE(m["taut"].get<bool>());
+  EXPECT_GT(m["min_cable_tension"].get<double>(), 0.0);
+  EXPECT_GE(m["min_floor_clearance"].get<double>(), 0.0);
+  for (const char* body : {"vehicle", "cable", "load"}) {
+    if (!m["min_clearance"][body].is_null()) {
+      EXPECT_GT(m["min_clearance"][body].get<double>(), 0.0) << body;
+    }
+  }
+  EXPECT_LT(m["load_rmse"].get<double>(), 0.05);
+}
+
+INSTANTIATE_TEST_SUITE_P(Examples, TimeDelayExample, ::testing::Values("gap.yaml", "zigzag.yaml", "free.yaml"));
+
 TEST(Cli, PlanWritesADenselyCheckedResult) {
   const fs::path out = tmpdir() / "plan.json";
   const CliRun r = run("plan " + example("gap.yaml") + " -o " + out.string());

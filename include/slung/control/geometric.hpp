@@ -15,14 +15,25 @@ struct GeometricGains {
   double kw = 8.0;    // [1/s] cable angular rate
 };
 
+/// The controller on the shared state block [x_L q v_L w]; it computes the vehicle force, which a
+/// planning model M turns into its input (M::input_for_force).
 class GeometricController {
  public:
-  GeometricController(const model::SlungFirstOrder& m, GeometricGains g = {}) : m_(m), g_(g) {}
-  /// Input that tracks (xr, ur); `acc_ref` is the load's reference acceleration.
-  model::Input control(const model::State& x, const model::State& xr, const Vec3& acc_ref) const;
+  /// Any planning model (its params() carry the masses, cable length and gravity).
+  template <class M>
+  explicit GeometricController(const M& m, GeometricGains g = {})
+      : m_vehicle_(m.params().mass_vehicle), m_load_(m.params().mass_load), l_(m.params().cable_length),
+        gravity_(m.params().gravity), g_(g) {}
+  /// Vehicle force [N] that tracks xr; `acc_ref` is the load's reference acceleration.
+  Vec3 force(const model::State& x, const model::State& xr, const Vec3& acc_ref) const;
+  /// The first-order model's input for that force (model::SlungFirstOrder::input_for_force).
+  model::Input control(const model::SlungFirstOrder& m, const model::State& x, const model::State& xr,
+                       const Vec3& acc_ref) const {
+    return m.input_for_force(force(x, xr, acc_ref));
+  }
 
  private:
-  const model::SlungFirstOrder& m_;
+  double m_vehicle_, m_load_, l_, gravity_;
   GeometricGains g_;
 };
 

@@ -26,8 +26,11 @@ namespace slung::control {
 /// Dense reference of a plan: its inputs (zero-order hold over plan.dt) integrated by the model with
 /// RK4 substeps of `dt` (plan.dt must be a multiple of dt). These are states of the model, not
 /// interpolated positions. The inputs are repeated to the same length as the states.
-Reference make_reference(const model::SlungFirstOrder& m, const plan::Plan& plan, double dt = 0.01);
+/// M: the plan's model (model::SlungFirstOrder or model::SlungTimeDelay).
+template <class M>
+Reference make_reference(const M& m, const plan::Plan& plan, double dt = 0.01);
 /// Same, into an existing reference (reuses its buffers).
-void make_reference(const model::SlungFirstOrder& m, const plan::Plan& plan, double dt, Reference& out);
+template <class M>
+void make_reference(const M& m, const plan::Plan& plan, double dt, Reference& out);
 
 }  // namespace slung::control

@@ -27,12 +27,25 @@ struct Obstacle {
   double z_min = -1e9, z_max = 1e9; // [m]
 };
 
+/// Default gamma_h [s] of the time-delay model, identified against the truth model
+/// (model::kDefaultHorizontalDelay, docs/model_time_delay.md).
+inline constexpr double kDefaultAttitudeDelay = 0.119;
+
+/// The single vehicle's planning model of its attitude response (`vehicle.attitude_model`).
+enum class AttitudeModel {
+  FirstOrder,  // seed (2.9): roll~, pitch~ follow their setpoints, roll~' = a roll~ + b roll~_des
+  TimeDelay,   // seed (2.8): the horizontal force follows the desired force vector after a delay
+};
+
 struct VehicleParams {
   double mass = 2.473;              // [kg] m_M
   double radius = 0.35;             // [m] r_M, safety ellipsoid
   double height = 0.3;              // [m] h_M, safety ellipsoid
+  AttitudeModel attitude_model = AttitudeModel::FirstOrder;
   double attitude_a = -7.904;       // A_h of (2.9) [1/s]
   double attitude_b = 7.979;        // B_h of (2.9) [1/s]
+  bool attitude_ab_given = false;   // a, b given in the scenario (required for first_order)
+  double attitude_delay = kDefaultAttitudeDelay;  // [s] gamma_h of (2.8)
   double thrust_min = 0.0;          // [N] (0 -> default set by the parser, docs/formats.md)
   double thrust_max = 0.0;          // [N]
   double max_tilt = 0.6108652381980153;  // [rad] 35 deg

@@ -45,6 +45,12 @@ struct PlannerSettings {
   std::array<double, 14> q_diag{300, 300, 90, 30, 30, 30, 60, 60, 60, 10, 10, 10, 1000, 1000};
   std::array<double, 14> l_diag{300, 300, 90, 30, 30, 30, 60, 60, 60, 10, 10, 10, 1000, 1000};
   std::array<double, 3> r_diag{10, 200, 200};
+  // The same for the time-delay model, state [x_L q v_L w x_Fx x_Fy], input the desired force:
+  // the first-order weights carried over through F_xy ~ (m_M + m_L) g x angle (1000 / rad^2 ->
+  // 1.5 / N^2, 200 / rad^2 -> 0.3 / N^2; docs/model_time_delay.md).
+  std::array<double, 14> time_delay_q_diag{300, 300, 90, 30, 30, 30, 60, 60, 60, 10, 10, 10, 1.5, 1.5};
+  std::array<double, 14> time_delay_l_diag{300, 300, 90, 30, 30, 30, 60, 60, 60, 10, 10, 10, 1.5, 1.5};
+  std::array<double, 3> time_delay_r_diag{0.3, 0.3, 10};
 };
 
 /// SLQ model predictive controller, seed Section 2.3.
@@ -64,6 +70,10 @@ struct ControllerSettings {
   std::array<double, 14> q_diag{300, 300, 300, 30, 30, 30, 60, 60, 60, 10, 10, 10, 100, 100};
   std::array<double, 14> l_diag{300, 300, 300, 30, 30, 30, 60, 60, 60, 10, 10, 10, 100, 100};
   std::array<double, 3> r_diag{1, 20, 20};
+  // The time-delay model's (as PlannerSettings'): 100 / rad^2 -> 0.15 / N^2, 20 / rad^2 -> 0.03 / N^2.
+  std::array<double, 14> time_delay_q_diag{300, 300, 300, 30, 30, 30, 60, 60, 60, 10, 10, 10, 0.15, 0.15};
+  std::array<double, 14> time_delay_l_diag{300, 300, 300, 30, 30, 30, 60, 60, 60, 10, 10, 10, 0.15, 0.15};
+  std::array<double, 3> time_delay_r_diag{0.03, 0.03, 1};
 };
 
 /// Closed-loop simulation (seed 4.1), truth model and disturbances.

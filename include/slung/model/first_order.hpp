@@ -2,6 +2,8 @@
 // Planning/control model of one multirotor with a slung load: seed (2.1) translational part with
 // the first-order attitude response (2.9), state/input of (2.13). Derivation and sign conventions:
 // docs/model.md. q = x_M - x_L (from the load up to the vehicle), |q| = l.
+#include <cmath>
+
 #include <Eigen/Core>
 
 #include "slung/core/scenario.hpp"
@@ -51,6 +53,8 @@ void dense_weights(double theta, double b[4]);
 class SlungFirstOrder : public solver::ModelSizes<kNx, kNu> {
  public:
   explicit SlungFirstOrder(const FirstOrderParams& p);
+  /// The model of a scenario (FirstOrderParams::from).
+  static SlungFirstOrder from(const Scenario& sc) { return SlungFirstOrder(FirstOrderParams::from(sc)); }
   const FirstOrderParams& params() const { return p_; }
 
   void dynamics(const State& x, const Input& u, State& xdot) const;
@@ -80,6 +84,26 @@ class SlungFirstOrder : public solver::ModelSizes<kNx, kNu> {
   static Vec3 vehicle_position(const State& x) { return x.segment<3>(Idx::xL) + x.segment<3>(Idx::q); }
   /// Vehicle velocity v_L + w x q. [m/s]
   static Vec3 vehicle_velocity(const State& x);
+
+  // What the slung-specific layers (planner constraints, MPC limits, closed loop) need of a
+  // model beyond its dynamics; the time-delay model has the same functions (docs/architecture.md).
+  /// Thrust force delivered by the vehicle, f n(roll~, pitch~) [N].
+  static Vec3 thrust_force(const State& x, const Input& u) {
+    return u(UIdx::f) * thrust_direction(x(Idx::roll), x(Idx::pitch));
+  }
+  /// The vehicle's thrust axis n (the axis of its safety spheroid): here a state, n(roll~, pitch~).
+  /// dn_dtail: its derivative with respect to the last two state entries (roll~, pitch~); an axis
+  /// that depends on the input would also give dn_du (kAxisFromInput).
+  static constexpr bool kAxisFromInput = false;
+  static void thrust_axis(const State& x, const Input* u, Vec3& n, Eigen::Matrix<double, 3, 2>* dn_dtail,
+                          Mat3* dn_du);
+  /// The input whose steady state delivers the force F: thrust |F| and the attitude setpoints of
+  /// its direction divided by the response's static gain -b/a, each within +-0.6 rad.
+  Input input_for_force(const Vec3& F) const;
+  /// Hover thrust with the thrust axis tilted by (ax, ay) [rad] towards +x and +y (small angles).
+  Input tilted_hover(double ax, double ay) const;
+  /// Upper bound of the delivered thrust magnitude over a step from x under u (zero-order hold).
+  static double thrust_bound(const State& x, const Input& u) { return std::abs(u(UIdx::f)); }
 
  private:
   FirstOrderParams p_;

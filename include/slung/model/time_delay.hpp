@@ -5,6 +5,8 @@
 // vertical component follows without delay. Input: the desired force vector. Derivation, signs and
 // the identification of gamma_h against the truth model: docs/model_time_delay.md.
 // q = x_M - x_L (from the load up to the vehicle), |q| = l, as in first_order.hpp.
+#include <algorithm>
+
 #include <Eigen/Core>
 
 #include "slung/core/scenario.hpp"
@@ -36,7 +38,7 @@ struct TdUIdx {
 /// with default settings (20 ms setpoint delay, 500 Hz attitude loop) on circular force commands of
 /// periods 5, 7.5 and 10 s (tests/unit/sim/time_delay_identification_test.cpp,
 /// docs/model_time_delay.md). The scenario key vehicle.attitude_response.delay will override it.
-inline constexpr double kDefaultHorizontalDelay = 0.119;
+inline constexpr double kDefaultHorizontalDelay = kDefaultAttitudeDelay;
 
 struct TimeDelayParams {
   double mass_vehicle = 2.473;  // [kg]
@@ -44,9 +46,8 @@ struct TimeDelayParams {
   double cable_length = 1.2;    // [m]
   double gravity = kDefaultGravity;
   double delay = kDefaultHorizontalDelay;  // [s] gamma_h, > 0
-  /// Masses, cable length and gravity from the scenario; `delay` [s] given here (the scenario has
-  /// no key for it yet).
-  static TimeDelayParams from(const Scenario& sc, double delay = kDefaultHorizontalDelay);
+  /// Masses, cable length, gravity and vehicle.attitude_response.delay from the scenario.
+  static TimeDelayParams from(const Scenario& sc);
 };
 
 /// Continuous dynamics xdot = f(x, u) and its analytic Jacobians. Immutable, shareable; no allocation.
@@ -54,6 +55,8 @@ class SlungTimeDelay : public solver::ModelSizes<kTdNx, kTdNu> {
  public:
   /// Throws InvalidInput for a non-positive delay, mass or cable length.
   explicit SlungTimeDelay(const TimeDelayParams& p);
+  /// The model of a scenario (TimeDelayParams::from).
+  static SlungTimeDelay from(const Scenario& sc) { return SlungTimeDelay(TimeDelayParams::from(sc)); }
   const TimeDelayParams& params() const { return p_; }
 
   /// Thrust force delivered by the vehicle, (2.8): F_xy = 2 x_Fxy - F_xy,des (the Pade output
@@ -90,6 +93,25 @@ class SlungTimeDelay : public solver::ModelSizes<kTdNx, kTdNu> {
   }
   /// Vehicle velocity v_L + w x q. [m/s]
   static Vec3 vehicle_velocity(const TimeDelayState& x);
+
+  // The functions the slung-specific layers need (as SlungFirstOrder's).
+  /// Thrust force delivered, force(x, u). [N]
+  static Vec3 thrust_force(const TimeDelayState& x, const TimeDelayInput& u) { return force(x, u); }
+  /// The thrust axis n = F / |F| of the delivered force, which depends on the input (the output of
+  /// the Pade approximant has a direct term): dn_dtail with respect to (x_Fx, x_Fy), dn_du with
+  /// respect to u. Without u (a terminal node) the hover input stands in. |F| ~ 0: n = e3.
+  static constexpr bool kAxisFromInput = true;
+  void thrust_axis(const TimeDelayState& x, const TimeDelayInput* u, Vec3& n, Eigen::Matrix<double, 3, 2>* dn_dtail,
+                   Mat3* dn_du) const;
+  /// The input whose steady state delivers F: F itself.
+  TimeDelayInput input_for_force(const Vec3& F) const { return F; }
+  /// Hover force tilted by (ax, ay) [rad] towards +x and +y (small angles).
+  TimeDelayInput tilted_hover(double ax, double ay) const;
+  /// Upper bound of |F| over a step from x under u: the delivered force moves on the segment from
+  /// force(x, u) to u (F(t) = u + (F(0) - u) e^{-2t/gamma}), so the larger of the two norms.
+  static double thrust_bound(const TimeDelayState& x, const TimeDelayInput& u) {
+    return std::max(force(x, u).norm(), u.norm());
+  }
 
  private:
   TimeDelayParams p_;

@@ -8,6 +8,7 @@
 #include "slung/core/scenario.hpp"
 #include "slung/core/status.hpp"
 #include "slung/model/first_order.hpp"
+#include "slung/model/time_delay.hpp"
 #include "slung/plan/ilqr.hpp"
 #include "slung/plan/safety.hpp"
 
@@ -39,22 +40,29 @@ struct Plan {
   bool valid() const { return !x.empty(); }
 };
 
-class Planner {
+/// The planner for a planning model M (model::SlungFirstOrder or model::SlungTimeDelay: Planner,
+/// TimeDelayPlanner). The constraint stages it adds to the generic AL-iLQR layers (the safety
+/// ellipsoids on the vehicle axis M::thrust_axis, the input limits and the minimum tension) are
+/// the slung-specific part; docs/architecture.md.
+template <class M>
+class BasicPlanner {
  public:
+  using Model = M;
+  using Cost = solver::TrajectoryCost<M>;
   /// Allocates every buffer (horizon from scenario.planner). Throws InvalidInput on bad settings.
   /// Checks sc.planner (settings::validate). `horizon` > 0 overrides sc.planner.horizon (the
   /// complete-plan search grows it up to max_duration / dt, beyond the scenario key's range).
-  explicit Planner(const Scenario& sc, int horizon = 0);
-  ~Planner();
-  Planner(const Planner&) = delete;
-  Planner& operator=(const Planner&) = delete;
+  explicit BasicPlanner(const Scenario& sc, int horizon = 0);
+  ~BasicPlanner();
+  BasicPlanner(const BasicPlanner&) = delete;
+  BasicPlanner& operator=(const BasicPlanner&) = delete;
 
   /// Plans from x0 to rest at goal_load. With `warm` (a previous plan of this planner, any one),
   /// its inputs, multipliers and penalties shifted by (t0 - warm->t0) seed the solve; a plan
   /// without them (built by hand) seeds the inputs only.
   Plan plan(const State& x0, const Vec3& goal_load, double t0 = 0.0, const Plan* warm = nullptr);
 
-  const model::SlungFirstOrder& model() const { return model_; }
+  const M& model() const { return model_; }
   const SafetyModel& safety() const { return safety_; }
   SafetyModel& safety() { return safety_; }
   const PlannerSettings& settings() const { return settings_; }
@@ -66,16 +74,22 @@ class Planner {
   double max_violation(const std::vector<State>& x, const std::vector<Input>& u) const;
   /// The augmented-Lagrangian trajectory cost that plan() hands to iLQR, with the goal, multipliers
   /// and penalties of the last plan() (tests check its derivatives against its values).
-  const TrajectoryCost& trajectory_cost() const;
+  const Cost& trajectory_cost() const;
 
  private:
   class AlCost;
   PlannerSettings settings_;
-  model::SlungFirstOrder model_;
+  M model_;
+  ModelThrustAxis<M> axis_;
   SafetyModel safety_;
   std::unique_ptr<AlCost> cost_;
-  Ilqr ilqr_;
+  solver::Ilqr<M> ilqr_;
 };
+
+using Planner = BasicPlanner<model::SlungFirstOrder>;
+using TimeDelayPlanner = BasicPlanner<model::SlungTimeDelay>;
+extern template class BasicPlanner<model::SlungFirstOrder>;
+extern template class BasicPlanner<model::SlungTimeDelay>;
 
 /// Where a trajectory comes to rest at the goal: the first node k from which every node is within
 /// `position_tol` of the goal with load and vehicle slower than `speed_tol` (-1: none).
@@ -90,6 +104,10 @@ int rest_index(const std::vector<State>& x, const Vec3& goal_load, double positi
 /// returned plan ends at the first node of rest (the hover tail is cut). Its status is the last
 /// solve's, except that a feasible converged plan that does not reach the goal is GoalNotReached,
 /// with the final distance and speed in the message. Iteration budgets only (no wall-time budget).
+/// M: the planning model (default the first-order one; jobs pick it from vehicle.attitude_model).
+template <class M = model::SlungFirstOrder>
 Plan plan_to_goal(const Scenario& sc, const State& x0, const Vec3& goal_load);
+extern template Plan plan_to_goal<model::SlungFirstOrder>(const Scenario&, const State&, const Vec3&);
+extern template Plan plan_to_goal<model::SlungTimeDelay>(const Scenario&, const State&, const Vec3&);
 
 }  // namespace slung::plan

@@ -9,6 +9,7 @@
 #include "slung/core/scenario.hpp"
 #include "slung/geometry/shapes.hpp"
 #include "slung/model/first_order.hpp"
+#include "slung/model/time_delay.hpp"
 
 namespace slung::plan {
 
@@ -30,10 +31,37 @@ struct ObstacleEllipsoid {
 
 /// The tilt limit on the attitude setpoints [rad], shared by the planner and the MPC: the cone
 /// roll~_des^2 + pitch~_des^2 <= t^2 with t = max_tilt min(1, -A_h/B_h) (the attitude settles at
-/// -B_h/A_h times its setpoint, so this keeps the attitude itself within max_tilt).
+/// -B_h/A_h times its setpoint, so this keeps the attitude itself within max_tilt). The
+/// time-delay model's input is the force itself: t = max_tilt.
 inline double tilt_setpoint_limit(const Scenario& sc) {
+  if (sc.vehicle.attitude_model == AttitudeModel::TimeDelay) return sc.vehicle.max_tilt;
   return sc.vehicle.max_tilt * std::min(1.0, -sc.vehicle.attitude_a / sc.vehicle.attitude_b);
 }
+
+/// The vehicle's thrust axis as a function of state and (for some models) input: the axis of its
+/// safety spheroid. A model M supplies it through M::thrust_axis (ModelThrustAxis<M>).
+class ThrustAxis {
+ public:
+  virtual ~ThrustAxis() = default;
+  /// n and its derivatives with respect to the last two state entries and the input (dn_du zero
+  /// when !from_input()); u may be null (a terminal node).
+  virtual void axis(const model::State& x, const model::Input* u, Vec3& n, Eigen::Matrix<double, 3, 2>* dn_dtail,
+                    Mat3* dn_du) const = 0;
+  virtual bool from_input() const = 0;
+};
+template <class M>
+class ModelThrustAxis final : public ThrustAxis {
+ public:
+  explicit ModelThrustAxis(const M& m) : m_(m) {}
+  void axis(const model::State& x, const model::Input* u, Vec3& n, Eigen::Matrix<double, 3, 2>* dn_dtail,
+            Mat3* dn_du) const override {
+    m_.thrust_axis(x, u, n, dn_dtail, dn_du);
+  }
+  bool from_input() const override { return M::kAxisFromInput; }
+
+ private:
+  const M& m_;
+};
 
 /// Smallest thrust [N] for which the planning model's cable tension at state x is >= t_min:
 /// T is affine in f, T = m_L/(m_M + m_L) [f n.q^ + m_M (|q| |w|^2 - (w.q)^2/|q|)]; -inf when the
@@ -42,7 +70,8 @@ double thrust_for_tension(const model::State& x, double t_min, double mass_vehic
 
 class SafetyModel {
  public:
-  SafetyModel(const Scenario& sc, const PlannerSettings& settings);
+  /// `axis` (must outlive the model; null: the first-order model's, from roll~ and pitch~).
+  SafetyModel(const Scenario& sc, const PlannerSettings& settings, const ThrustAxis* axis = nullptr);
 
   /// 3 per obstacle (vehicle, cable, load) + 2 floor constraints (load, vehicle).
   int num_state() const { return 3 * static_cast<int>(obstacles_.size()) + 2; }
@@ -56,7 +85,16 @@ class SafetyModel {
   /// (exactly what the augmented Lagrangian needs: such a term is inactive).
   /// `skip_above`: the lower bound must exceed this (>= 0) for the pair to be skipped.
   void state_constraints(const model::State& x, double* c, model::State* grad,
-                         const double* lambda = nullptr, double skip_above = 0.0) const;
+                         const double* lambda = nullptr, double skip_above = 0.0) const {
+    state_constraints(x, nullptr, c, grad, nullptr, lambda, skip_above);
+  }
+  /// The same with the input of the stage, on which the vehicle's axis may depend
+  /// (ThrustAxis::from_input; u null: none known), and if grad_u != nullptr the gradients with
+  /// respect to u (zero unless the axis depends on it).
+  void state_constraints(const model::State& x, const model::Input* u, double* c, model::State* grad,
+                         model::Input* grad_u, const double* lambda = nullptr, double skip_above = 0.0) const;
+  /// Whether the state constraints depend on the stage's input (the vehicle axis does).
+  bool input_dependent() const { return axis_->from_input(); }
   void input_constraints(const model::Input& u, double* c, model::Input* grad) const;
   /// Minimum cable tension, a constraint on state and input together (docs/planner.md):
   /// c = (T(x, u) - T_min) / (m_L g) >= 0 with the taut-cable tension of the planning model,
@@ -77,8 +115,24 @@ class SafetyModel {
   /// terms), and the far-field ellipsoidal bound still holds at distance D. The planner then skips
   /// the inter-node constraint states of that stage (their augmented terms are exactly zero when
   /// their multipliers are zero). `c_lower` receives a positive lower bound of those constraints.
-  bool certified_clear(const model::State& x, const model::Input& u, double horizon, double& c_lower) const;
+  bool certified_clear(const model::State& x, const model::Input& u, double horizon, double& c_lower) const {
+    return certified_clear_thrust(x, std::abs(u(0)), horizon, c_lower);
+  }
+  /// The same for any model, given an upper bound of the thrust magnitude over the interval
+  /// (M::thrust_bound).
+  bool certified_clear_thrust(const model::State& x, double thrust_bound, double horizon, double& c_lower) const;
 
+  /// The time-delay model's stage constraints (docs/model_time_delay.md), c >= 0 like the others,
+  /// with F = force(x, u): u_z >= f_min, |u| <= f_max, the tilt cone on u, |F| <= f_max, the tilt
+  /// cone on F, and the minimum tension. The delivered force moves on the segment from F(x_k, u_k)
+  /// to u_k during a step, so the convex limits at both ends hold along it. Values c[0..6),
+  /// gradients gx, gu (null: none). Tilt cones as sin(t - angle), which reads as an angle near
+  /// the bound.
+  static constexpr int kTimeDelayStage = 6;
+  void time_delay_stage(const model::State& x, const model::Input& u, double* c, model::State* gx,
+                        model::Input* gu) const;
+  /// Cable tension of the time-delay model with the delivered force F [N] (as tension()).
+  double tension_of_force(const model::State& x, const Vec3& F) const;
 
   const std::vector<ObstacleEllipsoid>& obstacles() const { return obstacles_; }
   MinkowskiMethod method() const { return method_; }
@@ -91,6 +145,7 @@ class SafetyModel {
   double f_min_, f_max_, tilt_input_;
   double m_vehicle_ = 2.473, m_total_ = 2.625, cable_length_ = 1.2, gravity_ = 9.81;
   double m_load_ = 0.152, tension_min_ = 0.0;
+  const ThrustAxis* axis_ = nullptr;
   // Semi-axes of the body spheroids (vehicle, cable, load): largest and smallest.
   double s_max_[3] = {0, 0, 0}, s_min_[3] = {0, 0, 0};
   /// Lower bound of ||p'||_{Qhat^-1} over every p' within `reach` of p (pt = V'p) and every body

@@ -9,12 +9,15 @@
 #include "slung/core/result.hpp"
 #include "slung/core/scenario.hpp"
 #include "slung/model/first_order.hpp"
+#include "slung/model/time_delay.hpp"
 
 namespace slung::sim {
 
-/// Trajectory of model states (vehicle attitude from roll~/pitch~ at zero yaw, thrust from the
-/// inputs, cable tension on the load from the taut-cable model).
-Trajectory to_trajectory(const model::SlungFirstOrder& m, double t0, double dt, const std::vector<model::State>& x,
+/// Trajectory of model states of model M (model::SlungFirstOrder: vehicle attitude from
+/// roll~/pitch~; model::SlungTimeDelay: along the delivered force; zero yaw; thrust from the inputs,
+/// cable tension on the load from the taut-cable model).
+template <class M>
+Trajectory to_trajectory(const M& m, double t0, double dt, const std::vector<model::State>& x,
                          const std::vector<model::Input>& u);
 
 /// Dense check of a single-vehicle trajectory against the TRUE geometry (independent of the
@@ -29,6 +32,7 @@ SingleCheck check_single(const Scenario& sc, const Trajectory& tr);
 /// The closed loop of `slung simulate` (system single) with noise/wind/mass mismatch seeded by
 /// `seed`: replanning, MPC, elastic truth model; trajectory (flown) and reference sampled at the
 /// control rate, metrics, status reached | collision | slack | not_reached | diverged | time_limit.
+/// Plans and controls with the scenario's vehicle.attitude_model.
 Result fly_single(const Scenario& sc, std::uint64_t seed);
 
 }  // namespace slung::sim

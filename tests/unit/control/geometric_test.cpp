@@ -22,7 +22,7 @@ TEST(GeometricController, ReturnsHoverAtTheReference) {
   const model::SlungFirstOrder m{model::FirstOrderParams{}};
   const control::GeometricController g(m);
   const model::State xr = m.rest_state(Vec3(1, 2, 1.5));
-  const model::Input u = g.control(xr, xr, Vec3::Zero());
+  const model::Input u = g.control(m, xr, xr, Vec3::Zero());
   EXPECT_NEAR(u(0), m.hover_input()(0), 1e-9);
   EXPECT_NEAR(u(1), 0.0, 1e-12);
   EXPECT_NEAR(u(2), 0.0, 1e-12);
@@ -39,7 +39,7 @@ TEST(GeometricController, StabilizesTheFirstOrderModel) {
   double max_tilt = 0.0;
   model::State xn;
   for (int k = 0; k < 1000; ++k) {  // 10 s at 100 Hz
-    const model::Input u = g.control(x, xr, Vec3::Zero());
+    const model::Input u = g.control(m, x, xr, Vec3::Zero());
     max_tilt = std::max(max_tilt, std::hypot(x(Idx::roll), x(Idx::pitch)));
     m.step(x, u, 0.01, xn);
     x = xn;

@@ -14,7 +14,11 @@
 #include "slung/sim/disturbance.hpp"
 #include "slung/sim/truth_model.hpp"
 
-// Counting global allocator: every heap allocation in this process goes through here.
+// Counting global allocator: every heap allocation in this process goes through here (malloc and
+// free underneath, which GCC's new/delete pairing check cannot see through).
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+#endif
 static std::atomic<long> g_allocations{0};
 void* operator new(std::size_t n) {
   g_allocations.fetch_add(1, std::memory_order_relaxed);
@@ -49,12 +53,20 @@ Scenario example(const char* name) {
 }
 }  // namespace
 
-TEST(Mpc, StepAllocatesNoHeapMemory) {
-  const Scenario sc = example("gap.yaml");
-  plan::Planner planner(sc);
+// Both models' MPCs (the same generic code with each model's limits and nominal input).
+template <class M>
+class MpcOfEveryModel : public ::testing::Test {};
+using Models = ::testing::Types<model::SlungFirstOrder, model::SlungTimeDelay>;
+TYPED_TEST_SUITE(MpcOfEveryModel, Models);
+
+TYPED_TEST(MpcOfEveryModel, StepAllocatesNoHeapMemory) {
+  using M = TypeParam;
+  Scenario sc = example("gap.yaml");
+  if (std::is_same_v<M, model::SlungTimeDelay>) sc.vehicle.attitude_model = AttitudeModel::TimeDelay;
+  plan::BasicPlanner<M> planner(sc);
   const plan::Plan p = planner.plan(planner.model().rest_state(sc.start_load), sc.goal_load);
   const control::Reference ref = control::make_reference(planner.model(), p, 0.01);
-  control::Mpc mpc(sc);
+  control::BasicMpc<M> mpc(sc);
   mpc.set_reference(&ref);
   model::State x = ref.x.front();
   mpc.step(0.0, x);  // first (nominal-controller) solve
@@ -71,10 +83,35 @@ TEST(Mpc, StepAllocatesNoHeapMemory) {
   }
   EXPECT_EQ(worst, 0) << "heap allocations inside Mpc::step";
   // The counter works (sanity check that the test can fail).
+  // (A direct call of operator new, which unlike a new-expression cannot be elided.)
   const long before = g_allocations.load();
-  auto* v = new std::vector<double>(100);
-  delete v;
-  EXPECT_GE(g_allocations.load() - before, 2);
+  void* v = ::operator new(800);
+  ::operator delete(v);
+  EXPECT_GE(g_allocations.load() - before, 1);
+}
+
+// The time-delay model's limits: the force's tilt cone and |u| <= f_max with u_z in the thrust
+// range, and the tension floor (the delivered force's tension, affine in u_z).
+TEST(Mpc, TimeDelayLimitsKeepTheConeTheRangeAndTheTension) {
+  Scenario sc = example("free.yaml");
+  sc.vehicle.attitude_model = AttitudeModel::TimeDelay;
+  control::TimeDelayMpc mpc(sc);
+  mpc.set_goal(sc.goal_load);
+  const model::SlungTimeDelay m = model::SlungTimeDelay::from(sc);
+  const double t_lim = plan::tilt_setpoint_limit(sc);
+  EXPECT_EQ(t_lim, sc.vehicle.max_tilt);
+  control::MpcStepInfo info;
+  const model::Input u = mpc.step(0.0, m.rest_state(sc.goal_load + Vec3(15, -10, 0)), &info);
+  const double tilt = std::atan2(std::hypot(u.x(), u.y()), u.z());
+  EXPECT_LE(tilt, t_lim + 1e-9);
+  EXPECT_GT(tilt, 0.9 * t_lim) << "a 18 m error should saturate the tilt";
+  EXPECT_LE(u.norm(), sc.vehicle.thrust_max + 1e-9);
+  EXPECT_GE(u.z(), sc.vehicle.thrust_min - 1e-9);
+  mpc.reset();
+  const model::State high = m.rest_state(sc.goal_load + Vec3(0, 0, 3));
+  const model::Input ud = mpc.step(0.0, high, &info);
+  EXPECT_TRUE(info.tension_floor);
+  EXPECT_GE(m.tension(high, ud), sc.controller.min_tension_ratio * sc.load.mass * sc.gravity - 1e-9);
 }
 
 // Closed loop against the truth model (no noise): hover at a point, a 0.3 s push of 15 N on the

@@ -145,6 +145,8 @@ struct PlannerMirror {
   double goal_tolerance, goal_speed_tolerance, max_duration;
   std::array<double, 14> q_diag, l_diag;
   std::array<double, 3> r_diag;
+  std::array<double, 14> time_delay_q_diag, time_delay_l_diag;
+  std::array<double, 3> time_delay_r_diag;
 };
 struct ControllerMirror {
   double dt;
@@ -156,6 +158,8 @@ struct ControllerMirror {
   double k_line, stop_tol, min_tension_ratio;
   std::array<double, 14> q_diag, l_diag;
   std::array<double, 3> r_diag;
+  std::array<double, 14> time_delay_q_diag, time_delay_l_diag;
+  std::array<double, 3> time_delay_r_diag;
 };
 struct SimulationMirror {
   double duration, truth_rate, attitude_rate, setpoint_delay, replan_rate, control_rate;
@@ -319,6 +323,31 @@ TEST(ScenarioIo, FullSingleParsesEveryKey) {
   EXPECT_EQ(t.seed, 7u);
 }
 
+TEST(ScenarioIo, AttitudeModelKeys) {
+  // Default: the first-order model, with the delay's documented default.
+  const Scenario fo = parse_scenario(kMinimalSingle, "a.yaml");
+  EXPECT_EQ(fo.vehicle.attitude_model, AttitudeModel::FirstOrder);
+  EXPECT_EQ(fo.vehicle.attitude_delay, kDefaultAttitudeDelay);
+  // time_delay needs neither a nor b; its delay may be given.
+  const Scenario td = parse_scenario(edited(kMinimalSingle, [](YAML::Node& r) {
+    r["vehicle"]["attitude_model"] = "time_delay";
+    r["vehicle"].remove("attitude_response");
+  }));
+  EXPECT_EQ(td.vehicle.attitude_model, AttitudeModel::TimeDelay);
+  EXPECT_FALSE(td.vehicle.attitude_ab_given);
+  const Scenario td2 = parse_scenario(edited(kMinimalSingle, [](YAML::Node& r) {
+    r["vehicle"]["attitude_model"] = "time_delay";
+    r["vehicle"]["attitude_response"] = YAML::Load("{delay: 0.08}");
+  }));
+  EXPECT_EQ(td2.vehicle.attitude_delay, 0.08);
+  // Both round-trip through scenario_to_json.
+  for (const Scenario* sc : {&fo, &td2}) {
+    const Scenario b = parse_scenario(scenario_to_json(*sc).dump(), "b.json");
+    EXPECT_EQ(b.vehicle.attitude_model, sc->vehicle.attitude_model);
+    EXPECT_EQ(b.vehicle.attitude_delay, sc->vehicle.attitude_delay);
+  }
+}
+
 TEST(ScenarioIo, MinimalTeam) {
   const Scenario sc = parse_scenario(kMinimalTeam, "team.yaml");
   EXPECT_EQ(sc.system, SystemKind::Team);
@@ -383,8 +412,8 @@ TEST(ScenarioIo, JsonIsNormalizedAndParsesBackToTheSameScenario) {
                             "planner", "controller", "simulation", "team_planner"})
       EXPECT_TRUE(j.contains(key)) << key;
     EXPECT_TRUE(j["vehicle"].contains("thrust_range"));
-    EXPECT_EQ(j["planner"].size(), 24u);     // every PlannerSettings field
-    EXPECT_EQ(j["controller"].size(), 13u);  // every ControllerSettings field
+    EXPECT_EQ(j["planner"].size(), 27u);     // every PlannerSettings field
+    EXPECT_EQ(j["controller"].size(), 16u);  // every ControllerSettings field
     EXPECT_EQ(j["simulation"].size(), 21u);  // every SimulationSettings field
     EXPECT_EQ(j["team_planner"].size(), 7u);
     // JSON is YAML: the strict reader accepts the normalized form and gets the same values.
@@ -592,6 +621,20 @@ std::vector<BadCase> bad_cases() {
        "vehicle.attitude_response"},
       {"MissingAttitudeB", S, [](YAML::Node& r) { r["vehicle"]["attitude_response"].remove("b"); },
        "vehicle.attitude_response.b"},
+      {"UnknownAttitudeModel", S, [](YAML::Node& r) { r["vehicle"]["attitude_model"] = "second_order"; },
+       "vehicle.attitude_model"},
+      {"TimeDelayWithOnlyA", S,
+       [](YAML::Node& r) {
+         r["vehicle"]["attitude_model"] = "time_delay";
+         r["vehicle"]["attitude_response"].remove("b");
+       },
+       "vehicle.attitude_response.b"},
+      {"NonPositiveDelay", S, [](YAML::Node& r) { r["vehicle"]["attitude_response"]["delay"] = 0; },
+       "vehicle.attitude_response.delay"},
+      {"DelayTooLong", S, [](YAML::Node& r) { r["vehicle"]["attitude_response"]["delay"] = 2.5; },
+       "vehicle.attitude_response.delay"},
+      {"TimeDelayForTeam", T, [](YAML::Node& r) { r["vehicle"]["attitude_model"] = "time_delay"; },
+       "vehicle.attitude_model"},
       {"MissingShape", S, add_obstacle("{center: [3, 3, 1], semi_axes: [1, 1, 1]}"), "obstacles[0].shape"},
       {"MissingSemiAxes", S, add_obstacle("{shape: ellipsoid, center: [3, 3, 1]}"), "obstacles[0].semi_axes"},
       {"MissingBoxMax", S, add_obstacle("{shape: box, min: [3, 3, 1]}"), "obstacles[0].max"},

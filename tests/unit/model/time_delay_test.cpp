@@ -65,13 +65,14 @@ TEST(TimeDelayModel, ParamsFromScenarioAndBadDelay) {
   sc.vehicle.mass = 3.0;
   sc.load.mass = 0.5;
   sc.cable.length = 2.0;
-  const TimeDelayParams p = TimeDelayParams::from(sc, 0.07);
+  EXPECT_EQ(TimeDelayParams::from(sc).delay, kDefaultHorizontalDelay);
+  sc.vehicle.attitude_delay = 0.07;
+  const TimeDelayParams p = TimeDelayParams::from(sc);
   EXPECT_EQ(p.mass_vehicle, 3.0);
   EXPECT_EQ(p.mass_load, 0.5);
   EXPECT_EQ(p.cable_length, 2.0);
   EXPECT_EQ(p.gravity, sc.gravity);
   EXPECT_EQ(p.delay, 0.07);
-  EXPECT_EQ(TimeDelayParams::from(sc).delay, kDefaultHorizontalDelay);
   TimeDelayParams bad;
   bad.delay = 0.0;
   EXPECT_THROW(SlungTimeDelay{bad}, InvalidInput);

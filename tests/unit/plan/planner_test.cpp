@@ -6,6 +6,7 @@
 
 #include "slung/control/reference.hpp"
 #include "slung/core/error.hpp"
+#include "slung/core/random.hpp"
 #include "slung/geometry/minkowski.hpp"
 #include "slung/io/scenario_io.hpp"
 #include "slung/sim/single.hpp"
@@ -187,6 +188,86 @@ TEST(SafetyModel, StateConstraintGradientsMatchFiniteDifferences) {
       safety.input_constraints(up, cup, nullptr);
       safety.input_constraints(um, cum, nullptr);
       for (int j = 0; j < 3; ++j) EXPECT_NEAR(gu[j](i), (cup[j] - cum[j]) / 2e-6, 1e-6);
+    }
+  }
+}
+
+// The time-delay model's constraints: the vehicle axis along the delivered force (so the vehicle's
+// constraints depend on the input too) and its stage block, against finite differences in x and u.
+TEST(SafetyModel, TimeDelayConstraintGradientsMatchFiniteDifferences) {
+  Scenario sc = load_example("gap.yaml");
+  sc.vehicle.attitude_model = AttitudeModel::TimeDelay;
+  sc.vehicle.max_tilt = 0.35;  // so that the random forces below reach the tilt cones' active side
+  const model::SlungTimeDelay m = model::SlungTimeDelay::from(sc);
+  const ModelThrustAxis<model::SlungTimeDelay> axis(m);
+  Random rng(11);
+  for (auto method : {MinkowskiMethod::TraceMin, MinkowskiMethod::Directional}) {
+    PlannerSettings ps = sc.planner;
+    ps.minkowski = method;
+    SafetyModel safety(sc, ps, &axis);
+    EXPECT_TRUE(safety.input_dependent());
+    const int n = safety.num_state();
+    std::vector<double> c(n), cp(n), cm(n);
+    std::vector<model::State> g(n);
+    std::vector<model::Input> gu(n);
+    for (int trial = 0; trial < 20; ++trial) {
+      model::State x = m.rest_state(Vec3(rng.uniform(2.4, 3.6), rng.uniform(-0.3, 0.3), rng.uniform(1.0, 1.6)));
+      x.segment<3>(Idx::q) = Vec3(rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5), 1.0).normalized() * 1.2;
+      x.segment<3>(Idx::vL) = Vec3(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-0.5, 0.5));
+      x.segment<3>(Idx::w) = Vec3(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1));
+      x(model::TdIdx::Fx) = rng.uniform(-8, 8);
+      x(model::TdIdx::Fy) = rng.uniform(-8, 8);
+      const model::Input u(rng.uniform(-10, 10), rng.uniform(-10, 10), rng.uniform(18, 34));
+      safety.state_constraints(x, &u, c.data(), g.data(), gu.data());
+      for (int i = 0; i < model::kNx; ++i) {
+        model::State xp = x, xm = x;
+        xp(i) += 1e-6;
+        xm(i) -= 1e-6;
+        safety.state_constraints(xp, &u, cp.data(), nullptr, nullptr);
+        safety.state_constraints(xm, &u, cm.data(), nullptr, nullptr);
+        for (int j = 0; j < n; ++j) {
+          const double fd = (cp[j] - cm[j]) / 2e-6;
+          EXPECT_NEAR(g[j](i), fd, 1e-5 * (1 + std::abs(fd))) << "constraint " << j << " state " << i;
+        }
+      }
+      for (int i = 0; i < 3; ++i) {
+        model::Input up = u, um = u;
+        up(i) += 1e-6;
+        um(i) -= 1e-6;
+        safety.state_constraints(x, &up, cp.data(), nullptr, nullptr);
+        safety.state_constraints(x, &um, cm.data(), nullptr, nullptr);
+        for (int j = 0; j < n; ++j) {
+          const double fd = (cp[j] - cm[j]) / 2e-6;
+          EXPECT_NEAR(gu[j](i), fd, 1e-5 * (1 + std::abs(fd))) << "constraint " << j << " input " << i;
+        }
+      }
+      // The stage block: u_z >= f_min, |u| <= f_max, tilt(u), |F| <= f_max, tilt(F), tension.
+      constexpr int K = SafetyModel::kTimeDelayStage;
+      double s[K], sp[K], sm[K];
+      model::State sgx[K];
+      model::Input sgu[K];
+      safety.time_delay_stage(x, u, s, sgx, sgu);
+      for (int i = 0; i < model::kNx + 3; ++i) {
+        model::State xp = x, xm = x;
+        model::Input up = u, um = u;
+        if (i < model::kNx) {
+          xp(i) += 1e-6;
+          xm(i) -= 1e-6;
+        } else {
+          up(i - model::kNx) += 1e-6;
+          um(i - model::kNx) -= 1e-6;
+        }
+        safety.time_delay_stage(xp, up, sp, nullptr, nullptr);
+        safety.time_delay_stage(xm, um, sm, nullptr, nullptr);
+        for (int j = 0; j < K; ++j) {
+          const double fd = (sp[j] - sm[j]) / 2e-6;
+          const double an = i < model::kNx ? sgx[j](i) : sgu[j](i - model::kNx);
+          EXPECT_NEAR(an, fd, 1e-6 * (1 + std::abs(fd))) << "stage constraint " << j << " variable " << i;
+        }
+      }
+      // The tension slot is the model's own tension.
+      EXPECT_NEAR(s[5] * sc.load.mass * sc.gravity + sc.planner.min_tension_ratio * sc.load.mass * sc.gravity,
+                  m.tension(x, u), 1e-9);
     }
   }
 }

@@ -14,9 +14,6 @@
 #include "slung/solver/numdiff.hpp"
 #include "slung/solver/rk4.hpp"
 
-// The time-delay model's instantiation (the first-order one is in the plan module).
-template class slung::solver::Ilqr<slung::model::SlungTimeDelay>;
-
 namespace slung {
 namespace {
 
@@ -194,11 +191,14 @@ TEST(Rk4, FirstOrderChainAgreesWithTheGenericOne) {
 
 // The planner's augmented-Lagrangian cost (tracking, Huber, node, inter-node and input constraint
 // terms) in mid-solve, through the same generic check.
-TEST(NumDiff, PlannerCostOfTheFirstOrderModel) {
+// On both models: the time-delay model's stage also carries the delivered force's limits and a
+// vehicle axis that depends on the input (its gradient in u goes through lu).
+TYPED_TEST(EveryModel, PlannerCostExpansionMatchesItsValues) {
+  using M = TypeParam;
   for (const char* name : {"gap", "zigzag"}) {
     Scenario sc = example(name);
     sc.planner.max_outer_iter = 4;
-    plan::Planner planner(sc);
+    plan::BasicPlanner<M> planner(sc);
     planner.set_time_budget(0.0);
     const plan::Plan p = planner.plan(planner.model().rest_state(sc.start_load), sc.goal_load);
     const auto& cost = planner.trajectory_cost();
@@ -208,10 +208,18 @@ TEST(NumDiff, PlannerCostOfTheFirstOrderModel) {
       model::State x = p.x[static_cast<std::size_t>(k)];
       model::Input u = p.u[static_cast<std::size_t>(k)];
       for (int i = 0; i < model::kNx; ++i) x(i) += rng.uniform(-0.01, 0.01);
-      const auto e = solver::numdiff::check_stage<model::SlungFirstOrder>(cost, k, x, u);
+      const auto e = solver::numdiff::check_stage<M>(cost, k, x, u);
       EXPECT_LT(e.lx, 1e-4) << name << " stage " << k;
       EXPECT_LT(e.lu, 1e-4) << name << " stage " << k;
       EXPECT_GE(e.min_eigenvalue, -1e-6 * (1.0 + e.symmetry));
+    }
+    // And at every stage of the plan as it is, where the constraints near the obstacles act.
+    for (int k = 1; k + 1 < static_cast<int>(p.u.size()); ++k) {
+      const model::State& x = p.x[static_cast<std::size_t>(k)];
+      const model::Input& u = p.u[static_cast<std::size_t>(k)];
+      const auto e = solver::numdiff::check_stage<M>(cost, k, x, u);
+      EXPECT_LT(e.lx, 1e-4) << name << " stage " << k;
+      EXPECT_LT(e.lu, 1e-4) << name << " stage " << k;
     }
   }
 }
