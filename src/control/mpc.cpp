@@ -32,11 +32,14 @@ class BasicMpc<M>::TrackingCost final : public solver::TrajectoryCost<M> {
       L_(i) = l[i];
     }
     for (int i = 0; i < model::kNu; ++i) R_(i) = r[i];
+    if constexpr (M::kAxisFromInput) jump_w_ = s.time_delay_jump_weight;
   }
   double stage(int k, const State& x, const Input& u) const override {
     const State dx = x - xr_[k];
     const Input du = u - ur_[k];
-    return 0.5 * dt_ * (dx.dot(Q_.cwiseProduct(dx)) + du.dot(R_.cwiseProduct(du)));
+    double jump = 0.0;
+    if constexpr (M::kAxisFromInput) jump = plan::time_delay_jump(jump_w_, x, u);
+    return 0.5 * dt_ * (dx.dot(Q_.cwiseProduct(dx)) + du.dot(R_.cwiseProduct(du))) + dt_ * jump;
   }
   double terminal(const State& x) const override {
     const State dx = x - xr_[H_];
@@ -48,12 +51,14 @@ class BasicMpc<M>::TrackingCost final : public solver::TrajectoryCost<M> {
     e.lu = dt_ * R_.cwiseProduct(u - ur_[k]);
     e.luu = (dt_ * R_).asDiagonal();
     e.lux.setZero();
+    if constexpr (M::kAxisFromInput) plan::add_time_delay_jump(jump_w_, dt_, x, u, e);
   }
   void terminal_expansion(const State& x, State& vx, model::StateMatrix& vxx) const override {
     vx = L_.cwiseProduct(x - xr_[H_]);
     vxx = L_.asDiagonal();
   }
   double dt_;
+  double jump_w_ = 0.0;  // time-delay model: ControllerSettings::time_delay_jump_weight
   int H_ = 0;
   State Q_, L_;
   Input R_;
@@ -78,8 +83,9 @@ BasicMpc<M>::BasicMpc(const Scenario& sc)
       goal_(sc.goal_load),
       u_prev_(s_.horizon_max) {
   limits_.f_min = sc.vehicle.thrust_min;
-  limits_.f_max = sc.vehicle.thrust_max > sc.vehicle.thrust_min ? sc.vehicle.thrust_max
-                                                                : 2.0 * (sc.vehicle.mass + sc.load.mass) * sc.gravity;
+  limits_.f_max = plan::thrust_command_limit(
+      sc, sc.vehicle.thrust_max > sc.vehicle.thrust_min ? sc.vehicle.thrust_max
+                                                        : 2.0 * (sc.vehicle.mass + sc.load.mass) * sc.gravity);
   limits_.max_tilt = plan::tilt_setpoint_limit(sc);
   limits_.m_vehicle = sc.vehicle.mass;
   limits_.m_load = sc.load.mass;

@@ -57,6 +57,7 @@ const Field<P> kPlanner[] = {
     {"time_delay_q_diag", &P::time_delay_q_diag, non_negative(), "", "time-delay model: state weights; order [x_L q v_L w x_Fx x_Fy] (x_F in N)"},
     {"time_delay_l_diag", &P::time_delay_l_diag, non_negative(), "", "time-delay model: terminal state weights"},
     {"time_delay_r_diag", &P::time_delay_r_diag, positive(), "", "time-delay model: input weights [F_x,des, F_y,des, F_z,des] (per N^2)"},
+    {"time_delay_jump_weight", &P::time_delay_jump_weight, non_negative(), "1/(N^2 s)", "time-delay model: weight of norm(u_xy - x_F)^2, the Pade output's instantaneous jump (keeps plans off the approximant's inverse response)"},
 };
 
 void planner_relations(const P& p) {
@@ -91,6 +92,7 @@ const Field<C> kController[] = {
     {"time_delay_q_diag", &C::time_delay_q_diag, non_negative(), "", "time-delay model: state weights; order [x_L q v_L w x_Fx x_Fy]"},
     {"time_delay_l_diag", &C::time_delay_l_diag, non_negative(), "", "time-delay model: terminal state weights"},
     {"time_delay_r_diag", &C::time_delay_r_diag, positive(), "", "time-delay model: input weights [F_x,des, F_y,des, F_z,des]"},
+    {"time_delay_jump_weight", &C::time_delay_jump_weight, non_negative(), "1/(N^2 s)", "time-delay model: weight of norm(u_xy - x_F)^2 (as `planner.time_delay_jump_weight`; 0: off)"},
 };
 
 void controller_relations(const C& c) {

@@ -106,6 +106,7 @@ class BasicPlanner<M>::AlCost final : public solver::TrajectoryCost<M> {
       : model_(m), safety_(safety), near_(s.near_active), N_(N), ns_(safety.num_state()), nu_(Block::n),
         dt_(s.dt) {
     weights_of<M>(s, Q_, L_, R_);
+    if constexpr (kInputAxis) jump_w_ = s.time_delay_jump_weight;
     hq_ = s.huber_radius * std::sqrt(Q_.head<3>().maxCoeff());
     hl_ = s.huber_radius * std::sqrt(L_.head<3>().maxCoeff());
     S_ = std::max(1, static_cast<int>(std::lround(s.dt / std::max(s.constraint_substep, 1e-6))));
@@ -170,12 +171,15 @@ class BasicPlanner<M>::AlCost final : public solver::TrajectoryCost<M> {
     if (H) *H = (hw / r) * Mat3(w.asDiagonal()) - (hw / (r * r * r)) * we * we.transpose();
     return hw * (r - 0.5 * hw);
   }
+  // The time-delay model's stage cost adds the jump term (time_delay_jump).
   double quad_stage(const State& x, const Input& u) const {
     const State dx = x - xf_;
     const Input du = u - ud_;
     const double rest = dx.tail<model::kNx - 3>().dot(Q_.tail<model::kNx - 3>().cwiseProduct(dx.tail<model::kNx - 3>()));
+    double jump = 0.0;
+    if constexpr (kInputAxis) jump = time_delay_jump(jump_w_, x, u);
     return dt_ * (huber(dx.head<3>(), Q_.head<3>(), hq_, nullptr, nullptr) + 0.5 * rest +
-                  0.5 * du.dot(R_.cwiseProduct(du)));
+                  0.5 * du.dot(R_.cwiseProduct(du)) + jump);
   }
   double quad_terminal(const State& x) const {
     const State dx = x - xf_;
@@ -357,6 +361,7 @@ class BasicPlanner<M>::AlCost final : public solver::TrajectoryCost<M> {
     e.lu = dt_ * R_.cwiseProduct(u - ud_);
     e.luu = (dt_ * R_).asDiagonal();
     e.lux.setZero();
+    if constexpr (kInputAxis) add_time_delay_jump(jump_w_, dt_, x, u, e);
     State g;
     const StageCache& s = values(k, x, u);
     // Blocks without an active or near-active constraint (cached values) contribute nothing.
@@ -532,6 +537,8 @@ class BasicPlanner<M>::AlCost final : public solver::TrajectoryCost<M> {
   int N_, ns_, nu_, S_ = 1, stride_ = 0;
   double dt_;
   State Q_, L_, xf_ = State::Zero();
+  // Time-delay model: weight of |u_xy - x_F|^2 (PlannerSettings::time_delay_jump_weight).
+  double jump_w_ = 0.0;
   double hq_ = 0.0, hl_ = 0.0;  // Huber thresholds of the position terms (weighted norm), 0: none
   Input R_, ud_ = Input::Zero();
   solver::AlMultipliers al_;  // multipliers and penalties, slot layout off()/off_input()

@@ -34,7 +34,7 @@ SafetyModel::SafetyModel(const Scenario& sc, const PlannerSettings& s, const Thr
       r_load_(sc.load.radius),
       floor_(sc.world.floor_z()),
       f_min_(sc.vehicle.thrust_min),
-      f_max_(sc.vehicle.thrust_max),
+      f_max_(thrust_command_limit(sc, sc.vehicle.thrust_max)),
       tilt_input_(tilt_setpoint_limit(sc)) {
   // The attitude settles at (-b/a) times its setpoint, so the setpoint bound is scaled by -a/b.
   axis_ = axis ? axis : &kFirstOrderAxis;
@@ -267,7 +267,6 @@ void SafetyModel::input_constraints(const model::Input& u, double* c, model::Inp
 }
 
 namespace {
-constexpr double kTiltMargin = 0.5 * M_PI / 180.0;  // [rad] see time_delay_stage
 // sin(t - angle(v)) for the cone angle(v, e3) <= t, = (sin t v_z - cos t |v_xy|) / |v|, and its
 // gradient with respect to v (g != nullptr).
 double tilt_cone(const Vec3& v, double t, Vec3* g) {
@@ -311,12 +310,8 @@ void SafetyModel::time_delay_stage(const State& x, const model::Input& u, double
   c[1] = (f_max_ - un) * s;
   Vec3 g2, g4;
   c[2] = tilt_cone(u, t, grad ? &g2 : nullptr);
-  // The delivered force's limits keep a margin for the discretization: with a = 2 / gamma_h the
-  // Pade pole makes a dt ~ 0.8 at dt = 0.05 s, where the RK4 step's x_F differs from the 0.01 s
-  // re-integration that `slung plan` writes (and the dense check reads) by ~0.3 % of the step's
-  // force change (measured: 0.1 deg of tilt on the gap example without it).
-  c[3] = (0.99 * f_max_ - Fn) * s;
-  c[4] = tilt_cone(F, t - kTiltMargin, grad ? &g4 : nullptr);
+  c[3] = (f_max_ - Fn) * s;
+  c[4] = tilt_cone(F, t, grad ? &g4 : nullptr);
   // Minimum tension with the delivered force.
   const double sT = 1.0 / (m_load_ * gravity_);
   c[5] = (tension_of_force(x, F) - tension_min_) * sT;

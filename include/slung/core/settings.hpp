@@ -51,6 +51,10 @@ struct PlannerSettings {
   std::array<double, 14> time_delay_q_diag{300, 300, 90, 30, 30, 30, 60, 60, 60, 10, 10, 10, 1.5, 1.5};
   std::array<double, 14> time_delay_l_diag{300, 300, 90, 30, 30, 30, 60, 60, 60, 10, 10, 10, 1.5, 1.5};
   std::array<double, 3> time_delay_r_diag{0.3, 0.3, 10};
+  // Weight [1/(N^2 s)] of |u_xy - x_F|^2, the instantaneous jump of the Pade output when the
+  // input changes: without it the planner exploits the approximant's inverse response (an
+  // artefact: the real vehicle holds its force) and replans fail (docs/model_time_delay.md).
+  double time_delay_jump_weight = 5.0;
 };
 
 /// SLQ model predictive controller, seed Section 2.3.
@@ -74,6 +78,7 @@ struct ControllerSettings {
   std::array<double, 14> time_delay_q_diag{300, 300, 300, 30, 30, 30, 60, 60, 60, 10, 10, 10, 0.15, 0.15};
   std::array<double, 14> time_delay_l_diag{300, 300, 300, 30, 30, 30, 60, 60, 60, 10, 10, 10, 0.15, 0.15};
   std::array<double, 3> time_delay_r_diag{0.03, 0.03, 1};
+  double time_delay_jump_weight = 0.0;  // [1/(N^2 s)] as PlannerSettings' (0: off)
 };
 
 /// Closed-loop simulation (seed 4.1), truth model and disturbances.

@@ -33,9 +33,39 @@ struct ObstacleEllipsoid {
 /// roll~_des^2 + pitch~_des^2 <= t^2 with t = max_tilt min(1, -A_h/B_h) (the attitude settles at
 /// -B_h/A_h times its setpoint, so this keeps the attitude itself within max_tilt). The
 /// time-delay model's input is the force itself: t = max_tilt.
+/// Margins of the time-delay model's force limits (docs/model_time_delay.md): with a = 2 / gamma_h
+/// the Pade pole makes a dt ~ 0.8 at dt = 0.05 s, where the RK4 step's x_F differs from the 0.01 s
+/// re-integration that `slung plan` writes (and the dense check reads) by ~0.3 % of the step's
+/// force change (0.1 deg of tilt on the gap example without the margin).
+inline constexpr double kTimeDelayTiltMargin = 0.5 * 3.14159265358979323846 / 180.0;  // [rad]
+inline constexpr double kTimeDelayThrustMargin = 0.01;                                // of thrust_max
 inline double tilt_setpoint_limit(const Scenario& sc) {
-  if (sc.vehicle.attitude_model == AttitudeModel::TimeDelay) return sc.vehicle.max_tilt;
+  if (sc.vehicle.attitude_model == AttitudeModel::TimeDelay) return sc.vehicle.max_tilt - kTimeDelayTiltMargin;
   return sc.vehicle.max_tilt * std::min(1.0, -sc.vehicle.attitude_a / sc.vehicle.attitude_b);
+}
+/// The largest thrust the planner and the MPC command [N]: thrust_max, less the time-delay
+/// model's margin. `thrust_max` as the parser fills it (> thrust_min).
+inline double thrust_command_limit(const Scenario& sc, double thrust_max) {
+  return sc.vehicle.attitude_model == AttitudeModel::TimeDelay ? (1.0 - kTimeDelayThrustMargin) * thrust_max
+                                                               : thrust_max;
+}
+
+/// The time-delay model's jump term 0.5 w |u_xy - x_F|^2: the jump of the Pade output
+/// F - x_F = x_F - u_xy that a change of the input causes at once (the approximant's inverse
+/// response, which the real vehicle does not have; docs/model_time_delay.md). Its value, and
+/// its exact gradient and Hessian times dt added to a stage expansion e (lx, lu, lxx, luu, lux).
+inline double time_delay_jump(double w, const model::State& x, const model::Input& u) {
+  return 0.5 * w * (u.head<2>() - x.tail<2>()).squaredNorm();
+}
+template <class Expansion>
+void add_time_delay_jump(double w, double dt, const model::State& x, const model::Input& u, Expansion& e) {
+  if (!(w > 0.0)) return;
+  const Eigen::Vector2d d = dt * w * (u.head<2>() - x.tail<2>());
+  e.lu.template head<2>() += d;
+  e.lx.template tail<2>() -= d;
+  e.luu.template topLeftCorner<2, 2>().diagonal().array() += dt * w;
+  e.lxx.template bottomRightCorner<2, 2>().diagonal().array() += dt * w;
+  e.lux.template topRightCorner<2, 2>().diagonal().array() -= dt * w;
 }
 
 /// The vehicle's thrust axis as a function of state and (for some models) input: the axis of its
@@ -125,9 +155,10 @@ class SafetyModel {
   /// The time-delay model's stage constraints (docs/model_time_delay.md), c >= 0 like the others,
   /// with F = force(x, u): u_z >= f_min, |u| <= f_max, the tilt cone on u, |F| <= f_max, the tilt
   /// cone on F, and the minimum tension. The delivered force moves on the segment from F(x_k, u_k)
-  /// to u_k during a step, so the convex limits at both ends hold along it. Values c[0..6),
-  /// gradients gx, gu (null: none). Tilt cones as sin(t - angle), which reads as an angle near
-  /// the bound.
+  /// to u_k during a step, so the convex limits at both ends hold along it; u and F share their
+  /// bounds (thrust_command_limit, tilt_setpoint_limit), so that u = x_F (then F = x_F) is feasible
+  /// from any state whose Pade state is within them. Values c[0..6), gradients gx, gu (null:
+  /// none). Tilt cones as sin(t - angle), which reads as an angle near the bound.
   static constexpr int kTimeDelayStage = 6;
   void time_delay_stage(const model::State& x, const model::Input& u, double* c, model::State* gx,
                         model::Input* gu) const;

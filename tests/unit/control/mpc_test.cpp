@@ -99,7 +99,7 @@ TEST(Mpc, TimeDelayLimitsKeepTheConeTheRangeAndTheTension) {
   mpc.set_goal(sc.goal_load);
   const model::SlungTimeDelay m = model::SlungTimeDelay::from(sc);
   const double t_lim = plan::tilt_setpoint_limit(sc);
-  EXPECT_EQ(t_lim, sc.vehicle.max_tilt);
+  EXPECT_EQ(t_lim, sc.vehicle.max_tilt - plan::kTimeDelayTiltMargin);
   control::MpcStepInfo info;
   const model::Input u = mpc.step(0.0, m.rest_state(sc.goal_load + Vec3(15, -10, 0)), &info);
   const double tilt = std::atan2(std::hypot(u.x(), u.y()), u.z());

@@ -147,6 +147,7 @@ struct PlannerMirror {
   std::array<double, 3> r_diag;
   std::array<double, 14> time_delay_q_diag, time_delay_l_diag;
   std::array<double, 3> time_delay_r_diag;
+  double time_delay_jump_weight;
 };
 struct ControllerMirror {
   double dt;
@@ -160,6 +161,7 @@ struct ControllerMirror {
   std::array<double, 3> r_diag;
   std::array<double, 14> time_delay_q_diag, time_delay_l_diag;
   std::array<double, 3> time_delay_r_diag;
+  double time_delay_jump_weight;
 };
 struct SimulationMirror {
   double duration, truth_rate, attitude_rate, setpoint_delay, replan_rate, control_rate;
@@ -412,8 +414,8 @@ TEST(ScenarioIo, JsonIsNormalizedAndParsesBackToTheSameScenario) {
                             "planner", "controller", "simulation", "team_planner"})
       EXPECT_TRUE(j.contains(key)) << key;
     EXPECT_TRUE(j["vehicle"].contains("thrust_range"));
-    EXPECT_EQ(j["planner"].size(), 27u);     // every PlannerSettings field
-    EXPECT_EQ(j["controller"].size(), 16u);  // every ControllerSettings field
+    EXPECT_EQ(j["planner"].size(), 28u);     // every PlannerSettings field
+    EXPECT_EQ(j["controller"].size(), 17u);  // every ControllerSettings field
     EXPECT_EQ(j["simulation"].size(), 21u);  // every SimulationSettings field
     EXPECT_EQ(j["team_planner"].size(), 7u);
     // JSON is YAML: the strict reader accepts the normalized form and gets the same values.
