@@ -2,6 +2,8 @@
 // (docs/planner.md, "Plan to the goal"):
 //   slung_single_scenes [--family NAME|all] [--count N] [--first SEED] [--failures DIR]
 //                       [--huber R] [--min-tension-ratio R] [--mpc-min-tension-ratio R]   (ablations)
+//                       [--attitude-model first_order|time_delay] [--jump-weight W]   (planning model of
+//                       every scene; planner.time_delay_jump_weight)
 //   slung_single_scenes --simulate N   Monte Carlo of `slung simulate`: N seeded runs, half on the
 //                                   three examples (noise seeds 1..), half on generated obstacles /
 //                                   gap / free scenes (their own noise seeds); reached and no collision
@@ -53,6 +55,8 @@ int main(int argc, char** argv) {
   int count = 100;
   std::uint64_t first = 1;
   double huber = -1.0, min_tension = -1.0, mpc_min_tension = -1.0;  // < 0: the scene's (defaults)
+  bool time_delay = false;  // --attitude-model time_delay
+  double jump_weight = -1.0;  // --jump-weight (< 0: the default)
   bool lengths = false;
   int simulate_runs = 0;
   for (int i = 1; i < argc; ++i) {
@@ -73,6 +77,15 @@ int main(int argc, char** argv) {
     else if (a == "--huber") huber = std::stod(next());
     else if (a == "--min-tension-ratio") min_tension = std::stod(next());
     else if (a == "--mpc-min-tension-ratio") mpc_min_tension = std::stod(next());
+    else if (a == "--jump-weight") jump_weight = std::stod(next());
+    else if (a == "--attitude-model") {
+      const std::string m = next();
+      if (m != "first_order" && m != "time_delay") {
+        std::fprintf(stderr, "--attitude-model: first_order or time_delay, got %s\n", m.c_str());
+        return 2;
+      }
+      time_delay = m == "time_delay";
+    }
     else {
       std::fprintf(stderr, "unknown argument %s\n", a.c_str());
       return 2;
@@ -100,6 +113,8 @@ int main(int argc, char** argv) {
         seed = first + static_cast<std::uint64_t>(i);
       }
       if (huber >= 0.0) sc.planner.huber_radius = huber;
+      if (time_delay) sc.vehicle.attitude_model = AttitudeModel::TimeDelay;
+      if (jump_weight >= 0.0) sc.planner.time_delay_jump_weight = jump_weight;
       if (min_tension >= 0.0) sc.planner.min_tension_ratio = min_tension;
       if (mpc_min_tension >= 0.0) sc.controller.min_tension_ratio = mpc_min_tension;
       const Result r = jobs::simulate_single(sc, seed);
@@ -176,6 +191,8 @@ int main(int argc, char** argv) {
       const std::uint64_t seed = first + static_cast<std::uint64_t>(s);
       auto g = scenes::generate_single_scene(fam, seed);
       if (huber >= 0.0) g.scenario.planner.huber_radius = huber;
+      if (time_delay) g.scenario.vehicle.attitude_model = AttitudeModel::TimeDelay;
+      if (jump_weight >= 0.0) g.scenario.planner.time_delay_jump_weight = jump_weight;
       if (min_tension >= 0.0) g.scenario.planner.min_tension_ratio = min_tension;
       const Result r = jobs::plan_single(g.scenario);
       const auto chk = sim::check_single(g.scenario, r.trajectory);

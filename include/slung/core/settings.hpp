@@ -54,7 +54,7 @@ struct PlannerSettings {
   // Weight [1/(N^2 s)] of |u_xy - x_F|^2, the instantaneous jump of the Pade output when the
   // input changes: without it the planner exploits the approximant's inverse response (an
   // artefact: the real vehicle holds its force) and replans fail (docs/model_time_delay.md).
-  double time_delay_jump_weight = 5.0;
+  double time_delay_jump_weight = 20.0;
 };
 
 /// SLQ model predictive controller, seed Section 2.3.
