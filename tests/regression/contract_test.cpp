@@ -70,6 +70,11 @@ Case mutate(std::uint64_t seed) {
   slung::Random rng(seed, 0xC0A7);
   const std::string ex = kExamples[rng.integer(0, std::size(kExamples) - 1)];
   YAML::Node root = YAML::LoadFile(std::string(SLUNG_SOURCE_DIR) + "/examples/" + ex);
+  // Single examples fly either planning model (#13), and the delay is a number to mutate.
+  if (ex.rfind("team_", 0) != 0 && rng.integer(0, 1) == 1) {
+    root["vehicle"]["attitude_model"] = "time_delay";
+    root["vehicle"]["attitude_response"]["delay"] = 0.119;
+  }
   std::vector<Leaf> leaves;
   numeric_leaves(root, "", leaves);
   Case c;
