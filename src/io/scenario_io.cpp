@@ -604,6 +604,14 @@ Scenario parse_root(const Ctx& ctx, const YAML::Node& root) {
   parse_settings(ctx, s, sc.controller);
   parse_settings(ctx, s, sc.simulation);
   parse_settings(ctx, s, sc.team_planner);
+  if (sc.vehicle.attitude_model == AttitudeModel::TimeDelay) {
+    try {
+      check_delay_step(sc.vehicle.attitude_delay, sc.planner.dt, settings::key_of(&PlannerSettings::dt));
+      check_delay_step(sc.vehicle.attitude_delay, sc.controller.dt, settings::key_of(&ControllerSettings::dt));
+    } catch (const InvalidInput& e) {
+      ctx.fail(e.field(), e.reason());
+    }
+  }
 
   for (const char* which : {"start", "goal"}) {
     const Section e(ctx, s.require(which), which);

@@ -289,8 +289,11 @@ Result fly_single_with(const Scenario& sc_in, std::uint64_t seed) {
           mpc_ms.push_back(ms_between(t0, Clock::now()));
           mpc_t.push_back(t);
           truth.command(t, setpoint_of(mdl, u));
-          // Record the truth state and the reference being tracked.
+          // Record the truth state and the reference being tracked. A non-finite state is not
+          // measured (its clearances are undefined): the check ends the flight as diverged.
           const TruthState& ts = truth.state();
+          if (!ts.load_position.allFinite() || !ts.vehicle_position().allFinite() || !ts.attitude.coeffs().allFinite())
+            return;
           push_load(rec.flown, t, ts.load_position, ts.load_velocity);
           const double T = truth.tension(ext);
           push_vehicle(rec.flown, 0, ts.vehicle_position(), ts.vehicle_velocity(), ts.attitude,
@@ -316,7 +319,8 @@ Result fly_single_with(const Scenario& sc_in, std::uint64_t seed) {
         },
     .check = [&](double t) -> std::optional<LoopEnd> {
       const TruthState& ts = truth.state();
-      if (!ts.load_position.allFinite() || (ts.load_position - sc.goal_load).norm() > 100.0)
+      if (!ts.load_position.allFinite() || !ts.vehicle_position().allFinite() || !ts.attitude.coeffs().allFinite() ||
+          (ts.load_position - sc.goal_load).norm() > 100.0)
         return LoopEnd{Status::Diverged, fmt::format("state diverged at t = {:.2f} s", t)};
       if ((!sc.obstacles.empty() && std::min({c.vehicle, c.cable, c.load}) < 0.0) || fl < 0.0)
         return LoopEnd{Status::Collision,

@@ -3,6 +3,7 @@
 // slung/io/scenario_io.hpp; everything here is in SI units and already checked.
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "slung/core/settings.hpp"
@@ -30,6 +31,16 @@ struct Obstacle {
 /// Default gamma_h [s] of the time-delay model, identified against the truth model
 /// (model::kDefaultHorizontalDelay, docs/model_time_delay.md).
 inline constexpr double kDefaultAttitudeDelay = 0.119;
+
+/// The scenario key of gamma_h.
+inline constexpr const char* kAttitudeDelayKey = "vehicle.attitude_response.delay";
+/// RK4 on the time-delay model's Pade pole -2/gamma_h is stable for 2 h / gamma_h < 2.785: the
+/// planner and the MPC step at planner.dt and controller.dt, so gamma_h >= kMinDelayPerStep x the
+/// larger of the two (0.0375 s at the default 0.05 s); below that the model's states blow up.
+inline constexpr double kMinDelayPerStep = 0.75;
+/// Throws InvalidInput (naming kAttitudeDelayKey) when `delay` is below kMinDelayPerStep x `dt`,
+/// the step named by `dt_key`. Called by the reader and by the time-delay planner and MPC.
+void check_delay_step(double delay, double dt, std::string_view dt_key);
 
 /// The single vehicle's planning model of its attitude response (`vehicle.attitude_model`).
 enum class AttitudeModel {

@@ -635,6 +635,13 @@ std::vector<BadCase> bad_cases() {
        "vehicle.attitude_response.delay"},
       {"DelayTooLong", S, [](YAML::Node& r) { r["vehicle"]["attitude_response"]["delay"] = 2.5; },
        "vehicle.attitude_response.delay"},
+      // Found by the property harness: a 1e-12 s delay made RK4 blow up on the Pade pole.
+      {"DelayBelowTheStep", S,
+       [](YAML::Node& r) {
+         r["vehicle"]["attitude_model"] = "time_delay";
+         r["vehicle"]["attitude_response"]["delay"] = 0.03;
+       },
+       "vehicle.attitude_response.delay"},
       {"TimeDelayForTeam", T, [](YAML::Node& r) { r["vehicle"]["attitude_model"] = "time_delay"; },
        "vehicle.attitude_model"},
       {"MissingShape", S, add_obstacle("{center: [3, 3, 1], semi_axes: [1, 1, 1]}"), "obstacles[0].shape"},
