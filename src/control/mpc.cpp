@@ -23,15 +23,7 @@ template <class M>
 class BasicMpc<M>::TrackingCost final : public solver::TrajectoryCost<M> {
  public:
   TrackingCost(const ControllerSettings& s, int hmax) : dt_(s.dt), xr_(hmax + 1), ur_(hmax + 1) {
-    constexpr bool td = std::is_same_v<M, model::SlungTimeDelay>;
-    const auto& q = td ? s.time_delay_q_diag : s.q_diag;
-    const auto& l = td ? s.time_delay_l_diag : s.l_diag;
-    const auto& r = td ? s.time_delay_r_diag : s.r_diag;
-    for (int i = 0; i < model::kNx; ++i) {
-      Q_(i) = q[i];
-      L_(i) = l[i];
-    }
-    for (int i = 0; i < model::kNu; ++i) R_(i) = r[i];
+    plan::model_weights<M>(s, Q_, L_, R_);
     if constexpr (M::kAxisFromInput) jump_w_ = s.time_delay_jump_weight;
   }
   double stage(int k, const State& x, const Input& u) const override {

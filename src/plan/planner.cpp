@@ -45,21 +45,6 @@ double ms_since(Clock::time_point t) {
 // continuous extension of the RK4 step from (x_k, u_k). That state depends only on the stage
 // variables, so the stage-wise structure of iLQR is kept (docs/planner.md).
 namespace {
-// The weights of (2.14) for model M (PlannerSettings: q_diag... for the first-order model,
-// time_delay_q_diag... for the time-delay model).
-template <class M>
-void weights_of(const PlannerSettings& s, State& Q, State& L, Input& R) {
-  constexpr bool td = std::is_same_v<M, model::SlungTimeDelay>;
-  const auto& q = td ? s.time_delay_q_diag : s.q_diag;
-  const auto& l = td ? s.time_delay_l_diag : s.l_diag;
-  const auto& r = td ? s.time_delay_r_diag : s.r_diag;
-  for (int i = 0; i < model::kNx; ++i) {
-    Q(i) = q[i];
-    L(i) = l[i];
-  }
-  for (int i = 0; i < model::kNu; ++i) R(i) = r[i];
-}
-
 // The stage block of model M after the state constraints: its input limits and the minimum
 // tension, c(x_k, u_k) >= 0. `state_dependent(j)`: slot j depends on x (Gauss-Newton terms in x
 // and u), else on u alone (its gradient in u and, as the limits are linear or concave, the
@@ -105,7 +90,7 @@ class BasicPlanner<M>::AlCost final : public solver::TrajectoryCost<M> {
   AlCost(const M& m, const SafetyModel& safety, const PlannerSettings& s, int N)
       : model_(m), safety_(safety), near_(s.near_active), N_(N), ns_(safety.num_state()), nu_(Block::n),
         dt_(s.dt) {
-    weights_of<M>(s, Q_, L_, R_);
+    model_weights<M>(s, Q_, L_, R_);  // (2.14)
     if constexpr (kInputAxis) jump_w_ = s.time_delay_jump_weight;
     hq_ = s.huber_radius * std::sqrt(Q_.head<3>().maxCoeff());
     hl_ = s.huber_radius * std::sqrt(L_.head<3>().maxCoeff());

@@ -48,16 +48,9 @@ obstacles:
 
 }  // namespace
 
-class SingleExample : public ::testing::TestWithParam<const char*> {};
-
-// Acceptance: each example flies in `slung simulate` with no collision (true geometry), a taut
-// cable and the goal reached; the result follows slung-result/1.
-TEST_P(SingleExample, FliesInSimulate) {
-  const fs::path out = tmpdir() / (std::string(GetParam()) + ".json");
-  const CliRun r = run("simulate " + example(GetParam()) + " -o " + out.string());
-  ASSERT_EQ(r.code, 0) << r.output;
-  const auto j = read_json(out);
-  EXPECT_EQ(j["format"], "slung-result/1");
+// A single-vehicle flight result: reached and held, the cable taut, no collision with the true
+// geometry, above the floor, and tracked within `max_load_rmse` [m].
+void expect_flown_safely(const nlohmann::json& j, double max_load_rmse) {
   EXPECT_EQ(j["status"], "reached");
   const auto& m = j["metrics"];
   EXPECT_TRUE(m["goal_reached"].get<bool>());
@@ -69,7 +62,20 @@ TEST_P(SingleExample, FliesInSimulate) {
       EXPECT_GT(m["min_clearance"][body].get<double>(), 0.0) << body;
     }
   }
-  EXPECT_LT(m["load_rmse"].get<double>(), 0.1);
+  EXPECT_LT(m["load_rmse"].get<double>(), max_load_rmse);
+}
+
+class SingleExample : public ::testing::TestWithParam<const char*> {};
+
+// Acceptance: each example flies in `slung simulate` with no collision (true geometry), a taut
+// cable and the goal reached; the result follows slung-result/1.
+TEST_P(SingleExample, FliesInSimulate) {
+  const fs::path out = tmpdir() / (std::string(GetParam()) + ".json");
+  const CliRun r = run("simulate " + example(GetParam()) + " -o " + out.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  const auto j = read_json(out);
+  EXPECT_EQ(j["format"], "slung-result/1");
+  expect_flown_safely(j, 0.1);
   // Samples are uniform with a step <= 0.01 s and reference has the same shape.
   const auto& t = j["trajectory"]["t"];
   ASSERT_GT(t.size(), 10u);
@@ -105,18 +111,7 @@ TEST_P(TimeDelayExample, PlansAndFlies) {
   const fs::path out = tmpdir() / (std::string("td_sim_") + GetParam() + ".json");
   const CliRun r = run("simulate " + sc.string() + " -o " + out.string());
   ASSERT_EQ(r.code, 0) << r.output;
-  const auto j = read_json(out);
-  EXPECT_EQ(j["status"], "reached");
-  const auto& m = j["metrics"];
-  EXPECT_TRUE(m["taut"].get<bool>());
-  EXPECT_GT(m["min_cable_tension"].get<double>(), 0.0);
-  EXPECT_GE(m["min_floor_clearance"].get<double>(), 0.0);
-  for (const char* body : {"vehicle", "cable", "load"}) {
-    if (!m["min_clearance"][body].is_null()) {
-      EXPECT_GT(m["min_clearance"][body].get<double>(), 0.0) << body;
-    }
-  }
-  EXPECT_LT(m["load_rmse"].get<double>(), 0.05);
+  expect_flown_safely(read_json(out), 0.05);
 }
 
 INSTANTIATE_TEST_SUITE_P(Examples, TimeDelayExample, ::testing::Values("gap.yaml", "zigzag.yaml", "free.yaml"));

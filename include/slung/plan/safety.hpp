@@ -4,6 +4,7 @@
 // is written c >= 0. Conventions: docs/collision.md.
 #include <algorithm>
 #include <cmath>
+#include <type_traits>
 #include <vector>
 
 #include "slung/core/scenario.hpp"
@@ -48,6 +49,22 @@ inline double tilt_setpoint_limit(const Scenario& sc) {
 inline double thrust_command_limit(const Scenario& sc, double thrust_max) {
   return sc.vehicle.attitude_model == AttitudeModel::TimeDelay ? (1.0 - kTimeDelayThrustMargin) * thrust_max
                                                                : thrust_max;
+}
+
+/// The diagonal weights of model M from a settings struct S (PlannerSettings or
+/// ControllerSettings): q_diag, l_diag, r_diag for the first-order model, time_delay_q_diag...
+/// for the time-delay model.
+template <class M, class S>
+void model_weights(const S& s, model::State& Q, model::State& L, model::Input& R) {
+  constexpr bool td = std::is_same_v<M, model::SlungTimeDelay>;
+  const auto& q = td ? s.time_delay_q_diag : s.q_diag;
+  const auto& l = td ? s.time_delay_l_diag : s.l_diag;
+  const auto& r = td ? s.time_delay_r_diag : s.r_diag;
+  for (int i = 0; i < model::kNx; ++i) {
+    Q(i) = q[i];
+    L(i) = l[i];
+  }
+  for (int i = 0; i < model::kNu; ++i) R(i) = r[i];
 }
 
 /// The time-delay model's jump term 0.5 w |u_xy - x_F|^2: the jump of the Pade output
