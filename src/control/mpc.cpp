@@ -63,18 +63,11 @@ ControllerSettings checked(const ControllerSettings& s) {
   settings::validate(s);
   return s;
 }
-// A time-delay model's delay against the MPC's step (model::check_delay_step).
-template <class M>
-const Scenario& checked_model(const Scenario& sc) {
-  if constexpr (std::is_same_v<M, model::SlungTimeDelay>)
-    check_delay_step(sc.vehicle.attitude_delay, sc.controller.dt, settings::key_of(&ControllerSettings::dt));
-  return sc;
-}
 }  // namespace
 
 template <class M>
 BasicMpc<M>::BasicMpc(const Scenario& sc)
-    : s_(checked(checked_model<M>(sc).controller)),
+    : s_(checked(plan::checked_for_model<M>(sc, sc.controller.dt, settings::key_of(&ControllerSettings::dt)).controller)),
       model_(M::from(sc)),
       nominal_(model_),
       cost_(std::make_unique<TrackingCost>(s_, s_.horizon_max)),

@@ -563,19 +563,10 @@ PlannerSettings checked(const PlannerSettings& s, int horizon) {
 }
 }  // namespace
 
-namespace {
-// A time-delay model's delay against the planner's step (model::check_delay_step).
-template <class M>
-const Scenario& checked_model(const Scenario& sc) {
-  if constexpr (std::is_same_v<M, model::SlungTimeDelay>)
-    check_delay_step(sc.vehicle.attitude_delay, sc.planner.dt, settings::key_of(&PlannerSettings::dt));
-  return sc;
-}
-}  // namespace
-
 template <class M>
 BasicPlanner<M>::BasicPlanner(const Scenario& sc, int horizon)
-    : settings_(checked(checked_model<M>(sc).planner, horizon)),
+    : settings_(checked(checked_for_model<M>(sc, sc.planner.dt, settings::key_of(&PlannerSettings::dt)).planner,
+                        horizon)),
       model_(M::from(sc)),
       axis_(model_),
       safety_(sc, settings_, &axis_),

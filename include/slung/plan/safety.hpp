@@ -4,6 +4,7 @@
 // is written c >= 0. Conventions: docs/collision.md.
 #include <algorithm>
 #include <cmath>
+#include <string_view>
 #include <type_traits>
 #include <vector>
 
@@ -49,6 +50,14 @@ inline double tilt_setpoint_limit(const Scenario& sc) {
 inline double thrust_command_limit(const Scenario& sc, double thrust_max) {
   return sc.vehicle.attitude_model == AttitudeModel::TimeDelay ? (1.0 - kTimeDelayThrustMargin) * thrust_max
                                                                : thrust_max;
+}
+
+/// The scenario, after checking what model M needs of it beyond the settings tables: the
+/// time-delay model's delay against the solver's step `dt` (named `dt_key`; check_delay_step).
+template <class M>
+const Scenario& checked_for_model(const Scenario& sc, double dt, std::string_view dt_key) {
+  if constexpr (std::is_same_v<M, model::SlungTimeDelay>) check_delay_step(sc.vehicle.attitude_delay, dt, dt_key);
+  return sc;
 }
 
 /// The diagonal weights of model M from a settings struct S (PlannerSettings or

@@ -272,6 +272,22 @@ TEST(SafetyModel, TimeDelayConstraintGradientsMatchFiniteDifferences) {
   }
 }
 
+// The time-delay model built in code: a delay too short for the planner's step (RK4 unstable on
+// the Pade pole) is rejected by the planner itself, naming the key.
+TEST(Planner, TimeDelayRejectsADelayBelowItsStep) {
+  Scenario sc = load_example("gap.yaml");
+  sc.vehicle.attitude_model = AttitudeModel::TimeDelay;
+  sc.vehicle.attitude_delay = 0.02;
+  try {
+    TimeDelayPlanner p(sc);
+    FAIL() << "accepted a 0.02 s delay at dt 0.05 s";
+  } catch (const InvalidInput& e) {
+    EXPECT_EQ(e.field(), kAttitudeDelayKey);
+  }
+  sc.vehicle.attitude_delay = 0.04;
+  EXPECT_NO_THROW(TimeDelayPlanner{sc});
+}
+
 // A planner built in code (not parsed) still rejects impossible settings, naming the key.
 TEST(Planner, RejectsBadSettingsBuiltInCode) {
   Scenario sc = load_example("gap.yaml");
