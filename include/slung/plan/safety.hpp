@@ -31,16 +31,18 @@ struct ObstacleEllipsoid {
   double inv_sqrt_wmin[3] = {0, 0, 0};
 };
 
-/// The tilt limit on the attitude setpoints [rad], shared by the planner and the MPC: the cone
-/// roll~_des^2 + pitch~_des^2 <= t^2 with t = max_tilt min(1, -A_h/B_h) (the attitude settles at
-/// -B_h/A_h times its setpoint, so this keeps the attitude itself within max_tilt). The
-/// time-delay model's input is the force itself: t = max_tilt.
 /// Margins of the time-delay model's force limits (docs/model_time_delay.md): with a = 2 / gamma_h
 /// the Pade pole makes a dt ~ 0.8 at dt = 0.05 s, where the RK4 step's x_F differs from the 0.01 s
 /// re-integration that `slung plan` writes (and the dense check reads) by ~0.3 % of the step's
 /// force change (0.1 deg of tilt on the gap example without the margin).
 inline constexpr double kTimeDelayTiltMargin = 0.5 * 3.14159265358979323846 / 180.0;  // [rad]
 inline constexpr double kTimeDelayThrustMargin = 0.01;                                // of thrust_max
+
+/// The tilt limit on the commanded attitude [rad], shared by the planner and the MPC. First-order
+/// model: the cone roll~_des^2 + pitch~_des^2 <= t^2 on the setpoints with
+/// t = max_tilt min(1, -A_h/B_h) (the attitude settles at -B_h/A_h times its setpoint, so this keeps
+/// the attitude itself within max_tilt). Time-delay model: the cone on the desired and the
+/// delivered force, t = max_tilt - kTimeDelayTiltMargin.
 inline double tilt_setpoint_limit(const Scenario& sc) {
   if (sc.vehicle.attitude_model == AttitudeModel::TimeDelay) return sc.vehicle.max_tilt - kTimeDelayTiltMargin;
   return sc.vehicle.max_tilt * std::min(1.0, -sc.vehicle.attitude_a / sc.vehicle.attitude_b);
