@@ -217,23 +217,16 @@ bool limit_input(const model::SlungFirstOrder&, const InputLimits& lim, const St
   return tension_floor;
 }
 
-bool limit_input(const model::SlungTimeDelay&, const InputLimits& lim, const State& x, Input& u) {
-  using model::TdIdx;
+bool limit_input(const model::SlungTimeDelay& m, const InputLimits& lim, const State& x, Input& u) {
   bool tension_floor = false;
-  // Tension with the delivered force F = (2 x_F - u_xy, u_z): affine in u_z with slope k q^_z.
+  // The tension with the delivered force F = (2 x_F - u_xy, u_z) is affine in u_z with slope
+  // k q^_z (k = m_L / (m_M + m_L)): raise u_z by what the model's tension lacks.
   if (lim.tension_min > 0.0) {
-    const Vec3 q = x.segment<3>(Idx::q), w = x.segment<3>(Idx::w);
-    const double l = q.norm(), wq = w.dot(q);
-    const Vec3 qh = q / l;
-    if (qh.z() > 1e-6) {
-      const double k = lim.m_load / (lim.m_vehicle + lim.m_load);
-      const double need = lim.tension_min / k - lim.m_vehicle * (l * w.squaredNorm() - wq * wq / l);
-      const double fx = 2.0 * x(TdIdx::Fx) - u.x(), fy = 2.0 * x(TdIdx::Fy) - u.y();
-      const double uz = (need - fx * qh.x() - fy * qh.y()) / qh.z();
-      if (u.z() < uz) {
-        u.z() = uz;
-        tension_floor = true;
-      }
+    const double slope = lim.m_load / (lim.m_vehicle + lim.m_load) * x.segment<3>(Idx::q).normalized().z();
+    const double lack = lim.tension_min - m.tension(x, u);
+    if (slope > 1e-6 && lack > 0.0) {
+      u.z() += lack / slope;
+      tension_floor = true;
     }
   }
   u.z() = std::clamp(u.z(), lim.f_min, lim.f_max);

@@ -55,13 +55,11 @@ double thrust_of(const model::SlungTimeDelay&, const State& x, const Input& u) {
   return model::SlungTimeDelay::force(x, u).norm();
 }
 // The model state from a measurement: the first-order model's is the measurement itself.
-struct MeasuredState {
+template <class M>
+struct ModelEstimator {
+  explicit ModelEstimator(const M&) {}
   State operator()(const State& measured) const { return measured; }
   void commanded(const Input&, double) {}
-};
-template <class M>
-struct ModelEstimator : MeasuredState {
-  explicit ModelEstimator(const M&) {}
 };
 // The time-delay model's Pade states x_F are not physical: they are the internal state of the
 // delay's approximant, driven by the commanded force alone (x_F' = a (u_xy - x_F)), so the

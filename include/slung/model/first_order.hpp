@@ -87,10 +87,6 @@ class SlungFirstOrder : public solver::ModelSizes<kNx, kNu> {
 
   // What the slung-specific layers (planner constraints, MPC limits, closed loop) need of a
   // model beyond its dynamics; the time-delay model has the same functions (docs/architecture.md).
-  /// Thrust force delivered by the vehicle, f n(roll~, pitch~) [N].
-  static Vec3 thrust_force(const State& x, const Input& u) {
-    return u(UIdx::f) * thrust_direction(x(Idx::roll), x(Idx::pitch));
-  }
   /// The vehicle's thrust axis n (the axis of its safety spheroid): here a state, n(roll~, pitch~).
   /// dn_dtail: its derivative with respect to the last two state entries (roll~, pitch~); an axis
   /// that depends on the input would also give dn_du (kAxisFromInput).

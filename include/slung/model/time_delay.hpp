@@ -95,8 +95,6 @@ class SlungTimeDelay : public solver::ModelSizes<kTdNx, kTdNu> {
   static Vec3 vehicle_velocity(const TimeDelayState& x);
 
   // The functions the slung-specific layers need (as SlungFirstOrder's).
-  /// Thrust force delivered, force(x, u). [N]
-  static Vec3 thrust_force(const TimeDelayState& x, const TimeDelayInput& u) { return force(x, u); }
   /// The thrust axis n = F / |F| of the delivered force, which depends on the input (the output of
   /// the Pade approximant has a direct term): dn_dtail with respect to (x_Fx, x_Fy), dn_du with
   /// respect to u. Without u (a terminal node) the hover input stands in. |F| ~ 0: n = e3.
