@@ -4,7 +4,8 @@
 //                     [--no-room] [--seed-bounds] [--passes N] [--pieces N] [--tension-degree N]
 //                     [--no-rigid] [--no-fixed-direction] [--tension-min-share S] [--refine N] [--large-team N] [--cruise V] [--boxes] [--shared-sector]
 //                     [--sector-vertices N] [--relative-pieces N]
-//                     [--sector-pieces N]   (ablations)
+//                     [--sector-pieces N] [--no-free-cones] [--no-file] [--room-fractions a,b,..]
+//                     (ablations)
 // Every scene is planned with plan_team (dense checker on: a success passed it). Prints one table
 // row per family and vehicle count (solved / total, median and max pipeline time) and the seeds
 // that failed with their stage and message. --failures writes each failing scene's YAML there.
@@ -61,6 +62,15 @@ int main(int argc, char** argv) {
     else if (a == "--failures") failures = next();
     else if (a == "--jsonl") jsonl = next();
     else if (a == "--no-room") settings.team_room = false;
+    else if (a == "--room-fractions") {  // comma-separated
+      settings.room_fractions.clear();
+      const std::string v = next();
+      for (std::size_t p0 = 0; p0 < v.size();) {
+        const std::size_t p1 = std::min(v.find(',', p0), v.size());
+        settings.room_fractions.push_back(std::stod(v.substr(p0, p1 - p0)));
+        p0 = p1 + 1;
+      }
+    }
     else if (a == "--seed-bounds") settings.physical_tension_bounds = false;
     else if (a == "--passes") settings.tension.sequential_passes = std::stoi(next());
     else if (a == "--pieces") settings.tension.first_tension_pieces = std::stoi(next());
@@ -84,6 +94,8 @@ int main(int argc, char** argv) {
     else if (a == "--large-team") settings.large_team = std::stoi(next());
     else if (a == "--boxes") settings.load.polytope_corridors = false;
     else if (a == "--shared-sector") settings.tension.per_vehicle_sectors = false;
+    else if (a == "--no-free-cones") settings.tension.free_cones = false;
+    else if (a == "--no-file") settings.tension.file_reference = false;
     else if (a == "--sector-vertices") sector_vertices = std::stoi(next());
     else {
       std::fprintf(stderr, "unknown argument %s\n", a.c_str());

@@ -131,7 +131,9 @@ TeamPlanResult plan_team_stages(const Scenario& sc, const TeamPlanSettings& sett
       const double footprint =
           sc.cable.length * std::cos(out.formation_elevation) + sc.vehicle.radius + settings.tension.clearance_margin;
       const double extra = footprint - (sc.load.radius + ls.inflation_margin);
-      if (extra > 0.0) levels = {extra, 0.5 * extra};
+      if (extra > 0.0)
+        for (double f : settings.room_fractions)
+          if (f > 0.0) levels.push_back(f * extra);
     }
     levels.push_back(0.0);
   }

@@ -889,6 +889,38 @@ bool sector_free(const SafeFlightSector& s, const SectorObstacles& ob) {
   return true;
 }
 
+bool free_cone(const SectorObstacles& ob, const Vec3& around, int max_planes, std::vector<Vec3>& normals) {
+  normals.clear();
+  const Vec3 e = around.normalized();
+  const std::size_t N = ob.direction.size();
+  // gap = angle from e to the cap's edge; the nearest cap not yet excluded gets the next plane
+  std::vector<double> gap(N), sin_phi(N);
+  for (std::size_t j = 0; j < N; ++j) {
+    gap[j] = std::acos(std::clamp(e.dot(ob.direction[j]), -1.0, 1.0)) - ob.angle[j];
+    sin_phi[j] = std::sin(ob.angle[j]);
+  }
+  std::vector<char> done(N, 0);
+  for (;;) {
+    std::size_t best = N;
+    for (std::size_t j = 0; j < N; ++j)
+      if (!done[j] && (best == N || gap[j] < gap[best])) best = j;
+    if (best == N) return true;
+    if (static_cast<int>(normals.size()) >= max_planes) return false;
+    // h at 90 deg + phi from d, in the plane of d and e on e's side: h . q >= 0 keeps q at
+    // least phi from d (angle(q, d) >= angle(h, d) - angle(q, h) >= phi)
+    const Vec3& d = ob.direction[best];
+    Vec3 p = e - e.dot(d) * d;
+    if (p.norm() < 1e-9) p = Vec3::UnitZ() - d.z() * d;
+    if (p.norm() < 1e-9) p = Vec3::UnitX() - d.x() * d;
+    p.normalize();
+    const Vec3 h = (std::cos(ob.angle[best]) * p - sin_phi[best] * d).normalized();
+    normals.push_back(h);
+    for (std::size_t j = 0; j < N; ++j)
+      if (!done[j] && h.dot(ob.direction[j]) <= -sin_phi[j] + 1e-12) done[j] = 1;
+    done[best] = 1;  // excluded by construction (rounding aside)
+  }
+}
+
 void make_sector_convex(SafeFlightSector& s, double dbeta) {
   // Algorithm 6 with the OCR errors corrected (docs/team_tension.md): for a reflex vertex gamma,
   // raise the neighbour with the lower beta (beta_{gamma-1} or beta_{gamma+1}) by dbeta and
@@ -1100,9 +1132,22 @@ struct Linearization {
   double sphere_radius = 0.0;                 // delta_RSFS (sphere form), else 0
 };
 
+// The star-shaped sector with every vertex at beta_min: its windows bound the free cones from
+// below (an inner polyhedral approximation of elevation >= beta_min around a direction).
+SafeFlightSector elevation_floor(int nv, double beta_min) {
+  SafeFlightSector s;
+  s.alpha.resize(nv);
+  s.beta.assign(nv, beta_min);
+  for (int g = 0; g < nv; ++g) s.alpha[g] = 2.0 * M_PI * g / nv;
+  update_vertices(s);
+  s.star_beta = s.beta;
+  s.star_normals = s.normals;
+  return s;
+}
+
 Linearization linearize(const TensionInput& in, const TensionSettings& st, const SocpBase& b,
-                        const std::vector<SafeFlightSector>& sectors, const std::vector<PiecewiseBernstein>& ref,
-                        bool max_margin, bool sphere_form) {
+                        const std::vector<SafeFlightSector>& sectors, const std::vector<SectorObstacles>& part_obstacles,
+                        const std::vector<PiecewiseBernstein>& ref, bool max_margin, bool sphere_form) {
   Linearization lin;
   const int n = b.n, nB = b.nB;
   const double l = in.cable_length, Tseg = b.lay.segment_duration;
@@ -1121,6 +1166,7 @@ Linearization linearize(const TensionInput& in, const TensionSettings& st, const
     const double w = st.sector_window > 0.0 ? st.sector_window : std::min(M_PI / n + M_PI / 12, 0.5 * M_PI - 0.05);
     const int P = static_cast<int>(sectors.size()) / nB;
     lin.sector_normals.assign(n, std::vector<std::vector<Vec3>>(sectors.size()));
+    const SafeFlightSector floor = elevation_floor(std::max(3, st.sector_vertices), in.bounds.beta_min);
     for (int i = 0; i < n; ++i)
       for (int q = 0; q < static_cast<int>(sectors.size()); ++q) {
         if (sectors[q].free_space) continue;
@@ -1139,6 +1185,13 @@ Linearization linearize(const TensionInput& in, const TensionSettings& st, const
           return m;
         };
         lin.sector_normals[i][q] = margin(win) >= margin(sectors[q].normals) ? std::move(win) : sectors[q].normals;
+        std::vector<Vec3> cone;
+        if (st.free_cones && q < static_cast<int>(part_obstacles.size()) &&
+            free_cone(part_obstacles[q], md, st.free_cone_max_planes, cone)) {
+          const auto low = floor.window(std::atan2(md.y(), md.x()), w);
+          cone.insert(cone.end(), low.begin(), low.end());
+          if (margin(cone) > margin(lin.sector_normals[i][q])) lin.sector_normals[i][q] = std::move(cone);
+        }
       }
   }
   // Seed form: |T_a - T_b| >= delta_RSFS excludes every pair closer than theta_sep when both
@@ -1517,6 +1570,91 @@ std::vector<PiecewiseBernstein> stretched_formation(const TensionInput& in, cons
   return fit_reference(b, [&](int i, std::size_t q) { return Vec3(mags[q](i) * dirs[q].col(i)); });
 }
 
+// Directions of a team in file along u (unit, horizontal), w = e3 x u across: slot k of n at the
+// along-track angle theta_k (evenly spaced within the elevation limit, from the front) and the
+// across-track angle +-phi alternately (zero when a straight file keeps the separation), the
+// smallest phi (1 deg steps) that keeps every pair `angle` apart. Empty when none does.
+std::vector<Vec3> file_directions(int n, double angle, double beta_min, const Vec3& u) {
+  const Vec3 w(-u.y(), u.x(), 0.0);
+  const double theta_max = std::min(0.5 * M_PI - beta_min - 0.02, 0.5 * (n - 1) * (angle + 0.02));
+  std::vector<Vec3> q(static_cast<std::size_t>(n));
+  for (double phi = 0.0; phi <= 0.5 * M_PI - beta_min; phi += M_PI / 180) {
+    for (int k = 0; k < n; ++k) {
+      const double th = n == 1 ? 0.0 : theta_max * (1.0 - 2.0 * k / (n - 1));
+      const double ph = (k % 2 ? -phi : phi) * (n > 1 ? 1.0 : 0.0);
+      q[static_cast<std::size_t>(k)] = (std::tan(th) * u + std::tan(ph) * w + Vec3::UnitZ()).normalized();
+    }
+    double worst = kInf, lowest = kInf;
+    for (int a = 0; a < n; ++a) {
+      lowest = std::min(lowest, std::asin(std::clamp(q[a].z(), -1.0, 1.0)));
+      for (int c = a + 1; c < n; ++c) worst = std::min(worst, std::acos(std::clamp(q[a].dot(q[c]), -1.0, 1.0)));
+    }
+    if (lowest < beta_min) break;
+    if (worst >= angle) return q;
+  }
+  return {};
+}
+
+// The team in file (one behind the other along the load's horizontal velocity, alternating a
+// little across it when a straight file would bring neighbours closer than the separation),
+// blended in with the speed like stretched_formation (regular at rest). Vehicles keep their
+// order along the start->goal heading (the leader in front). Magnitudes: the least change that
+// carries f = m_L (a_L + g e3) (damped: a straight file has no lateral authority). A
+// linearization point for windows barely wider than one vehicle (docs/team_tension.md). Empty
+// when the file does not fit between the separation and beta_min.
+std::vector<PiecewiseBernstein> file_formation(const TensionInput& in, const SocpBase& b, double angle, double tmin,
+                                               double tmax) {
+  const int n = b.n;
+  const Vec3 heading = (in.load.evaluate3(in.load.duration()) - in.load.evaluate3(0.0)).cwiseProduct(Vec3(1, 1, 0));
+  const Vec3 u0 = heading.norm() > 1e-9 ? Vec3(heading.normalized()) : Vec3::UnitX();
+  const Vec3 w0(-u0.y(), u0.x(), 0.0);
+  if (file_directions(n, angle, in.bounds.beta_min, u0).empty()) return {};
+  // slots front to back by the start formation's along-track coordinate; the across-track
+  // alternation matched to the start formation's sides
+  std::vector<int> order(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(), [&](int a, int c) {
+    return in.start_tension[a].normalized().dot(u0) > in.start_tension[c].normalized().dot(u0) + 1e-9;
+  });
+  double side = 0.0;
+  for (int k = 0; k < n; ++k) side += (k % 2 ? -1.0 : 1.0) * in.start_tension[order[k]].normalized().dot(w0);
+  const double flip = side < 0.0 ? -1.0 : 1.0;
+  std::vector<int> slot(static_cast<std::size_t>(n));
+  for (int k = 0; k < n; ++k) slot[order[k]] = k;
+  const std::vector<Vec3> f = load_force_at_fit_points(in, b);
+  std::vector<Eigen::MatrixXd> dirs(f.size());
+  std::vector<Eigen::VectorXd> mags(f.size());
+  Eigen::VectorXd t0(n);
+  for (int i = 0; i < n; ++i) t0(i) = in.start_tension[i].norm();
+  for (int k = 0; k < b.nB; ++k)
+    for (int r = 0; r < kFitPoints; ++r) {
+      const std::size_t q = static_cast<std::size_t>(k * kFitPoints + r);
+      const Vec3 v = in.load.evaluate3((k + static_cast<double>(r) / (kFitPoints - 1)) * b.lay.segment_duration, 1);
+      const double speed = v.head<2>().norm();
+      const double sigma = std::min(1.0, speed / 0.3);
+      Vec3 u = speed > 1e-9 ? Vec3(v.x() / speed, v.y() / speed, 0.0) : u0;
+      if (u.dot(u0) < 0.0) u = -u;  // keep the order: the file turns, it does not reverse
+      const std::vector<Vec3> file = file_directions(n, angle, in.bounds.beta_min, u);
+      Eigen::MatrixXd Q(3, n);
+      for (int i = 0; i < n; ++i) {
+        Vec3 d = file[static_cast<std::size_t>(slot[i])];
+        if (flip < 0.0) {  // mirror across the vertical plane through u
+          const Vec3 wu(-u.y(), u.x(), 0.0);
+          d -= 2.0 * d.dot(wu) * wu;
+        }
+        const Vec3 d0 = in.start_tension[i].normalized();
+        Vec3 blended;
+        for (int a = 0; a < 3; ++a) blended[a] = (1.0 - sigma) * d0[a] + sigma * d[a];
+        const double norm = blended.norm();
+        for (int a = 0; a < 3; ++a) Q(a, i) = blended[a] / norm;
+      }
+      const Eigen::Matrix3d G = Q * Q.transpose() + 1e-3 * Eigen::Matrix3d::Identity();
+      mags[q] = (t0 + Q.transpose() * G.ldlt().solve(f[q] - Q * t0)).cwiseMax(tmin).cwiseMin(tmax);
+      dirs[q] = std::move(Q);
+    }
+  return fit_reference(b, [&](int i, std::size_t q) { return Vec3(mags[q](i) * dirs[q].col(i)); });
+}
+
 ElasticDiagnosis diagnose(const Socp& e, const ConvexResult& r) {
   ElasticDiagnosis d;
   d.ran = true;
@@ -1612,12 +1750,14 @@ TensionResult plan_tensions(const TensionInput& in, const TensionSettings& st) {
   const int P = std::max(1, st.sector_pieces);
   res.sectors.resize(static_cast<std::size_t>(nB * P));
   std::vector<char> sector_ok(res.sectors.size(), 1);
+  std::vector<SectorObstacles> part_obstacles(res.sectors.size());  // kept for the free cones
   auto sector_job = [&](int q) {
     auto& s = res.sectors[q];
     s.segment = q / P;
     s.t0 = (s.segment + static_cast<double>(q % P) / P) * Tseg;
     s.t1 = (s.segment + static_cast<double>(q % P + 1) / P) * Tseg;
-    const auto ob = relative_obstacles(surface, in.load, s.t0, s.t1, in, st);
+    auto& ob = part_obstacles[q];
+    ob = relative_obstacles(surface, in.load, s.t0, s.t1, in, st);
     s.free_space = ob.direction.empty();
     sector_ok[q] = build_safe_flight_sector(ob, st.sector_vertices, in.bounds.beta_min, st.sector_dbeta, s) ? 1 : 0;
   };
@@ -1661,7 +1801,7 @@ TensionResult plan_tensions(const TensionInput& in, const TensionSettings& st) {
     // Linearization point: Algorithm 5's result (its feasible sample, or its sampling centres);
     // when that has no feasible sample and Problem 3 is infeasible around the centres, the
     // formation carried rigidly along the load (rigid_reference) is tried next.
-    Linearization lin = linearize(in, st, base, r.sectors, init.best, st.max_margin_linearization && init.feasible, sphere);
+    Linearization lin = linearize(in, st, base, r.sectors, part_obstacles, init.best, st.max_margin_linearization && init.feasible, sphere);
     r.timing.sectors_ms += ms_since(t);
     const double cost_scale = std::max(1e-9, history_cost(init.best, st.cost_order));
     auto keep = [&](const ConvexResult& sol) {  // the last solve and its linearization
@@ -1694,15 +1834,20 @@ TensionResult plan_tensions(const TensionInput& in, const TensionSettings& st) {
       // formation references: fixed directions with shared magnitudes, then rigidly tilted
       const double tlo = in.bounds.tension_min * (1.0 + st.tension_margin);
       const double thi = in.bounds.tension_max * (1.0 - st.tension_margin);
-      const int refs = 2 + static_cast<int>(st.stretch_factors.size());
+      const int nstretch = static_cast<int>(st.stretch_factors.size());
+      const int refs = 2 + nstretch + (st.file_reference ? 1 : 0);
+      const double sep = std::min(0.999 * 2 * l, in.min_separation + st.separation_margin);
+      const double file_angle = 2.0 * std::asin(sep / (2.0 * l)) + st.file_angle_margin;
       for (int which = st.fixed_direction_reference ? 0 : 1; which < refs; ++which) {
         t = Clock::now();
-        lin = linearize(in, st, base, r.sectors,
-                        which == 0   ? fixed_direction_formation(in, base, tlo, thi)
-                        : which == 1 ? rigid_formation(in, base)
-                                     : stretched_formation(in, base, st.stretch_factors[static_cast<std::size_t>(which - 2)],
-                                                           tlo, thi),
-                        st.max_margin_linearization, sphere);
+        const std::vector<PiecewiseBernstein> ref =
+            which == 0   ? fixed_direction_formation(in, base, tlo, thi)
+            : which == 1 ? rigid_formation(in, base)
+            : which < 2 + nstretch
+                ? stretched_formation(in, base, st.stretch_factors[static_cast<std::size_t>(which - 2)], tlo, thi)
+                : file_formation(in, base, file_angle, tlo, thi);
+        if (ref.empty()) continue;  // no file fits between the separation and beta_min
+        lin = linearize(in, st, base, r.sectors, part_obstacles, ref, st.max_margin_linearization, sphere);
         r.timing.sectors_ms += ms_since(t);
         t = Clock::now();
         const ConvexResult rs = build_socp(in, st, base, r.sectors, lin, false, cost_scale).prob.solve(st.socp);
@@ -1725,7 +1870,7 @@ TensionResult plan_tensions(const TensionInput& in, const TensionSettings& st) {
       if (!er.ok()) break;
       const auto ref = extract_tensions(in, base, er.x);
       t = Clock::now();
-      lin = linearize(in, st, base, r.sectors, ref, true, sphere);
+      lin = linearize(in, st, base, r.sectors, part_obstacles, ref, true, sphere);
       r.timing.sectors_ms += ms_since(t);
       if (r.diagnosis.total_slack > st.elastic_tolerance) continue;
       // relaxation gone: the real problem around the elastic solution

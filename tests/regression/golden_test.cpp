@@ -113,9 +113,10 @@ TEST_P(GoldenTeam, PlansKeepTheirCosts) {
 INSTANTIATE_TEST_SUITE_P(Examples, GoldenTeam,
                          ::testing::Values(// re-recorded when the load map learned the world's side walls (team_four: again with
                                            // Problem 3 solved without iterative refinement, 2e-4 relative)
-                                           // (team_cluttered now plans at half room, team_four at full room)
-                                           TeamGolden{"team_cluttered", 41.572041, 10.583635, 0.2707, 1},
-                                           TeamGolden{"team_narrow", 0.167478, 1.021697, 0.2707, 1},
-                                           TeamGolden{"team_four", 47.726865, 1.905849, 0.5578, 1}),
+                                           // (team_cluttered now plans at half room, team_four at full room;
+                                           // tension costs re-recorded with the free cones: lower, same loads)
+                                           TeamGolden{"team_cluttered", 41.572041, 5.836193, 0.2707, 1},
+                                           TeamGolden{"team_narrow", 0.167478, 0.501517, 0.2707, 1},
+                                           TeamGolden{"team_four", 47.726865, 1.905428, 0.5578, 1}),
                          [](const auto& info) { return std::string(info.param.name); });
 #endif

@@ -29,9 +29,11 @@ struct TeamPlanSettings {
     return s;
   }
   // Room for the team: plan the load path with the formation's footprint clear where the scene
-  // allows (levels: the footprint beyond the load inflation, then half of it, then none; the
+  // allows (levels: room_fractions of the footprint beyond the load inflation, then none; the
   // first level on which the load and tension stages solve). false = the seed's load map only.
   bool team_room = true;
+  std::vector<double> room_fractions = {1.0, 0.5, 0.25};  // of the footprint, the default levels
+                                    // (a quarter centres the load in windows a file just passes)
   std::vector<double> room_levels;  // [m] explicit levels, tried in this order (0 = the plain load
                                     // map; not added unless listed); empty = the default above
   // Tension range (docs/team_tension.md): physical limits (taut cables, thrust to spare) instead

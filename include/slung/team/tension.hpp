@@ -55,6 +55,10 @@ struct TensionSettings {
   // across it (across x s, along x 1/s, blended in with the speed), for passages narrower than
   // the regular formation; one reference per factor, tried in order (empty: none).
   std::vector<double> stretch_factors = {0.7, 0.5};
+  // Last: the team in file along the load's velocity (alternating a little across it where a
+  // straight file is too short for the separation), for windows barely wider than one vehicle.
+  bool file_reference = true;
+  double file_angle_margin = 0.035; // [rad] the file's pairwise angles above theta_sep
   bool rigid_reference = true;      // no feasible sample: linearize Problem 3 around the start
                                     // formation carried rigidly along the load (docs/team_tension.md)  // centres: the formation rotated so that its axis follows
                                     // a_L + g at each joint (the team shares the load's inertia)
@@ -73,6 +77,12 @@ struct TensionSettings {
   // one convex sector (Algorithm 6 over the full circle) shared by every vehicle.
   bool per_vehicle_sectors = true;
   double sector_window = 0.0;       // [rad] half-width of a vehicle's azimuth window
+  // A third per-vehicle choice (with per_vehicle_sectors): the free cone grown around the
+  // vehicle's reference direction from the obstacle caps themselves (free_cone below), cut by the
+  // window of the beta_min star; it represents the thin band of free directions a window or a
+  // passage leaves, which the 45 deg wedges of the star cannot.
+  bool free_cones = true;
+  int free_cone_max_planes = 24;    // more planes than this: the candidate is dropped
   double sector_dbeta = 0.0349065850398866;  // [rad] Delta beta (2 deg) of expansion/shrinking
   double sector_time_step = 0.05;   // [s] time step of the relative obstacle set X_O^k (3.22);
                                     // half the load displacement per step is added as slack
@@ -104,8 +114,9 @@ struct TensionSettings {
   // around the curve: its constraints are imposed on the control points of this many equal
   // sub-intervals of every segment (de Casteljau subdivision; still sufficient for the curve).
   int first_tension_pieces = 1;
-  int sequential_passes = 1;        // measured on generated scenes: more passes cost time and
-                                    // solved nothing more (docs/team_benchmark.md); 1 = diagnosis
+  int sequential_passes = 4;        // with the free cones and the file reference, re-linearizing
+                                    // around the elastic solution solves windows (measured:
+                                    // docs/team_benchmark.md); 1 = diagnosis only
   double elastic_weight = 100.0;    // [1/N] slack penalty, relative to the cost normalized by the
                                     // initialization's cost
   double elastic_tolerance = 1e-4;  // [N] total slack counted as none
@@ -283,6 +294,12 @@ bool build_safe_flight_sector(const SectorObstacles& obstacles, int vertices, do
 /// Algorithm 6 on an existing sector: raises the lower neighbour of every reflex vertex by
 /// dbeta until the cone is convex; recomputes vertices and normals.
 void make_sector_convex(SafeFlightSector& sector, double dbeta);
+/// Free cone around the unit direction `around`: planes through the load, each tangent to the
+/// nearest obstacle cap (direction, angular radius) not excluded by an earlier plane, on the side
+/// of `around` (greedy, like a safe flight corridor in direction space). Every direction q with
+/// h . q >= 0 for all returned normals h is at least its angular radius from every obstacle
+/// direction. Returns false (normals unspecified) when more than max_planes are needed.
+bool free_cone(const SectorObstacles& obstacles, const Vec3& around, int max_planes, std::vector<Vec3>& normals);
 /// True when no obstacle direction is within its angular radius of the (star-shaped) sector.
 bool sector_free(const SafeFlightSector& sector, const SectorObstacles& obstacles);
 

@@ -131,11 +131,15 @@ TEST(TeamPlanner, FailingStagesAreNamed) {
     EXPECT_NE(r.result.status, Status::Solved);
     EXPECT_EQ(r.failed_stage, "astar") << r.result.message;
   }
-  {  // a gap the load fits through but the team does not: the tension SOCP is infeasible
+  {  // a gap the load fits through but the team does not, not even in file (1.04 m now passes in
+     // file): a 0.6 m gap, narrower than a vehicle with its margins, and a load inflated by only
+     // 5 cm: the tension SOCP is infeasible
     Scenario sc = example("team_narrow");
-    sc.obstacles[0].min.y() = 0.52;
-    sc.obstacles[1].max.y() = -0.52;
-    const auto r = plan_team(sc);
+    sc.obstacles[0].min.y() = 0.30;
+    sc.obstacles[1].max.y() = -0.30;
+    TeamPlanSettings thin;
+    thin.load.inflation_margin = 0.05;
+    const auto r = plan_team(sc, thin);
     EXPECT_EQ(r.result.status, Status::Infeasible);
     EXPECT_EQ(r.failed_stage.rfind("tension_", 0), 0u) << r.failed_stage << ": " << r.result.message;
   }

@@ -230,8 +230,11 @@ TEST(TeamScenes, FixedDirectionReferenceSharesTheInertia) {
 TEST(TeamScenes, StretchedFormationReferencePassesANarrowWindow) {
   const auto g = scenes::generate_team_scene(TeamFamily::Window, 19);
   ASSERT_EQ(g.vehicles, 4);
-  TeamPlanSettings off;
+  TeamPlanSettings off;  // neither the stretched references nor the free cones and the file
   off.tension.stretch_factors.clear();
+  off.tension.free_cones = false;
+  off.tension.file_reference = false;
+  off.tension.sequential_passes = 1;
   const auto a = plan_team(g.scenario, off);
   EXPECT_FALSE(a.ok());
   EXPECT_EQ(a.failed_stage, "tension_socp") << a.result.message;
@@ -255,6 +258,43 @@ TEST(TeamScenes, StretchedFormationReferencePassesANarrowWindow) {
     if (tr.load_position[k].x() >= 0.0 && tr.load_position[k].x() <= wall_x1) in_window = std::max(in_window, spread(k));
   EXPECT_GT(in_window, 0.0);
   EXPECT_LT(in_window, spread(0) - 0.1) << "start " << spread(0);
+}
+
+// Failure cause found on family (f), three vehicles: a 1.11 m window (window seed 8), narrower
+// than the shrunk triangle with the sectors' margins. The elastic copy blamed a vehicle's safe
+// flight sector at the window for every reference: the star-shaped sector's 45 deg wedges cannot
+// represent the thin band of free directions a slot leaves, and no reference left the regular
+// shape far enough. Now a free cone is grown around each vehicle's reference direction from the
+// obstacle caps, the team in file is the last reference, and the sequential passes re-linearize
+// around the elastic solution; the team crosses the window one behind the other.
+TEST(TeamScenes, FreeConesAndAFileCrossANarrowWindow) {
+  const auto g = scenes::generate_team_scene(TeamFamily::Window, 8);
+  ASSERT_EQ(g.vehicles, 3);
+  TeamPlanSettings off;
+  off.tension.free_cones = false;
+  off.tension.file_reference = false;
+  const auto a = plan_team(g.scenario, off);
+  EXPECT_FALSE(a.ok());
+  EXPECT_EQ(a.failed_stage, "tension_socp") << a.result.message;
+  EXPECT_NE(a.result.message.find("safe flight sector"), std::string::npos) << a.result.message;
+  const auto b = plan_team(g.scenario);
+  ASSERT_TRUE(b.ok()) << b.result.message;
+  EXPECT_TRUE(b.check.ok());
+  const Trajectory& tr = b.result.trajectory;
+  const double wall_x1 = g.scenario.obstacles.front().max.x();
+  double widest = 0.0;  // the team's spread across the travel direction while the load is in the window
+  for (std::size_t k = 0; k < tr.t.size(); ++k) {
+    if (tr.load_position[k].x() < 0.0 || tr.load_position[k].x() > wall_x1) continue;
+    double lo = 1e9, hi = -1e9;
+    for (const auto& v : tr.vehicles) {
+      lo = std::min(lo, v.position[k].y());
+      hi = std::max(hi, v.position[k].y());
+    }
+    widest = std::max(widest, hi - lo);
+  }
+  // the shrunk regular triangle spans 0.62 m across; the window leaves the centres 0.51 m
+  EXPECT_GT(widest, 0.0);
+  EXPECT_LT(widest, 0.5);
 }
 
 // Failure cause found on family (b): the world's side walls lie outside the occupancy grid, so

@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "slung/core/error.hpp"
+#include "slung/sim/disturbance.hpp"
 #include "slung/team/tension.hpp"
 
 using namespace slung;
@@ -187,6 +188,57 @@ TEST(Tension, SectorExpansionAvoidsObstacleAndIsConvex) {
     }
 }
 
+// The free cone (per-vehicle sector grown around a reference direction): on random obstacle caps,
+// no direction inside it comes closer to an obstacle direction than its angular radius, and the
+// reference direction is inside whenever it is clear of every cap.
+TEST(Tension, FreeConeExcludesEveryCapAndKeepsAClearReference) {
+  sim::Rng rng(7);
+  auto unit = [&]() {
+    Vec3 v;
+    do v = Vec3(2 * rng.uniform() - 1, 2 * rng.uniform() - 1, 2 * rng.uniform() - 1);
+    while (v.norm() < 0.1 || v.norm() > 1.0);
+    return Vec3(v.normalized());
+  };
+  int clear_cases = 0, built = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    SectorObstacles ob;
+    const int m = 1 + static_cast<int>(rng.uniform() * 300);
+    for (int j = 0; j < m; ++j) {
+      ob.direction.push_back(unit());
+      ob.angle.push_back(0.02 + 0.4 * rng.uniform());
+    }
+    const Vec3 e = unit();
+    std::vector<Vec3> h;
+    if (!free_cone(ob, e, 1000, h)) continue;
+    ++built;
+    bool clear = true;
+    for (int j = 0; j < m; ++j) clear = clear && std::acos(std::clamp(e.dot(ob.direction[j]), -1.0, 1.0)) > ob.angle[j];
+    if (clear) {
+      ++clear_cases;
+      for (const auto& n : h) EXPECT_GT(n.dot(e), 0.0) << "trial " << trial;
+    }
+    for (int s = 0; s < 2000; ++s) {
+      const Vec3 q = unit();
+      bool inside = true;
+      for (const auto& n : h) inside = inside && n.dot(q) >= 0.0;
+      if (!inside) continue;
+      for (int j = 0; j < m; ++j)
+        ASSERT_GE(std::acos(std::clamp(q.dot(ob.direction[j]), -1.0, 1.0)), ob.angle[j] - 1e-9) << "trial " << trial;
+    }
+  }
+  EXPECT_EQ(built, 200);
+  EXPECT_GT(clear_cases, 20);
+  // too many planes needed: the candidate is refused, not truncated
+  SectorObstacles ring;
+  for (int a = 0; a < 64; ++a) {
+    ring.direction.push_back(Vec3(std::cos(2 * M_PI * a / 64), std::sin(2 * M_PI * a / 64), 0.3).normalized());
+    ring.angle.push_back(0.05);
+  }
+  std::vector<Vec3> h;
+  EXPECT_FALSE(free_cone(ring, Vec3::UnitZ(), 2, h));
+  EXPECT_TRUE(free_cone(ring, Vec3::UnitZ(), 64, h));
+}
+
 TEST(Tension, Algorithm6RemovesReflexVertices) {
   SafeFlightSector s;
   for (int g = 0; g < 8; ++g) {
@@ -212,6 +264,7 @@ TEST(Tension, SolvesWithObstaclesForThreeFourFiveVehicles) {
     const auto r = plan_tensions(in, st);
     ASSERT_EQ(r.status, Status::Solved) << "n " << n << ": " << r.message;
     ASSERT_EQ(static_cast<int>(r.tensions.size()), n);
+    const auto surface = obstacle_surface_points(in.obstacles, st.point_spacing, -1.0, 4.0);
     const int P = st.sector_pieces;
     EXPECT_EQ(static_cast<int>(r.sectors.size()), 15 * P);
     EXPECT_EQ(static_cast<int>(r.relative.size()), 15 * n * (n - 1) / 2 * st.relative_pieces);
@@ -221,14 +274,21 @@ TEST(Tension, SolvesWithObstaclesForThreeFourFiveVehicles) {
       for (int k = 0; k < 15; ++k) {
         const Eigen::MatrixXd c = r.tensions[i].segment_control_points(k);
         for (int j = 0; j < c.rows(); ++j) EXPECT_LE(Vec3(c.row(j).transpose()).norm(), in.bounds.tension_max + tol);
-        // each part's control points (de Casteljau) in that part's free (star-shaped) sector
+        // each part's control points (de Casteljau) in that part's free (star-shaped) sector or,
+        // where the free cone was used, clear of every obstacle cap of the part
         for (int q = 0; q < P; ++q) {
           const auto& sec = r.sectors[static_cast<std::size_t>(k * P + q)];
           EXPECT_EQ(sec.segment, k);
           if (sec.free_space) continue;
           const Eigen::MatrixXd cq =
               bernstein::subdivision_matrix(static_cast<int>(c.rows()) - 1, double(q) / P, double(q + 1) / P) * c;
-          for (int j = 0; j < cq.rows(); ++j) EXPECT_TRUE(sec.star_contains(cq.row(j).transpose(), -tol)) << i << " " << k;
+          const auto caps = relative_obstacles(surface, in.load, sec.t0, sec.t1, in, st);
+          for (int j = 0; j < cq.rows(); ++j) {
+            const Vec3 d = Vec3(cq.row(j).transpose()).normalized();
+            if (sec.star_contains(d, -tol)) continue;
+            for (std::size_t m = 0; m < caps.direction.size(); ++m)
+              EXPECT_GE(std::acos(std::clamp(d.dot(caps.direction[m]), -1.0, 1.0)), caps.angle[m] - tol) << i << " " << k;
+          }
         }
       }
     for (const auto& rs : r.relative) {
