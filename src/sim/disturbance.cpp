@@ -21,14 +21,6 @@ void tangent_basis(const Vec3& n, Vec3& e1, Vec3& e2) {
 
 }  // namespace
 
-Rng::Rng(std::uint64_t seed, std::uint64_t stream) {
-  std::seed_seq seq{static_cast<std::uint32_t>(seed), static_cast<std::uint32_t>(seed >> 32),
-                    static_cast<std::uint32_t>(stream), static_cast<std::uint32_t>(stream >> 32)};
-  engine_.seed(seq);
-}
-
-double Rng::uniform() { return static_cast<double>(engine_() >> 11) * 0x1.0p-53; }
-
 double Rng::normal() {
   if (has_spare_) {
     has_spare_ = false;

@@ -13,6 +13,7 @@
 
 #include "slung/core/error.hpp"
 #include "slung/core/parallel.hpp"
+#include "slung/core/random.hpp"
 
 namespace slung::team {
 namespace {
@@ -25,33 +26,6 @@ using RowMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowM
 double ms_since(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
-
-std::uint64_t splitmix64(std::uint64_t x) {
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
-}
-
-/// xoshiro256** -- small, fast, identical on every platform (std distributions are not).
-struct Rng {
-  std::uint64_t s[4];
-  explicit Rng(std::uint64_t seed) {
-    for (auto& v : s) v = seed = splitmix64(seed);
-  }
-  static std::uint64_t rotl(std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
-  std::uint64_t next() {
-    const std::uint64_t r = rotl(s[1] * 5, 7) * 9, t = s[1] << 17;
-    s[2] ^= s[0];
-    s[3] ^= s[1];
-    s[1] ^= s[2];
-    s[0] ^= s[3];
-    s[2] ^= t;
-    s[3] = rotl(s[3], 45);
-    return r;
-  }
-  double uniform(double a, double b) { return a + (b - a) * ((next() >> 11) * 0x1.0p-53); }
-};
 
 void validate(const Scenario& sc, const LoadPlannerSettings& s) {
   const auto& tp = sc.team_planner;
@@ -422,7 +396,7 @@ LoadTrajectoryResult plan_load_trajectory(const Scenario& sc, const OccupancyGri
   const std::uint64_t seed = sc.team_planner.seed;
   parallel_for(static_cast<int>(n_chunks), sc.team_planner.threads, [&](int c) {
     {
-      Rng rng(seed * 0x100000001B3ull + static_cast<std::uint64_t>(c));
+      Random rng(seed, static_cast<std::uint64_t>(c));  // one stream per chunk
       for (long si = c * kChunk; si < std::min(n_samples, (c + 1) * kChunk); ++si) {
         Eigen::Map<Eigen::MatrixXd> xw(X.data() + si * stride_s, nw, 3);
         xw = xinit;

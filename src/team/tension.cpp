@@ -18,6 +18,7 @@
 
 #include "slung/core/error.hpp"
 #include "slung/core/parallel.hpp"
+#include "slung/core/random.hpp"
 #include "slung/geometry/shapes.hpp"
 
 namespace slung::team {
@@ -34,31 +35,6 @@ double ms_since(Clock::time_point t0) {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-// splitmix64 / xoshiro256+ : small, fast, reproducible.
-struct Rng {
-  std::uint64_t s[4];
-  explicit Rng(std::uint64_t seed) {
-    for (auto& v : s) {
-      seed += 0x9E3779B97F4A7C15ull;
-      std::uint64_t z = seed;
-      z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-      z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-      v = z ^ (z >> 31);
-    }
-  }
-  static std::uint64_t rotl(std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
-  std::uint64_t next() {
-    const std::uint64_t r = s[0] + s[3], t = s[1] << 17;
-    s[2] ^= s[0];
-    s[3] ^= s[1];
-    s[1] ^= s[2];
-    s[0] ^= s[3];
-    s[2] ^= t;
-    s[3] = rotl(s[3], 45);
-    return r;
-  }
-  double uniform(double a, double b) { return a + (b - a) * ((next() >> 11) * 0x1.0p-53); }
-};
 
 Vec3 unit_dir(double azimuth, double elevation) {
   return Vec3(std::cos(elevation) * std::cos(azimuth), std::cos(elevation) * std::sin(azimuth), std::sin(elevation));
@@ -442,7 +418,7 @@ SamplingOutcome sample_tensions(const TensionInput& in, const TensionSettings& s
     Eigen::MatrixXd Wb(nw, kBlock * cols), QW(nw, kBlock * cols);
     std::vector<double> Jb(kBlock);
     {
-      Rng rng(st.seed * 1000003ull + static_cast<std::uint64_t>(ch));
+      Random rng(st.seed, static_cast<std::uint64_t>(ch));  // one stream per chunk
       auto& out = outcome[ch];
       const int count = std::min(per_chunk, st.samples - ch * per_chunk);
       for (int s0 = 0; s0 < count; s0 += kBlock) {

@@ -114,9 +114,10 @@ INSTANTIATE_TEST_SUITE_P(Examples, GoldenTeam,
                          ::testing::Values(// re-recorded when the load map learned the world's side walls (team_four: again with
                                            // Problem 3 solved without iterative refinement, 2e-4 relative)
                                            // (team_cluttered now plans at half room, team_four at full room;
-                                           // tension costs re-recorded with the free cones: lower, same loads)
-                                           TeamGolden{"team_cluttered", 41.572041, 5.836193, 0.2707, 1},
-                                           TeamGolden{"team_narrow", 0.167478, 0.501517, 0.2707, 1},
-                                           TeamGolden{"team_four", 47.726865, 1.905428, 0.5578, 1}),
+                                           // re-recorded with the free cones and with the project's one
+                                           // random generator in the load and tension sampling)
+                                           TeamGolden{"team_cluttered", 27.695187, 4.061203, 0.2707, 1},
+                                           TeamGolden{"team_narrow", 0.167534, 0.499363, 0.2707, 1},
+                                           TeamGolden{"team_four", 50.940399, 1.239975, 0.5578, 1}),
                          [](const auto& info) { return std::string(info.param.name); });
 #endif

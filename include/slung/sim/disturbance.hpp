@@ -4,8 +4,8 @@
 // turns the truth state into the planning model's 14-state model::State with Gaussian noise.
 // Conventions: docs/truth_model.md.
 #include <cstdint>
-#include <random>
 
+#include "slung/core/random.hpp"
 #include "slung/core/settings.hpp"
 #include "slung/core/types.hpp"
 #include "slung/model/first_order.hpp"
@@ -13,19 +13,22 @@
 
 namespace slung::sim {
 
-/// std::mt19937_64 with its own uniform and normal sampling (Marsaglia polar method), so a seed
-/// gives the same sequence on every platform and standard library.
+/// The project's generator (slung::Random, xoshiro256**) with normal sampling (Marsaglia polar
+/// method), so a seed gives the same sequence on every platform and standard library.
 class Rng {
  public:
   /// `stream` separates independent sequences drawn from one user seed (wind, sensors, ...).
-  explicit Rng(std::uint64_t seed, std::uint64_t stream = 0);
-  double uniform();                 // in [0, 1), 53 random bits
+  explicit Rng(std::uint64_t seed, std::uint64_t stream = 0) : engine_(seed, stream) {}
+  double uniform() { return engine_.uniform(); }  // in [0, 1), 53 random bits
   double normal();                  // N(0, 1)
   double normal(double stddev) { return stddev * normal(); }
-  Vec3 normal3(double stddev) { return Vec3(normal(stddev), normal(stddev), normal(stddev)); }
+  Vec3 normal3(double stddev) {     // x, y, z drawn in that order (not left to argument order)
+    const double x = normal(stddev), y = normal(stddev);
+    return Vec3(x, y, normal(stddev));
+  }
 
  private:
-  std::mt19937_64 engine_;
+  Random engine_;
   double spare_ = 0.0;
   bool has_spare_ = false;
 };

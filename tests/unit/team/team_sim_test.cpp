@@ -289,8 +289,19 @@ simulation: {wind_gust_std: 0, mass_mismatch: 0}
   const Result z = fly_team(zero, hover_trajectory(zero, zero.start_load, 0.8, 1.0), 1, st);
   EXPECT_DOUBLE_EQ(flown(z).disturbances.wind_gust_std_n, 0.0);
   EXPECT_DOUBLE_EQ(flown(z).disturbances.mass_mismatch, 0.0);
-  // and 0 flown: without gusts and mass error the hover error is sensor noise only
-  EXPECT_LT(flown(z).load_rmse, flown(d).load_rmse);
+  // and 0 flown: without gusts the hover error is sensor noise only (the same scene with the
+  // default gusts, over several seeds: one short hover is one realization). The mass mismatch is
+  // left out of this comparison: a 3-5 % heavier truth hovers closer in the first second than the
+  // nominal one (measured: 6.7 vs 8.0 mm over 8 seeds), a lighter one much worse (22 mm).
+  Scenario gusty = zero;
+  gusty.simulation.wind_gust_std = st.default_gust_std;
+  const Trajectory zref = hover_trajectory(zero, zero.start_load, 0.8, 1.0);
+  double with = 0.0, without = 0.0;
+  for (std::uint64_t seed = 1; seed <= 8; ++seed) {
+    with += flown(fly_team(gusty, zref, seed, st)).load_rmse;
+    without += flown(fly_team(zero, zref, seed, st)).load_rmse;
+  }
+  EXPECT_LT(without, with);
 }
 
 // ---- team examples: proposed method vs formation baseline (seed Tables 4.5/4.6, Section 4.2.4)
