@@ -1509,6 +1509,32 @@ std::vector<PiecewiseBernstein> fixed_direction_formation(const TensionInput& in
   return fit_reference(b, [&](int i, std::size_t q) { return Vec3(mags[q](i) * Q.col(i)); });
 }
 
+// A formation whose directions follow the load's velocity v at each fit point (directions(v):
+// 3 x n unit columns), with the magnitudes the least change from the start ones that carries
+// f = m_L (a_L + g e3): t = t0 + Q'(QQ' + damping I)^-1 (f - Q t0), clamped to the tension range.
+// Fitted per segment like rigid_formation.
+template <class Directions>
+std::vector<PiecewiseBernstein> velocity_shaped_formation(const TensionInput& in, const SocpBase& b, double tmin,
+                                                          double tmax, double damping, Directions&& directions) {
+  const int n = b.n;
+  const std::vector<Vec3> f = load_force_at_fit_points(in, b);
+  std::vector<Eigen::MatrixXd> dirs(f.size());
+  std::vector<Eigen::VectorXd> mags(f.size());
+  Eigen::VectorXd t0(n);
+  for (int i = 0; i < n; ++i) t0(i) = in.start_tension[i].norm();
+  for (int k = 0; k < b.nB; ++k)
+    for (int r = 0; r < kFitPoints; ++r) {
+      const std::size_t q = static_cast<std::size_t>(k * kFitPoints + r);
+      Eigen::MatrixXd Q =
+          directions(Vec3(in.load.evaluate3((k + static_cast<double>(r) / (kFitPoints - 1)) * b.lay.segment_duration, 1)));
+      Eigen::Matrix3d G = Q * Q.transpose();
+      if (damping > 0.0) G += damping * Eigen::Matrix3d::Identity();
+      mags[q] = (t0 + Q.transpose() * G.ldlt().solve(f[q] - Q * t0)).cwiseMax(tmin).cwiseMin(tmax);
+      dirs[q] = std::move(Q);
+    }
+  return fit_reference(b, [&](int i, std::size_t q) { return Vec3(mags[q](i) * dirs[q].col(i)); });
+}
+
 // The start formation stretched along the load's horizontal velocity u and narrowed across it:
 // each cable's horizontal part h = a u + c w (w = e3 x u) becomes (a / s') u + (c s') w with
 // s' = 1 - (1 - s) sigma, sigma = min(1, |v_h| / 0.3 m/s) (regular at rest: start and goal),
@@ -1518,32 +1544,21 @@ std::vector<PiecewiseBernstein> fixed_direction_formation(const TensionInput& in
 std::vector<PiecewiseBernstein> stretched_formation(const TensionInput& in, const SocpBase& b, double s, double tmin,
                                                     double tmax) {
   const int n = b.n;
-  const std::vector<Vec3> f = load_force_at_fit_points(in, b);
   const double hmax = 0.98 * std::cos(in.bounds.beta_min);  // a little above beta_min
-  std::vector<Eigen::MatrixXd> dirs(f.size());
-  std::vector<Eigen::VectorXd> mags(f.size());
-  Eigen::VectorXd t0(n);
-  for (int i = 0; i < n; ++i) t0(i) = in.start_tension[i].norm();
-  for (int k = 0; k < b.nB; ++k)
-    for (int r = 0; r < kFitPoints; ++r) {
-      const std::size_t q = static_cast<std::size_t>(k * kFitPoints + r);
-      const Vec3 v = in.load.evaluate3((k + static_cast<double>(r) / (kFitPoints - 1)) * b.lay.segment_duration, 1);
-      const double speed = v.head<2>().norm();
-      const double sq = 1.0 - (1.0 - s) * std::min(1.0, speed / 0.3);
-      const Vec3 u = speed > 1e-9 ? Vec3(v.x() / speed, v.y() / speed, 0.0) : Vec3::UnitX();
-      const Vec3 w(-u.y(), u.x(), 0.0);
-      Eigen::MatrixXd Q(3, n);
-      for (int i = 0; i < n; ++i) {
-        const Vec3 d0 = in.start_tension[i].normalized();
-        Vec3 h = (d0.dot(u) / sq) * u + (d0.dot(w) * sq) * w;
-        if (h.norm() > hmax) h *= hmax / h.norm();
-        Q.col(i) = h + std::sqrt(std::max(0.0, 1.0 - h.squaredNorm())) * Vec3::UnitZ();
-      }
-      const Eigen::LDLT<Eigen::Matrix3d> G(Q * Q.transpose());
-      mags[q] = (t0 + Q.transpose() * G.solve(f[q] - Q * t0)).cwiseMax(tmin).cwiseMin(tmax);
-      dirs[q] = std::move(Q);
+  return velocity_shaped_formation(in, b, tmin, tmax, 0.0, [&](const Vec3& v) {
+    const double speed = v.head<2>().norm();
+    const double sq = 1.0 - (1.0 - s) * std::min(1.0, speed / 0.3);
+    const Vec3 u = speed > 1e-9 ? Vec3(v.x() / speed, v.y() / speed, 0.0) : Vec3::UnitX();
+    const Vec3 w(-u.y(), u.x(), 0.0);
+    Eigen::MatrixXd Q(3, n);
+    for (int i = 0; i < n; ++i) {
+      const Vec3 d0 = in.start_tension[i].normalized();
+      Vec3 h = (d0.dot(u) / sq) * u + (d0.dot(w) * sq) * w;
+      if (h.norm() > hmax) h *= hmax / h.norm();
+      Q.col(i) = h + std::sqrt(std::max(0.0, 1.0 - h.squaredNorm())) * Vec3::UnitZ();
     }
-  return fit_reference(b, [&](int i, std::size_t q) { return Vec3(mags[q](i) * dirs[q].col(i)); });
+    return Q;
+  });
 }
 
 // Directions of a team in file along u (unit, horizontal), w = e3 x u across: slot k of n at the
@@ -1597,38 +1612,25 @@ std::vector<PiecewiseBernstein> file_formation(const TensionInput& in, const Soc
   const double flip = side < 0.0 ? -1.0 : 1.0;
   std::vector<int> slot(static_cast<std::size_t>(n));
   for (int k = 0; k < n; ++k) slot[order[k]] = k;
-  const std::vector<Vec3> f = load_force_at_fit_points(in, b);
-  std::vector<Eigen::MatrixXd> dirs(f.size());
-  std::vector<Eigen::VectorXd> mags(f.size());
-  Eigen::VectorXd t0(n);
-  for (int i = 0; i < n; ++i) t0(i) = in.start_tension[i].norm();
-  for (int k = 0; k < b.nB; ++k)
-    for (int r = 0; r < kFitPoints; ++r) {
-      const std::size_t q = static_cast<std::size_t>(k * kFitPoints + r);
-      const Vec3 v = in.load.evaluate3((k + static_cast<double>(r) / (kFitPoints - 1)) * b.lay.segment_duration, 1);
-      const double speed = v.head<2>().norm();
-      const double sigma = std::min(1.0, speed / 0.3);
-      Vec3 u = speed > 1e-9 ? Vec3(v.x() / speed, v.y() / speed, 0.0) : u0;
-      if (u.dot(u0) < 0.0) u = -u;  // keep the order: the file turns, it does not reverse
-      const std::vector<Vec3> file = file_directions(n, angle, in.bounds.beta_min, u);
-      Eigen::MatrixXd Q(3, n);
-      for (int i = 0; i < n; ++i) {
-        Vec3 d = file[static_cast<std::size_t>(slot[i])];
-        if (flip < 0.0) {  // mirror across the vertical plane through u
-          const Vec3 wu(-u.y(), u.x(), 0.0);
-          d -= 2.0 * d.dot(wu) * wu;
-        }
-        const Vec3 d0 = in.start_tension[i].normalized();
-        Vec3 blended;
-        for (int a = 0; a < 3; ++a) blended[a] = (1.0 - sigma) * d0[a] + sigma * d[a];
-        const double norm = blended.norm();
-        for (int a = 0; a < 3; ++a) Q(a, i) = blended[a] / norm;
-      }
-      const Eigen::Matrix3d G = Q * Q.transpose() + 1e-3 * Eigen::Matrix3d::Identity();
-      mags[q] = (t0 + Q.transpose() * G.ldlt().solve(f[q] - Q * t0)).cwiseMax(tmin).cwiseMin(tmax);
-      dirs[q] = std::move(Q);
+  return velocity_shaped_formation(in, b, tmin, tmax, 1e-3, [&](const Vec3& v) {
+    const double speed = v.head<2>().norm();
+    const double sigma = std::min(1.0, speed / 0.3);
+    Vec3 u = speed > 1e-9 ? Vec3(v.x() / speed, v.y() / speed, 0.0) : u0;
+    if (u.dot(u0) < 0.0) u = -u;  // keep the order: the file turns, it does not reverse
+    const std::vector<Vec3> file = file_directions(n, angle, in.bounds.beta_min, u);
+    const Vec3 wu(-u.y(), u.x(), 0.0);
+    Eigen::MatrixXd Q(3, n);
+    for (int i = 0; i < n; ++i) {
+      Vec3 d = file[static_cast<std::size_t>(slot[i])];
+      if (flip < 0.0) d -= 2.0 * d.dot(wu) * wu;  // mirror across the vertical plane through u
+      const Vec3 d0 = in.start_tension[i].normalized();
+      Vec3 blended;
+      for (int a = 0; a < 3; ++a) blended[a] = (1.0 - sigma) * d0[a] + sigma * d[a];
+      const double norm = blended.norm();
+      for (int a = 0; a < 3; ++a) Q(a, i) = blended[a] / norm;
     }
-  return fit_reference(b, [&](int i, std::size_t q) { return Vec3(mags[q](i) * dirs[q].col(i)); });
+    return Q;
+  });
 }
 
 ElasticDiagnosis diagnose(const Socp& e, const ConvexResult& r) {
