@@ -1599,9 +1599,11 @@ std::vector<PiecewiseBernstein> file_formation(const TensionInput& in, const Soc
   const Vec3 heading = (in.load.evaluate3(in.load.duration()) - in.load.evaluate3(0.0)).cwiseProduct(Vec3(1, 1, 0));
   const Vec3 u0 = heading.norm() > 1e-9 ? Vec3(heading.normalized()) : Vec3::UnitX();
   const Vec3 w0(-u0.y(), u0.x(), 0.0);
-  if (file_directions(n, angle, in.bounds.beta_min, u0).empty()) return {};
+  // the file in its own frame (x along the track, y across, z up), computed once
+  std::vector<Vec3> local = file_directions(n, angle, in.bounds.beta_min, Vec3::UnitX());
+  if (local.empty()) return {};
   // slots front to back by the start formation's along-track coordinate; the across-track
-  // alternation matched to the start formation's sides
+  // alternation matched to the start formation's sides (mirrored once when they disagree)
   std::vector<int> order(static_cast<std::size_t>(n));
   for (int i = 0; i < n; ++i) order[i] = i;
   std::stable_sort(order.begin(), order.end(), [&](int a, int c) {
@@ -1609,7 +1611,8 @@ std::vector<PiecewiseBernstein> file_formation(const TensionInput& in, const Soc
   });
   double side = 0.0;
   for (int k = 0; k < n; ++k) side += (k % 2 ? -1.0 : 1.0) * in.start_tension[order[k]].normalized().dot(w0);
-  const double flip = side < 0.0 ? -1.0 : 1.0;
+  if (side < 0.0)
+    for (auto& d : local) d.y() = -d.y();
   std::vector<int> slot(static_cast<std::size_t>(n));
   for (int k = 0; k < n; ++k) slot[order[k]] = k;
   return velocity_shaped_formation(in, b, tmin, tmax, 1e-3, [&](const Vec3& v) {
@@ -1617,15 +1620,13 @@ std::vector<PiecewiseBernstein> file_formation(const TensionInput& in, const Soc
     const double sigma = std::min(1.0, speed / 0.3);
     Vec3 u = speed > 1e-9 ? Vec3(v.x() / speed, v.y() / speed, 0.0) : u0;
     if (u.dot(u0) < 0.0) u = -u;  // keep the order: the file turns, it does not reverse
-    const std::vector<Vec3> file = file_directions(n, angle, in.bounds.beta_min, u);
-    const Vec3 wu(-u.y(), u.x(), 0.0);
+    const Vec3 w(-u.y(), u.x(), 0.0);
     Eigen::MatrixXd Q(3, n);
     for (int i = 0; i < n; ++i) {
-      Vec3 d = file[static_cast<std::size_t>(slot[i])];
-      if (flip < 0.0) d -= 2.0 * d.dot(wu) * wu;  // mirror across the vertical plane through u
+      const Vec3& f = local[static_cast<std::size_t>(slot[i])];
       const Vec3 d0 = in.start_tension[i].normalized();
       Vec3 blended;
-      for (int a = 0; a < 3; ++a) blended[a] = (1.0 - sigma) * d0[a] + sigma * d[a];
+      for (int a = 0; a < 3; ++a) blended[a] = (1.0 - sigma) * d0[a] + sigma * (f.x() * u[a] + f.y() * w[a] + (a == 2 ? f.z() : 0.0));
       const double norm = blended.norm();
       for (int a = 0; a < 3; ++a) Q(a, i) = blended[a] / norm;
     }
