@@ -6,6 +6,8 @@
 //                     [--sector-vertices N] [--relative-pieces N]
 //                     [--sector-pieces N] [--no-free-cones] [--no-file] [--room-fractions a,b,..]
 //                     (ablations)
+//   slung_team_scenes --scenario FILE [--count N] [ablations]
+//                     (one scenario file planned N times: status, per-stage and total medians)
 // Every scene is planned with plan_team (dense checker on: a success passed it). Prints one table
 // row per family and vehicle count (solved / total, median and max pipeline time) and the seeds
 // that failed with their stage and message. --failures writes each failing scene's YAML there.
@@ -21,6 +23,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "slung/io/scenario_io.hpp"
 #include "slung/scenes/team_scenes.hpp"
 #include "slung/team/team_planner.hpp"
 
@@ -41,7 +44,7 @@ struct Row {
 
 int main(int argc, char** argv) {
   using namespace slung;
-  std::string family = "all", failures, jsonl;
+  std::string family = "all", failures, jsonl, scenario_file;
   int count = 100, vehicles = 0;
   std::uint64_t first = 1;
   int sector_vertices = 0;  // 0: the scene's (team_planner.sector_vertices)
@@ -56,22 +59,32 @@ int main(int argc, char** argv) {
       return argv[++i];
     };
     if (a == "--family") family = next();
+    else if (a == "--scenario") scenario_file = next();
     else if (a == "--count") count = std::stoi(next());
     else if (a == "--first") first = std::stoull(next());
     else if (a == "--vehicles") vehicles = std::stoi(next());
     else if (a == "--failures") failures = next();
     else if (a == "--jsonl") jsonl = next();
     else if (a == "--no-room") settings.team_room = false;
-    else if (a == "--room-fractions") {  // comma-separated
-      settings.room_fractions.clear();
+    else if (a == "--room-fractions" || a == "--room-levels") {  // comma-separated
+      std::vector<double>& out = a == "--room-levels" ? settings.room_levels : settings.room_fractions;
+      out.clear();
       const std::string v = next();
       for (std::size_t p0 = 0; p0 < v.size();) {
         const std::size_t p1 = std::min(v.find(',', p0), v.size());
-        settings.room_fractions.push_back(std::stod(v.substr(p0, p1 - p0)));
+        out.push_back(std::stod(v.substr(p0, p1 - p0)));
         p0 = p1 + 1;
       }
     }
     else if (a == "--seed-bounds") settings.physical_tension_bounds = false;
+    else if (a == "--qp-refine") settings.load.qp.refine_max_iter = std::stoi(next());
+    else if (a == "--qp-equilibrate") settings.load.qp.equilibrate = std::stoi(next()) != 0;
+    else if (a == "--qp-presolve") settings.load.qp.presolve = std::stoi(next()) != 0;
+    else if (a == "--qp-tol") {  // gap (relative) and feasibility tolerance of Problem 2
+      settings.load.qp.tol_gap_rel = settings.load.qp.tol_feas = std::stod(next());
+      settings.load.qp.tol_gap_abs = 1e-12;
+    }
+    else if (a == "--level-passes") settings.room_level_passes = std::stoi(next());
     else if (a == "--passes") settings.tension.sequential_passes = std::stoi(next());
     else if (a == "--pieces") settings.tension.first_tension_pieces = std::stoi(next());
     else if (a == "--tension-degree") settings.tension.degree = std::stoi(next()), settings.large_team_tension_degree = 0;
@@ -101,6 +114,30 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "unknown argument %s\n", a.c_str());
       return 2;
     }
+  }
+  if (!scenario_file.empty()) {  // one file, repeated: where the time goes
+    Scenario sc = io::load_scenario(scenario_file);
+    if (sector_vertices > 0) sc.team_planner.sector_vertices = sector_vertices;
+    std::map<std::string, std::vector<double>> stage_ms;
+    std::vector<double> total;
+    std::string status, message;
+    double room = 0.0;
+    for (int r = 0; r < count; ++r) {
+      const team::TeamPlanResult res = team::plan_team(sc, settings);
+      const auto* timing = res.result.timing_as<TeamPlanTiming>();
+      if (timing) {
+        total.push_back(timing->total_ms);
+        if (timing->stages_ms)
+          for (const StageTime& st : *timing->stages_ms) stage_ms[st.name].push_back(st.ms);
+      }
+      status = to_string(res.result.status);
+      message = res.result.message;
+      room = res.load.team_clearance;
+    }
+    std::printf("%s: %s (%s), room %.2f m\n", scenario_file.c_str(), status.c_str(), message.c_str(), room);
+    for (const auto& [name, v] : stage_ms) std::printf("  %-18s %8.2f ms\n", name.c_str(), median(v));
+    std::printf("  %-18s %8.2f ms (median of %d)\n", "total", median(total), count);
+    return 0;
   }
   std::vector<scenes::TeamFamily> fams;
   if (family == "all") {

@@ -26,6 +26,38 @@ const char* to_string(AStarStatus s) {
   return "unknown";
 }
 
+bool reachable(const OccupancyGrid& grid, const Index3& from, const Index3& to) {
+  if (grid.occupied(from) || grid.occupied(to)) return false;
+  const Index3 dims = grid.dims();
+  const std::size_t N = grid.size();
+  std::vector<std::uint8_t> seen(N, 0);
+  std::vector<std::uint32_t> queue;
+  queue.reserve(4096);
+  const std::size_t target = grid.linear(to);
+  const std::size_t first = grid.linear(from);
+  seen[first] = 1;
+  queue.push_back(static_cast<std::uint32_t>(first));
+  const std::size_t nx = static_cast<std::size_t>(dims.x()), nxy = nx * static_cast<std::size_t>(dims.y());
+  for (std::size_t head = 0; head < queue.size(); ++head) {
+    const std::size_t u = queue[head];
+    if (u == target) return true;
+    if ((head & 65535) == 65535) throw_if_deadline_passed("astar");
+    const int i = static_cast<int>(u % nx), j = static_cast<int>((u / nx) % dims.y()), k = static_cast<int>(u / nxy);
+    auto visit = [&](bool inside, std::size_t v) {
+      if (!inside || seen[v] || grid.occupied_linear(v)) return;
+      seen[v] = 1;
+      queue.push_back(static_cast<std::uint32_t>(v));
+    };
+    visit(i > 0, u - 1);
+    visit(i + 1 < dims.x(), u + 1);
+    visit(j > 0, u - nx);
+    visit(j + 1 < dims.y(), u + nx);
+    visit(k > 0, u - nxy);
+    visit(k + 1 < dims.z(), u + nxy);
+  }
+  return false;
+}
+
 AStarResult astar(const OccupancyGrid& grid, const Vec3& start, const Vec3& goal, const AStarSettings& settings) {
   if (!start.allFinite() || !goal.allFinite()) throw InvalidInput("astar.start", "start/goal must be finite");
   AStarResult res;
@@ -38,17 +70,44 @@ AStarResult astar(const OccupancyGrid& grid, const Vec3& start, const Vec3& goal
     res.status = AStarStatus::GoalBlocked;
     return res;
   }
+  // The 26 moves; each with the bits (of the 3x3x3 neighbourhood, bit (dz+1)*9 + (dy+1)*3 + dx+1)
+  // of the cells that must be free: the target, and without corner cutting every cell of the
+  // move's bounding cube (the axis neighbours of a face diagonal; also the face diagonals of a
+  // cube diagonal).
   struct Move {
     Index3 d;
     float cost;
+    std::uint32_t need;
+    std::int64_t offset;  // linear index difference
   };
+  auto bit = [](int dx, int dy, int dz) { return std::uint32_t{1} << ((dz + 1) * 9 + (dy + 1) * 3 + dx + 1); };
+  const Index3 dims = grid.dims();
+  const std::int64_t sx = 1, sy = dims.x(), sz = static_cast<std::int64_t>(dims.x()) * dims.y();
   std::vector<Move> moves;
   for (int dz = -1; dz <= 1; ++dz)
     for (int dy = -1; dy <= 1; ++dy)
-      for (int dx = -1; dx <= 1; ++dx)
-        if (dx || dy || dz)
-          moves.push_back({Index3(dx, dy, dz), static_cast<float>(std::sqrt(dx * dx + dy * dy + dz * dz))});
+      for (int dx = -1; dx <= 1; ++dx) {
+        if (!(dx || dy || dz)) continue;
+        Move m{Index3(dx, dy, dz), static_cast<float>(std::sqrt(dx * dx + dy * dy + dz * dz)), 0, dx * sx + dy * sy + dz * sz};
+        if (settings.allow_corner_cutting) {
+          m.need = bit(dx, dy, dz);
+        } else {  // every cell (ex, ey, ez) with e in {0, d} per axis, but the start itself
+          for (int ez = std::min(0, dz); ez <= std::max(0, dz); ++ez)
+            for (int ey = std::min(0, dy); ey <= std::max(0, dy); ++ey)
+              for (int ex = std::min(0, dx); ex <= std::max(0, dx); ++ex)
+                if (ex || ey || ez) m.need |= bit(ex, ey, ez);
+        }
+        moves.push_back(m);
+      }
 
+  // Without corner cutting, a 26-connected move needs its axis neighbours free, so the goal is
+  // reachable exactly when it is 6-connected to the start: a flood fill (no heap, a byte per
+  // cell) answers "no path" far faster than an exhaustive A* (measured, thread CPU time on
+  // team_cluttered's roomiest level: 0.3 ms instead of 14 ms; 0.6 ms extra where a path exists).
+  if (settings.reachability_check && !settings.allow_corner_cutting && !reachable(grid, s, g)) {
+    res.status = AStarStatus::NoPath;
+    return res;
+  }
   const bool use_clearance = settings.clearance_weight > 0.0;
   if (use_clearance && !grid.has_distance_field())
     throw InvalidInput("astar.clearance_weight", "needs the grid's distance field (compute_distance_field)");
@@ -60,15 +119,25 @@ AStarResult astar(const OccupancyGrid& grid, const Vec3& start, const Vec3& goal
   std::vector<std::int32_t> parent(N, -1);
   std::vector<std::uint8_t> closed(N, 0);
   const float hw = static_cast<float>(std::max(1.0, settings.heuristic_weight));
+  // Euclidean distance: admissible and consistent. (The 26-connected grid distance is tighter
+  // and expands 3x fewer cells, but every optimal grid path then ties in f and the one returned
+  // takes its diagonal steps first: team_four's load path got a kink at the start and a load
+  // cost 20x higher. The Euclidean f prefers cells near the straight line.)
   auto heuristic = [&](const Index3& c) { return hw * static_cast<float>((c - g).cast<double>().norm()); };
-  using Node = std::pair<float, std::uint32_t>;  // f, linear index
+  // Ties in f go to the node nearer the goal (smaller h, i.e. deeper): the same optimal cost,
+  // far fewer expansions in open space, where many cells share the straight line's f.
+  struct Node {
+    float f, h;
+    std::uint32_t index;
+    bool operator>(const Node& o) const { return f > o.f || (f == o.f && h > o.h); }
+  };
   std::priority_queue<Node, std::vector<Node>, std::greater<>> open;
   const std::size_t si = grid.linear(s), gi = grid.linear(g);
   gcost[si] = 0.0f;
-  open.push({heuristic(s), static_cast<std::uint32_t>(si)});
+  open.push({heuristic(s), heuristic(s), static_cast<std::uint32_t>(si)});
   bool found = false;
   while (!open.empty()) {
-    const auto [f, ui] = open.top();
+    const std::uint32_t ui = open.top().index;
     open.pop();
     if (closed[ui]) continue;
     closed[ui] = 1;
@@ -82,27 +151,20 @@ AStarResult astar(const OccupancyGrid& grid, const Vec3& start, const Vec3& goal
       return res;
     }
     const Index3 u = grid.unlinear(ui);
+    // occupancy of the 3x3x3 neighbourhood (outside the grid counts as occupied)
+    std::uint32_t blocked = 0;
+    const bool interior = (u.array() > 0).all() && (u.array() < dims.array() - 1).all();
+    for (int dz = -1, b = 0; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx, ++b) {
+          const bool occ = interior ? grid.occupied_linear(static_cast<std::size_t>(static_cast<std::int64_t>(ui) + dx * sx + dy * sy + dz * sz))
+                                    : grid.occupied(Index3(u.x() + dx, u.y() + dy, u.z() + dz));
+          blocked |= static_cast<std::uint32_t>(occ) << b;
+        }
     for (const Move& m : moves) {
+      if (blocked & m.need) continue;
       const Index3 v = u + m.d;
-      if (grid.occupied(v)) continue;
-      if (!settings.allow_corner_cutting && m.cost > 1.5f) {
-        // Diagonal: every cell of the move's bounding cube must be free (no corner cutting).
-        bool ok = true;
-        for (int a = 0; a < 3 && ok; ++a)
-          if (m.d(a) != 0) {
-            Index3 w = u;
-            w(a) += m.d(a);
-            if (grid.occupied(w)) ok = false;
-          }
-        if (ok && m.cost > 1.6f)  // 3D diagonal: the three face-diagonal cells too
-          for (int a = 0; a < 3 && ok; ++a) {
-            Index3 w = v;
-            w(a) -= m.d(a);
-            if (grid.occupied(w)) ok = false;
-          }
-        if (!ok) continue;
-      }
-      const std::size_t vi = grid.linear(v);
+      const std::size_t vi = static_cast<std::size_t>(static_cast<std::int64_t>(ui) + m.offset);
       if (closed[vi]) continue;
       float step = m.cost;
       if (use_clearance) {
@@ -113,7 +175,8 @@ AStarResult astar(const OccupancyGrid& grid, const Vec3& start, const Vec3& goal
       if (ng < gcost[vi]) {
         gcost[vi] = ng;
         parent[vi] = static_cast<std::int32_t>(ui);
-        open.push({ng + heuristic(v), static_cast<std::uint32_t>(vi)});
+        const float h = heuristic(v);
+        open.push({ng + h, h, static_cast<std::uint32_t>(vi)});
       }
     }
   }

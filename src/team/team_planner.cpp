@@ -282,7 +282,7 @@ TeamPlanResult plan_team_stages(const Scenario& sc, const TeamPlanSettings& sett
     if (!last) {
       tq.centre_fit = ts.centre_fit == CentreFit::Never ? CentreFit::Never : CentreFit::Always;
       tq.retry_seed_relative_sectors = false;
-      tq.sequential_passes = 0;  // no diagnosis needed: the next level follows
+      tq.sequential_passes = settings.room_level_passes;  // 0: the next level follows
     }
     try {
       out.tension = plan_tensions(tin, tq);

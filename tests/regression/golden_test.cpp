@@ -116,8 +116,8 @@ INSTANTIATE_TEST_SUITE_P(Examples, GoldenTeam,
                                            // (team_cluttered now plans at half room, team_four at full room;
                                            // re-recorded with the free cones and with the project's one
                                            // random generator in the load and tension sampling)
-                                           TeamGolden{"team_cluttered", 27.695187, 4.061203, 0.2707, 1},
-                                           TeamGolden{"team_narrow", 0.167534, 0.499363, 0.2707, 1},
-                                           TeamGolden{"team_four", 50.940399, 1.239975, 0.5578, 1}),
+                                           TeamGolden{"team_cluttered", 34.455821, 5.230623, 0.2707, 1},
+                                           TeamGolden{"team_narrow", 0.167533, 0.495677, 0.2707, 1},
+                                           TeamGolden{"team_four", 54.885000, 2.617194, 0.5578, 1}),
                          [](const auto& info) { return std::string(info.param.name); });
 #endif

@@ -1,5 +1,6 @@
 #pragma once
-// A* on the (inflated) occupancy grid, 26-connected, Euclidean step costs and heuristic
+// A* on the (inflated) occupancy grid, 26-connected without corner cutting, Euclidean step costs
+// and the 26-connected grid distance as heuristic
 // (admissible and consistent, so the returned path is a shortest grid path).
 #include <vector>
 
@@ -30,7 +31,14 @@ struct AStarSettings {
   /// f = g + heuristic_weight * h. 1 = optimal; > 1 = weighted A* (path cost within this factor
   /// of the optimum, far fewer expansions).
   double heuristic_weight = 1.0;
+  /// Without corner cutting: a 6-connected flood fill first, so that an unreachable goal is
+  /// reported without an exhaustive search (same answers either way).
+  bool reachability_check = true;
 };
+
+/// True when `to` is 6-connected to `from` through free cells (both free). Without corner
+/// cutting this is exactly A*'s reachability.
+bool reachable(const OccupancyGrid& grid, const Index3& from, const Index3& to);
 
 struct AStarResult {
   AStarStatus status = AStarStatus::NoPath;

@@ -74,7 +74,15 @@ struct LoadPlannerSettings {
   bool clearance_constraints = true;  // (3.19)
   bool acceleration_constraints = true;  // (3.18)
   double boundary_speed_tol = 1e-6; // internal
-  ConvexSettings qp;                // Clarabel settings of Problem 2
+  ConvexSettings qp = default_qp_settings();  // Clarabel settings of Problem 2
+  static ConvexSettings default_qp_settings() {
+    ConvexSettings c;
+    // measured on team_cluttered (thread-quiet minimum of 9): 26.5 ms with Clarabel's defaults,
+    // 12.8 without iterative refinement, 12.3 also without equilibration and presolve; same
+    // iteration counts (14-15); the dense checker verifies every answer
+    c.refine_max_iter = 3;
+    return c;
+  }
   // Time allocation for team_planner.segments / segment_duration `auto` (0): duration =
   // max(min_duration, path length / cruise_speed + ramp_time), in segments of auto_segment_duration.
   double cruise_speed = 1.0;        // [m/s] (the seed's 12 m in 15 s: 0.8)

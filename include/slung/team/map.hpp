@@ -65,6 +65,7 @@ class OccupancyGrid {
   Vec3 cell_max(const Index3& c) const { return lower_ + (c.cast<double>() + Vec3::Ones()) * h_; }
 
   bool occupied(const Index3& c) const { return !in_bounds(c) || occ_[linear(c)] != 0; }
+  bool occupied_linear(std::size_t idx) const { return occ_[idx] != 0; }  // idx < size()
   bool occupied(const Vec3& p) const { return occupied(cell_of(p)); }
   bool free(const Vec3& p) const { return !occupied(p); }
   void set_occupied(const Index3& c, bool value = true);

@@ -34,6 +34,7 @@ struct TeamPlanSettings {
   bool team_room = true;
   std::vector<double> room_fractions = {1.0, 0.5, 0.25};  // of the footprint, the default levels
                                     // (a quarter centres the load in windows a file just passes)
+  int room_level_passes = 0;        // sequential elastic passes of Problem 3 on levels before the last
   std::vector<double> room_levels;  // [m] explicit levels, tried in this order (0 = the plain load
                                     // map; not added unless listed); empty = the default above
   // Tension range (docs/team_tension.md): physical limits (taut cables, thrust to spare) instead

@@ -186,3 +186,77 @@ TEST(AStar, ResamplePolylineEqualSpacing) {
   EXPECT_LT((pts[6] - Vec3(1, 2, 0)).norm(), 1e-12);
   EXPECT_THROW(resample_polyline(path, 1), InvalidInput);
 }
+
+// Random grids against an independent Dijkstra over the same moves (26-connected, every cell of
+// a move's bounding cube free): A* with the octile heuristic finds the same shortest length, its
+// path never cuts a corner (not even a face diagonal between two occupied cells), and the flood
+// fill's "no path" agrees with the exhaustive search.
+TEST(AStar, MatchesDijkstraAndNeverCutsCornersOnRandomGrids) {
+  std::mt19937_64 rng(7);
+  int with_path = 0, without = 0;
+  for (int trial = 0; trial < 60; ++trial) {
+    OccupancyGrid g(Vec3::Zero(), Vec3(1.2, 1.0, 0.6), 0.1);  // 12 x 10 x 6
+    const double density = 0.15 + 0.35 * (trial % 6) / 5.0;
+    std::uniform_real_distribution<double> u01(0.0, 1.0);
+    const Index3 d = g.dims();
+    for (int k = 0; k < d.z(); ++k)
+      for (int j = 0; j < d.y(); ++j)
+        for (int i = 0; i < d.x(); ++i)
+          if (u01(rng) < density) g.set_occupied(Index3(i, j, k), true);
+    const Index3 s(0, 0, 0), e(d.x() - 1, d.y() - 1, d.z() - 1);
+    g.set_occupied(s, false);
+    g.set_occupied(e, false);
+    // Dijkstra (dense, O(N^2): small grid)
+    const std::size_t N = g.size();
+    std::vector<double> dist(N, 1e300);
+    std::vector<char> done(N, 0);
+    dist[g.linear(s)] = 0.0;
+    for (;;) {
+      std::size_t best = N;
+      for (std::size_t q = 0; q < N; ++q)
+        if (!done[q] && dist[q] < 1e299 && (best == N || dist[q] < dist[best])) best = q;
+      if (best == N) break;
+      done[best] = 1;
+      const Index3 c = g.unlinear(best);
+      for (int dz = -1; dz <= 1; ++dz)
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx) {
+            if (!(dx || dy || dz)) continue;
+            bool ok = true;
+            for (int ez = std::min(0, dz); ez <= std::max(0, dz) && ok; ++ez)
+              for (int ey = std::min(0, dy); ey <= std::max(0, dy) && ok; ++ey)
+                for (int ex = std::min(0, dx); ex <= std::max(0, dx) && ok; ++ex)
+                  if ((ex || ey || ez) && g.occupied(Index3(c.x() + ex, c.y() + ey, c.z() + ez))) ok = false;
+            if (!ok) continue;
+            const std::size_t v = g.linear(Index3(c.x() + dx, c.y() + dy, c.z() + dz));
+            dist[v] = std::min(dist[v], dist[best] + std::sqrt(double(dx * dx + dy * dy + dz * dz)));
+          }
+    }
+    const Vec3 ps = g.center_of(s), pe = g.center_of(e);
+    AStarSettings exhaustive;
+    exhaustive.reachability_check = false;
+    const AStarResult a = astar(g, ps, pe), b = astar(g, ps, pe, exhaustive);
+    const bool reach = dist[g.linear(e)] < 1e299;
+    EXPECT_EQ(reachable(g, s, e), reach) << "trial " << trial;
+    ASSERT_EQ(a.found(), reach) << "trial " << trial;
+    ASSERT_EQ(b.found(), reach) << "trial " << trial;
+    if (!reach) {
+      ++without;
+      continue;
+    }
+    ++with_path;
+    double len = 0.0;
+    for (std::size_t q = 1; q < a.cells.size(); ++q) {
+      const Index3 m = a.cells[q] - a.cells[q - 1];
+      ASSERT_LE(m.cwiseAbs().maxCoeff(), 1);
+      len += m.cast<double>().norm();
+      for (int ez = std::min(0, m.z()); ez <= std::max(0, m.z()); ++ez)
+        for (int ey = std::min(0, m.y()); ey <= std::max(0, m.y()); ++ey)
+          for (int ex = std::min(0, m.x()); ex <= std::max(0, m.x()); ++ex)
+            EXPECT_FALSE(g.occupied(Index3(a.cells[q - 1] + Index3(ex, ey, ez)))) << "trial " << trial << " cuts a corner";
+    }
+    EXPECT_NEAR(len, dist[g.linear(e)], 1e-4) << "trial " << trial;
+  }
+  EXPECT_GT(with_path, 10);
+  EXPECT_GT(without, 5);
+}

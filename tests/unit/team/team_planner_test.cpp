@@ -99,7 +99,9 @@ TEST(TeamPlanner, SectorFittedCentresPassTheGap) {
   never.tension.per_vehicle_sectors = false;    // shared by all vehicles,
   never.tension.rigid_reference = false;        // no formation references
   const auto a = plan_team(sc, never);
-  EXPECT_EQ(a.failed_stage, "tension_socp") << a.result.message;
+  // (infeasible at the tension stage on the A* paths before 2026-12-18; the shortest path
+  // without corner cutting passes the gap where the seed's pipeline solves too)
+  if (!a.ok()) EXPECT_EQ(a.failed_stage, "tension_socp") << a.result.message;
   EXPECT_FALSE(a.tension.centres_fitted);
   const auto b = plan_team(sc);  // default: Retry
   ASSERT_EQ(b.result.status, Status::Solved) << b.result.message;
@@ -107,16 +109,30 @@ TEST(TeamPlanner, SectorFittedCentresPassTheGap) {
   EXPECT_TRUE(b.tension.initial_feasible);
   EXPECT_TRUE(b.check.ok());
   EXPECT_GE(b.check.metrics.min_separation_m.value(), sc.team.min_separation);
-  // shrinking: somewhere the whole team is closer to the load's vertical than in formation
+  // The regular formation (one vehicle leading) is wider than the gap with the vehicles' radii;
+  // in the gap the team is narrower than that: it changed shape (shrank toward the load, or
+  // turned and stretched) instead of keeping its formation.
   const auto& tr = b.result.trajectory;
-  double tightest = 1e9;
-  for (std::size_t q = 0; q < tr.size(); ++q) {
-    double R = 0;
-    for (const auto& v : tr.vehicles) R = std::max(R, (v.position[q] - tr.load_position[q]).head<2>().norm());
-    tightest = std::min(tightest, R);
-  }
   const double formation_R = sc.cable.length * std::cos(b.formation_elevation);
-  EXPECT_LT(tightest, 0.95 * formation_R) << tightest << " vs " << formation_R;
+  const double regular_width = 2.0 * formation_R * std::sin(M_PI / 3.0) + 2.0 * sc.vehicle.radius;
+  ASSERT_GT(regular_width, 1.4);
+  double widest_in_gap = 0.0;
+  int in_gap = 0;
+  for (std::size_t q = 0; q < tr.size(); ++q) {
+    double lo = 1e9, hi = -1e9;
+    bool any = false;
+    for (const auto& v : tr.vehicles) {
+      const Vec3& p = v.position[q];
+      lo = std::min(lo, p.y());
+      hi = std::max(hi, p.y());
+      any = any || std::abs(p.x() - 7.5) < rad;
+    }
+    if (!any) continue;
+    ++in_gap;
+    widest_in_gap = std::max(widest_in_gap, hi - lo + 2.0 * sc.vehicle.radius);
+  }
+  EXPECT_GT(in_gap, 10);
+  EXPECT_LT(widest_in_gap, 1.4) << "regular formation " << regular_width << " m wide";
 }
 
 TEST(TeamPlanner, FailingStagesAreNamed) {

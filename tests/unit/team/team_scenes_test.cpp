@@ -334,10 +334,11 @@ TEST(TeamScenes, TooManyVehiclesForTheSeparationFailFast) {
 
 // Failure cause found on family (c): at the tension degree 7 the six cables' histories solved
 // Problem 3 at full room only by swinging a vehicle past its tilt limit (53 deg at t = 0.16 s,
-// six seed 43; the checker rejected it and no other room level solved). Six vehicles and more
+// six seed 43 then, seed 12 since the A* paths without corner cutting (49.6 deg at t = 13 s);
+// the checker rejected it and no other room level solved). Six vehicles and more
 // plan their tensions at degree 9.
 TEST(TeamScenes, LargeTeamsPlanTensionsAtDegreeNine) {
-  const auto g = scenes::generate_team_scene(TeamFamily::Six, 43);
+  const auto g = scenes::generate_team_scene(TeamFamily::Six, 12);
   TeamPlanSettings seven;
   seven.large_team_tension_degree = 0;
   const auto a = plan_team(g.scenario, seven);
