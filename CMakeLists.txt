@@ -7,6 +7,8 @@ option(SLUNG_SANITIZE "Build with address and undefined-behaviour sanitizers" OF
 option(SLUNG_BUILD_FUZZ "Build the libFuzzer targets in fuzz/ (clang; implies the sanitizers)" OFF)
 option(SLUNG_BUILD_VIEWER "Bundle the HTML viewer with npm (needs node/npm)" ON)
 option(SLUNG_BUILD_TEAM "Build the team planner (needs cargo for the Clarabel bridge)" ON)
+option(SLUNG_BUILD_PYTHON "Build the Python package's module (nanobind, python/; docs/python.md) and its pytest suite" OFF)
+option(SLUNG_REQUIRE_TEAM "Fail when the team planner cannot be built (no cargo) instead of leaving it out" OFF)
 option(SLUNG_NATIVE_ARCH "Compile for the build machine's CPU (-march=native: AVX/FMA for Eigen); OFF for portable binaries" ON)
 
 set(CMAKE_CXX_STANDARD 20)
@@ -116,6 +118,11 @@ if(SLUNG_BUILD_TEAM)
   include(cmake/ClarabelBridge.cmake OPTIONAL RESULT_VARIABLE _clarabel_cmake)
 endif()
 
+if(SLUNG_REQUIRE_TEAM AND NOT SLUNG_TEAM_AVAILABLE)
+  message(FATAL_ERROR "slung: the team planner is required (SLUNG_REQUIRE_TEAM, set by pyproject.toml for "
+    "`pip install .`) but cargo was not found: install a Rust toolchain (https://rustup.rs or Debian's cargo)")
+endif()
+
 slung_module(io EXTRA_LIBS yaml-cpp)
 # Seeded scene generators (benchmarks, tests, `slung scene`): text through the io reader.
 slung_module(scenes)
@@ -142,6 +149,9 @@ if(SLUNG_BUILD_TESTS)
 endif()
 if(SLUNG_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(SLUNG_BUILD_PYTHON)
+  add_subdirectory(python)
 endif()
 if(SLUNG_BUILD_FUZZ)
   enable_testing()

@@ -1,14 +1,19 @@
 #!/usr/bin/env bash
-# Runs the whole test suite (unit, regression, CLI, contract and headless-browser tests) with ctest,
-# then the unit tests again with assertions and sanitizers (build-check/), then the fuzzers
+# Runs the whole test suite (unit, regression, CLI, contract and headless-browser tests, and the
+# Python package's pytest suite against the module built in build/) with ctest, then the unit tests again with assertions and sanitizers (build-check/), then the fuzzers
 # (build-fuzz/).
 # Builds first if needed (scripts/setup.sh does the one-time installs).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export PATH="$HOME/.cargo/bin:$PATH"
 jobs=$(nproc 2>/dev/null || echo 2)
+if [ ! -x .venv/bin/python ]; then
+  echo "test.sh: .venv is missing (the Python tests need it): run scripts/setup.sh" >&2
+  exit 1
+fi
 if [ ! -f build/CMakeCache.txt ]; then
-  cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DSLUNG_BUILD_TESTS=ON
+  cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DSLUNG_BUILD_TESTS=ON \
+    -DSLUNG_BUILD_PYTHON=ON -DPython_EXECUTABLE="$PWD/.venv/bin/python"
 fi
 cmake --build build -j"$jobs"
 ctest --test-dir build --output-on-failure -j"$jobs" --timeout 900
@@ -17,7 +22,7 @@ ctest --test-dir build --output-on-failure -j"$jobs" --timeout 900
 # The long regression and headless-browser tests run in the Release build above only (label
 # `regression`; no viewer bundle here).
 cmake -S . -B build-check -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g0" \
-  -DSLUNG_SANITIZE=ON -DSLUNG_BUILD_TESTS=ON -DSLUNG_BUILD_VIEWER=OFF >/dev/null
+  -DSLUNG_SANITIZE=ON -DSLUNG_BUILD_TESTS=ON -DSLUNG_BUILD_VIEWER=OFF -DSLUNG_BUILD_PYTHON=OFF >/dev/null
 cmake --build build-check -j"$jobs"
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --test-dir build-check --output-on-failure -j"$jobs" --timeout 900 -LE regression
@@ -29,6 +34,6 @@ if ! command -v clang++ >/dev/null 2>&1; then
 fi
 cmake -S . -B build-fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" \
   -DCMAKE_CXX_COMPILER=clang++ -DSLUNG_BUILD_FUZZ=ON -DSLUNG_BUILD_TESTS=OFF -DSLUNG_BUILD_VIEWER=OFF \
-  -DSLUNG_BUILD_TEAM=OFF >/dev/null
+  -DSLUNG_BUILD_TEAM=OFF -DSLUNG_BUILD_PYTHON=OFF >/dev/null
 cmake --build build-fuzz -j"$jobs" --target fuzz_scenario fuzz_result
 ctest --test-dir build-fuzz --output-on-failure -j"$jobs" -L fuzz

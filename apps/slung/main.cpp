@@ -3,12 +3,18 @@
 // 2 invalid input (nothing written); 3 an I/O or internal error.
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <cerrno>
 #include <charconv>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <limits>
 #include <sstream>
+#include <vector>
+
+#include <unistd.h>
 
 #include <fmt/format.h>
 
@@ -18,8 +24,7 @@
 #include "slung/io/result_io.hpp"
 #include "slung/io/scenario_io.hpp"
 #include "slung/view/view.hpp"
-#include "slung/jobs/single.hpp"
-#include "slung/jobs/team.hpp"
+#include "slung/jobs/run.hpp"
 
 namespace {
 
@@ -42,42 +47,6 @@ std::string write_outputs(const slung::Result& r, const std::string& out, const 
     throw IoError(e.what());
   }
   return j["status"].get<std::string>();
-}
-
-slung::Result with_scenario(slung::Result r, const slung::Scenario& sc) {
-  r.scenario = sc;
-  return r;
-}
-
-/// Runs f; an InvalidInput raised by a check after reading (a derived quantity: a grid from the
-/// bounds, a formation from the separation) names the scenario file as the reader's errors do.
-template <class F>
-auto naming_file(const std::string& file, F&& f) -> decltype(f()) {
-  try {
-    return f();
-  } catch (const slung::InvalidFileInput&) {
-    throw;
-  } catch (const slung::InvalidInput& e) {
-    if (!e.field().empty() && e.field().rfind("--", 0) == 0) throw;  // a command-line option
-    throw slung::InvalidFileInput(file, e.field(), e.reason());
-  }
-}
-
-slung::Result run_plan(const std::string& file, const slung::Scenario& sc) {
-  return naming_file(file, [&] {
-    if (sc.system == slung::SystemKind::Team) return with_scenario(slung::jobs::plan_team(sc), sc);
-    return with_scenario(slung::jobs::plan_single(sc), sc);
-  });
-}
-
-slung::Result run_simulate(const std::string& file, const slung::Scenario& sc, std::uint64_t seed,
-                           const std::string& baseline) {
-  if (sc.system != slung::SystemKind::Team && !baseline.empty())
-    throw slung::InvalidInput("--baseline", "only team scenarios have a formation baseline");
-  return naming_file(file, [&] {
-    if (sc.system == slung::SystemKind::Team) return with_scenario(slung::jobs::simulate_team(sc, seed, baseline), sc);
-    return with_scenario(slung::jobs::simulate_single(sc, seed), sc);
-  });
 }
 
 int finish(const slung::Result& r, const std::string& out, const std::string& html, bool ok) {
@@ -121,6 +90,33 @@ void check_outputs(const std::string& input, const std::string& out, const std::
     throw slung::InvalidInput("--html", fmt::format("'{}' is the input file itself (it would be overwritten)", html));
   if (out != "-" && same_file(html, out))
     throw slung::InvalidInput("--html", fmt::format("'{}' is also the --output file", html));
+}
+
+/// `slung identify ...`: runs the Python package's identification (slung.identify, docs/identify.md)
+/// in place of this process, with the interpreter $SLUNG_PYTHON (default python3 on PATH). Returns
+/// only when that interpreter cannot be started (exit 3); without the package, it exits 3 itself.
+int run_identify(const std::vector<std::string>& args) {
+  const char* env = std::getenv("SLUNG_PYTHON");
+  const std::string python = env && *env ? env : "python3";
+  static const char* kLauncher =
+      "import sys\n"
+      "try:\n"
+      "    import slung.identify as m\n"
+      "except ImportError as e:\n"
+      "    sys.stderr.write('error: slung identify needs the Python package slung for ' + sys.executable + "
+      "' (' + str(e) + '): pip install . in a virtual environment (docs/python.md), or set SLUNG_PYTHON\\n')\n"
+      "    sys.exit(3)\n"
+      "sys.exit(m.main(sys.argv[1:], prog='slung identify'))\n";
+  std::vector<std::string> argv_s{python, "-c", kLauncher};
+  argv_s.insert(argv_s.end(), args.begin(), args.end());
+  std::vector<char*> argv_c;
+  for (std::string& a : argv_s) argv_c.push_back(a.data());
+  argv_c.push_back(nullptr);
+  std::cout.flush();
+  execvp(argv_c[0], argv_c.data());
+  std::cerr << fmt::format("error: slung identify runs the Python package slung with '{}' (SLUNG_PYTHON): cannot start it: {}\n",
+                           python, std::strerror(errno));
+  return kExitError;
 }
 
 }  // namespace
@@ -170,6 +166,12 @@ int main(int argc, char** argv) {
   view->add_option("result", view_in, "result JSON (slung-result/1)")->required();
   view->add_option("-o,--output", view_out, "HTML file to write ('-' = standard output)");
 
+  auto* identify = app.add_subcommand(
+      "identify", "fit the attitude-response models to a flight log (ULog or CSV) and write the scenario block "
+                  "(the Python package slung; `slung identify --help`, docs/identify.md)");
+  identify->prefix_command();   // every argument goes to slung.identify, --help included
+  identify->set_help_flag();
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -177,13 +179,15 @@ int main(int argc, char** argv) {
     return rc == 0 ? kExitOk : kExitInvalid;
   }
 
+  if (*identify) return run_identify(identify->remaining());
+
   slung::io::install_temp_file_cleanup();
   try {
     if (*plan) {
       const slung::Scenario sc = slung::io::load_scenario(scenario);
       check_outputs(scenario, out, html);
       slung::set_command_time_limit(plan_limit);
-      const slung::Result r = run_plan(scenario, sc);
+      const slung::Result r = slung::jobs::run_plan(sc, scenario);
       return finish(r, out, html, r.status == slung::Status::Solved);
     }
     if (*simulate) {
@@ -196,11 +200,8 @@ int main(int argc, char** argv) {
       }
       slung::Scenario sc = slung::io::load_scenario(scenario);
       check_outputs(scenario, out, html);
-      if (!baseline.empty() && baseline != "formation" && baseline != "formation_static")
-        throw slung::InvalidInput("--baseline",
-                                  fmt::format("unknown baseline '{}' (expected 'formation' or 'formation_static')", baseline));
       slung::set_command_time_limit(simulate_limit);
-      const slung::Result r = run_simulate(scenario, sc, seed_given ? seed : sc.simulation.seed, baseline);
+      const slung::Result r = slung::jobs::run_simulate(sc, seed_given ? seed : sc.simulation.seed, baseline, scenario);
       return finish(r, out, html, r.status == slung::Status::Reached);
     }
     if (*demo) {
@@ -211,12 +212,12 @@ int main(int argc, char** argv) {
       const std::string page = (std::filesystem::path(demo_dir) / "gap_simulate.html").string();
       std::cout << "slung demo: the seed's gap scenario (examples/gap.yaml)\n";
       slung::set_command_time_limit(demo_limit);
-      const slung::Result p = with_scenario(slung::jobs::plan_single(sc), sc);
+      const slung::Result p = slung::jobs::run_plan(sc, sc.source);
       const std::string p_status = write_outputs(p, plan_json, "");
       const auto* p_timing = p.timing_as<slung::SinglePlanTiming>();
       std::cout << fmt::format("plan: {} — {} ({:.1f} ms)\nwrote {}\n", p_status, p.message,
                                p_timing ? p_timing->planner_ms : 0.0, plan_json);
-      const slung::Result s = with_scenario(slung::jobs::simulate_single(sc, sc.simulation.seed), sc);
+      const slung::Result s = slung::jobs::run_simulate(sc, sc.simulation.seed, "", sc.source);
       const bool have_view = slung::view::viewer_available();
       const std::string s_status = write_outputs(s, sim_json, have_view ? page : "");
       const double nan = std::numeric_limits<double>::quiet_NaN();
@@ -232,10 +233,7 @@ int main(int argc, char** argv) {
     if (*bench) {
       const slung::Scenario sc = slung::io::load_scenario(scenario);
       slung::set_command_time_limit(bench_limit);
-      const nlohmann::json j = naming_file(scenario, [&] {
-        return sc.system == slung::SystemKind::Team ? slung::jobs::bench_team(sc, repeats)
-                                                    : slung::jobs::bench_single(sc, repeats);
-      });
+      const nlohmann::json j = slung::jobs::run_bench(sc, repeats, scenario);
       std::cout << j.dump(2) << "\n";
       if (j.value("time_limit_reached", false)) {
         std::cerr << fmt::format("bench: the time limit ({} s, --time-limit) was reached; fewer repeats timed\n",
