@@ -334,6 +334,13 @@ def simulate(scenario: Any, seed: Optional[int] = None, baseline: str = "",
     return Result(_core.simulate(sc._core, int(seed), str(baseline), float(time_limit)))
 
 
+def bench(scenario: Any, repeats: int = 20, time_limit: float = 600.0) -> dict:
+    """``slung bench``: planner cold and warm-started, complete-plan and MPC-step timings [ms]
+    (median, mean, min, max) on a single-vehicle scenario, or the team planner's per stage."""
+    sc = _scenario(scenario)
+    return json.loads(_core.bench(sc._core, int(repeats), float(time_limit)))
+
+
 def viewer_available() -> bool:
     """Whether this build has the HTML viewer (it needs npm at build time)."""
     return _core.viewer_available()

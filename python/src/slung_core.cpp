@@ -14,6 +14,7 @@
 #include <nanobind/stl/unique_ptr.h>
 #include <nanobind/stl/vector.h>
 
+#include <chrono>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -271,6 +272,27 @@ NB_MODULE(_core, m) {
     slung::clear_command_deadline();
     return r;
   }, "scenario"_a, "seed"_a, "baseline"_a, "time_limit"_a);
+
+  // `slung bench` (JSON text), and the wall time of the C++ plan call alone (what a Python plan
+  // call's overhead is measured against: examples/python_gap.py, docs/python.md).
+  m.def("bench", [](const slung::Scenario& sc, int repeats, double time_limit) {
+    if (repeats < 1) throw slung::InvalidInput("repeats", fmt::format("must be >= 1, got {}", repeats));
+    nb::gil_scoped_release release;
+    slung::set_command_time_limit(time_limit);
+    const nlohmann::json j = slung::jobs::run_bench(sc, repeats, sc.source);
+    slung::clear_command_deadline();
+    return j.dump();
+  }, "scenario"_a, "repeats"_a, "time_limit"_a);
+  m.def("time_plan_ms", [](const slung::Scenario& sc, int repeats) {
+    std::vector<double> ms;
+    nb::gil_scoped_release release;
+    for (int i = 0; i < repeats; ++i) {
+      const auto t0 = std::chrono::steady_clock::now();
+      const slung::Result r = slung::jobs::run_plan(sc, sc.source);
+      ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    }
+    return ms;
+  }, "scenario"_a, "repeats"_a);
 
   // Result files: parsed and checked as `slung view` does; the JSON travels as text.
   m.def("load_result_text", [](const std::string& path) { return slung::io::load_result(path).dump(); }, "path"_a);
