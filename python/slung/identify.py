@@ -679,16 +679,18 @@ def scenario_block(idn: Identification) -> str:
 
 
 def plot(idn: Identification, path: str) -> None:
-    """Measured against predicted (open loop, joint fits) roll~ and pitch~, with the setpoint."""
+    """Measured against predicted (open loop, joint fits) roll~ and pitch~ with the setpoint, and
+    each model's prediction error; the held-out part shaded."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axs = plt.subplots(2, 1, figsize=(11, 6.5), sharex=True)
+    fig, axs = plt.subplots(4, 1, figsize=(11, 9), sharex=True, gridspec_kw={"height_ratios": [3, 3, 1.6, 1.6]})
     colors = {"first_order": "tab:green", "first_order_delay": "tab:purple", "time_delay": "tab:blue"}
     segs = [(s, False) for s in idn.fit_segments] + [(s, True) for s in idn.held_segments]
-    for axis, ax in enumerate(axs):
+    for axis in (0, 1):
+        ax, ax_e = axs[axis], axs[2 + axis]
         for k, (s, held) in enumerate(segs):
             first = k == 0
             ax.plot(s.t, s.u[:, axis] * DEG, color="tab:red", lw=0.8, label="setpoint" if first else None)
@@ -698,20 +700,25 @@ def plot(idn: Identification, path: str) -> None:
                 if f is None:
                     continue
                 yp = predict(model, np.array(list(f.params.values())), s, axis, idn.log.h)
-                ax.plot(s.t, yp * DEG, color=c, lw=0.8, ls="--" if held else "-",
-                        label=f"{MODEL_TITLES[model]}" if first else None)
-        if idn.held_segments:
-            ax.axvspan(idn.held_segments[0].t[0], idn.held_segments[-1].t[-1], color="0.92", zorder=0,
-                       label="held out" if axis == 0 else None)
-        ax.set_ylabel(f"{('roll~', 'pitch~')[axis]} [deg]")
-        ax.grid(alpha=0.3)
+                label = f"{MODEL_TITLES[model]} ({f.rmse_deg['open_all']:.3f} deg)" if first else None
+                ax.plot(s.t, yp * DEG, color=c, lw=0.8, label=label)
+                ax_e.plot(s.t, (yp - s.y[:, axis]) * DEG, color=c, lw=0.6)
+        name = ("roll~", "pitch~")[axis]
+        ax.set_ylabel(f"{name} [deg]")
+        ax_e.set_ylabel(f"{name} error\n[deg]")
+        for a in (ax, ax_e):
+            a.grid(alpha=0.3)
+            if idn.held_segments:
+                a.axvspan(idn.held_segments[0].t[0], idn.held_segments[-1].t[-1], color="0.92", zorder=0,
+                          label="held out" if a is axs[0] else None)
     axs[0].legend(loc="upper right", fontsize=8, ncol=3)
-    axs[0].set_title(f"{os.path.basename(idn.log.source)}: measured vs predicted (open loop, joint fits)")
-    axs[1].set_xlabel("t [s]")
+    axs[0].set_title(f"{os.path.basename(idn.log.source)}: measured vs predicted (open loop from the first sample, "
+                     f"joint fits; RMSE over the log)")
+    axs[3].set_xlabel("t [s]")
     fig.tight_layout()
     tmp = f"{path}.tmp.{os.getpid()}.png"
     try:
-        fig.savefig(tmp, dpi=110)
+        fig.savefig(tmp, dpi=100)
         os.replace(tmp, path)
     except OSError as e:
         if os.path.exists(tmp):
