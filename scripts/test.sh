@@ -11,7 +11,8 @@ if [ ! -x .venv/bin/python ]; then
   echo "test.sh: .venv is missing (the Python tests need it): run scripts/setup.sh" >&2
   exit 1
 fi
-if [ ! -f build/CMakeCache.txt ]; then
+# (re)configured when build/ is missing or was configured without the Python module
+if [ ! -f build/CMakeCache.txt ] || ! grep -q '^SLUNG_BUILD_PYTHON:BOOL=ON$' build/CMakeCache.txt; then
   cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DSLUNG_BUILD_TESTS=ON \
     -DSLUNG_BUILD_PYTHON=ON -DPython_EXECUTABLE="$PWD/.venv/bin/python"
 fi

@@ -121,6 +121,14 @@ def load_scenario(path: "str | os.PathLike[str]") -> Scenario:
     return Scenario(_core.load_scenario(os.fspath(path)))
 
 
+def _time_limit(seconds: float) -> float:
+    """The CLI's --time-limit range [0.001, 1e6] s."""
+    v = float(seconds)
+    if not 0.001 <= v <= 1e6:
+        raise _invalid("time_limit", f"must be in [0.001, 1e6] s, got {seconds}")
+    return v
+
+
 def _scenario(sc: Any) -> Scenario:
     if isinstance(sc, Scenario):
         return sc
@@ -317,7 +325,7 @@ def plan(scenario: Any, time_limit: float = PLAN_TIME_LIMIT) -> Result:
     a path or a dict), densely checked. The GIL is released while it runs; `time_limit` [s] is
     the CLI's ``--time-limit`` (status ``time_limit`` when it runs out)."""
     sc = _scenario(scenario)
-    return Result(_core.plan(sc._core, float(time_limit)))
+    return Result(_core.plan(sc._core, _time_limit(time_limit)))
 
 
 def simulate(scenario: Any, seed: Optional[int] = None, baseline: str = "",
@@ -331,14 +339,14 @@ def simulate(scenario: Any, seed: Optional[int] = None, baseline: str = "",
         seed = int(sc.to_dict()["simulation"]["seed"])
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= int(seed) < 2**64:
         raise _invalid("--seed", f"must be an integer in [0, 2^64 - 1], got {seed!r}")
-    return Result(_core.simulate(sc._core, int(seed), str(baseline), float(time_limit)))
+    return Result(_core.simulate(sc._core, int(seed), str(baseline), _time_limit(time_limit)))
 
 
 def bench(scenario: Any, repeats: int = 20, time_limit: float = 600.0) -> dict:
     """``slung bench``: planner cold and warm-started, complete-plan and MPC-step timings [ms]
     (median, mean, min, max) on a single-vehicle scenario, or the team planner's per stage."""
     sc = _scenario(scenario)
-    return json.loads(_core.bench(sc._core, int(repeats), float(time_limit)))
+    return json.loads(_core.bench(sc._core, int(repeats), _time_limit(time_limit)))
 
 
 def viewer_available() -> bool:

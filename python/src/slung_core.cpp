@@ -195,6 +195,14 @@ struct Mpc {
   }
 };
 
+/// The command deadline of one call (the CLI's --time-limit), cleared however the call ends.
+struct CommandDeadline {
+  explicit CommandDeadline(double seconds) { slung::set_command_time_limit(seconds); }
+  ~CommandDeadline() { slung::clear_command_deadline(); }
+  CommandDeadline(const CommandDeadline&) = delete;
+  CommandDeadline& operator=(const CommandDeadline&) = delete;
+};
+
 nb::dict step_info_dict(const slung::control::MpcStepInfo& i) {
   nb::dict d;
   d["horizon"] = i.horizon;
@@ -260,17 +268,13 @@ NB_MODULE(_core, m) {
 
   m.def("plan", [](const slung::Scenario& sc, double time_limit) {
     nb::gil_scoped_release release;
-    slung::set_command_time_limit(time_limit);
-    slung::Result r = slung::jobs::run_plan(sc, sc.source);
-    slung::clear_command_deadline();
-    return r;
+    const CommandDeadline deadline(time_limit);
+    return slung::jobs::run_plan(sc, sc.source);
   }, "scenario"_a, "time_limit"_a);
   m.def("simulate", [](const slung::Scenario& sc, std::uint64_t seed, const std::string& baseline, double time_limit) {
     nb::gil_scoped_release release;
-    slung::set_command_time_limit(time_limit);
-    slung::Result r = slung::jobs::run_simulate(sc, seed, baseline, sc.source);
-    slung::clear_command_deadline();
-    return r;
+    const CommandDeadline deadline(time_limit);
+    return slung::jobs::run_simulate(sc, seed, baseline, sc.source);
   }, "scenario"_a, "seed"_a, "baseline"_a, "time_limit"_a);
 
   // `slung bench` (JSON text), and the wall time of the C++ plan call alone (what a Python plan
@@ -278,10 +282,8 @@ NB_MODULE(_core, m) {
   m.def("bench", [](const slung::Scenario& sc, int repeats, double time_limit) {
     if (repeats < 1) throw slung::InvalidInput("repeats", fmt::format("must be >= 1, got {}", repeats));
     nb::gil_scoped_release release;
-    slung::set_command_time_limit(time_limit);
-    const nlohmann::json j = slung::jobs::run_bench(sc, repeats, sc.source);
-    slung::clear_command_deadline();
-    return j.dump();
+    const CommandDeadline deadline(time_limit);
+    return slung::jobs::run_bench(sc, repeats, sc.source).dump();
   }, "scenario"_a, "repeats"_a, "time_limit"_a);
   m.def("time_plan_ms", [](const slung::Scenario& sc, int repeats) {
     std::vector<double> ms;

@@ -88,6 +88,16 @@ def test_simulate_reaches_the_goal(gap):
     np.testing.assert_array_equal(again.load.position, sim.load.position)
 
 
+def test_a_time_limit_ends_the_plan_with_its_status(gap):
+    res = slung.plan(gap, time_limit=0.001)
+    assert res.status == "time_limit" and "time" in res.message
+    assert res.load.position.shape == (len(res.t), 3)  # the best plan so far is still returned
+    # the deadline ends with the call: the next plan has the default budget
+    assert slung.plan(gap).status == "solved"
+    with pytest.raises(slung.InvalidInput, match="time_limit"):
+        slung.plan(gap, time_limit=0)
+
+
 def test_team_plan_has_one_track_per_vehicle_and_cable():
     sc = slung.load_scenario(EXAMPLES / "team_four.yaml")
     assert sc.system == "team"
