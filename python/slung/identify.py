@@ -50,6 +50,8 @@ GAMMA_RANGE = (0.002, 1.0)
 #: Fewest samples of a segment, and of a log (after cutting to the airborne part).
 MIN_SEGMENT_SAMPLES = 20
 MIN_SAMPLES = 200
+#: Least standard deviation of the setpoints [rad] (0.2 deg): below it there is no response to fit.
+MIN_SETPOINT_SPREAD = math.radians(0.2)
 
 
 class IdentifyError(Exception):
@@ -590,6 +592,12 @@ def identify(log: AttitudeLog, holdout: float = 0.3, models: Sequence[str] = MOD
     fit_segs, held_segs = split(log, holdout)
     if not fit_segs:
         raise IdentifyError(f"{log.source}: nothing left to fit after holding out {holdout:.0%}")
+    u = np.vstack([s.u for s in fit_segs])
+    spread = float(np.max(np.std(u, axis=0)))
+    if spread < MIN_SETPOINT_SPREAD:
+        raise IdentifyError(f"{log.source}: the attitude setpoints hardly change in the fitted part (standard deviation "
+                            f"{spread * DEG:.3f} deg, at least {MIN_SETPOINT_SPREAD * DEG:.2f} deg needed): nothing to "
+                            f"identify (fit failed; choose a part with manoeuvres, --from/--to)", 1)
     fits, rmse_all = {}, {}
     for model in models:
         for axis in AXES:
@@ -653,6 +661,9 @@ def scenario_block(idn: Identification) -> str:
     from the joint fits (the first-order model (2.9) and gamma_h of the time-delay model (2.8))."""
     fo, td = idn.fit("first_order"), idn.fit("time_delay")
     a, b, delay = fo.params["a"], fo.params["b"], td.params["delay"]
+    for f in (fo, td):
+        if not f.success:
+            raise IdentifyError(f"{idn.log.source}: the joint {MODEL_TITLES[f.model]} fit failed ({f.message})", 1)
     if not (a < 0 and b > 0):
         raise IdentifyError(f"{idn.log.source}: the first-order fit is not a stable response (a = {a:.4g}, b = {b:.4g}); "
                             "the log may not excite the attitude (fit failed)", 1)

@@ -405,3 +405,7 @@ def test_bad_ulog_and_io_errors(tmp_path):
     assert p.returncode == 2 and "--from/--to" in p.stderr, p.stderr
     p = identify_cli(good, "--holdout", "1.5", "-o", tmp_path / "a.yaml")
     assert p.returncode == 2 and "--holdout" in p.stderr, p.stderr
+    # a level hover: nothing to identify (exit 1, the fit failed), nothing written
+    p = identify_cli(good, "-o", tmp_path / "a.yaml")
+    assert p.returncode == 1 and "good.csv" in p.stderr and "hardly change" in p.stderr, p.stderr
+    assert not (tmp_path / "a.yaml").exists()
