@@ -274,3 +274,15 @@ def test_the_gil_is_released_during_a_plan(gap):
     # the main thread kept running Python while the plan ran (with the GIL held it would count
     # only during the thread's few Python statements)
     assert elapsed > 0.01 and counts > 10000, (counts, elapsed)
+
+
+def test_the_example_script_runs(tmp_path):
+    import subprocess
+    import sys
+
+    p = subprocess.run([sys.executable, str(EXAMPLES / "python_gap.py"), "--out", str(tmp_path), "--repeats", "2"],
+                       capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    assert "plan: solved" in p.stdout and "warm solved" in p.stdout and "ms the C++ call alone" in p.stdout
+    assert (tmp_path / "gap_plan.png").read_bytes()[:4] == b"\x89PNG"
+    assert slung.load_result(tmp_path / "gap_plan.json").status == "solved"
