@@ -9,7 +9,6 @@ time) and DIR/gap_plan.json, DIR/gap_plan.html, and prints the timings.
 """
 
 import argparse
-import os
 import pathlib
 import time
 

@@ -358,13 +358,6 @@ def split(log: AttitudeLog, holdout: float) -> Tuple[List[Segment], List[Segment
 # models: exact zero-order-hold discretizations on the log's step h
 
 
-def _first_order_coeffs(a: float, h: float) -> Tuple[float, float]:
-    """y_{k+1} = alpha y_k + beta u_k for y' = a y + b u with u held: beta per unit b."""
-    alpha = math.exp(a * h)
-    beta = (alpha - 1.0) / a if abs(a) > 1e-12 else h
-    return alpha, beta
-
-
 def _delayed_input(u: np.ndarray, d: float, h: float) -> Tuple[np.ndarray, np.ndarray, float]:
     """For u(t - d) with u held on the grid: on [t_k, t_k + delta) it is u_{k-n-1}, on
     [t_k + delta, t_{k+1}) u_{k-n} (d = n h + delta, 0 <= delta < h); samples before the log
@@ -749,8 +742,17 @@ def to_json(idn: Identification) -> dict:
         "holdout": idn.holdout,
         "seed_delay_s": idn.seed_delay,
         "winner": idn.winner,
-        "fits": [dataclasses.asdict(f) for f in idn.fits.values()],
+        "fits": [_finite_or_none(dataclasses.asdict(f)) for f in idn.fits.values()],
     }
+
+
+def _finite_or_none(x):
+    """NaN (an RMSE over an empty held-out part) as null: JSON has no NaN."""
+    if isinstance(x, dict):
+        return {k: _finite_or_none(v) for k, v in x.items()}
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    return x
 
 
 # -------------------------------------------------------------------------------------------------

@@ -11,6 +11,7 @@
    pasted into examples/gap.yaml plans with `slung plan`; bad files get clear errors and exit codes.
 """
 
+import json
 import math
 import os
 import sys
@@ -21,7 +22,7 @@ from scipy import signal
 
 import slung
 from slung import identify as ident
-from conftest import EXAMPLES, ROOT, run_cli
+from conftest import EXAMPLES, run_cli
 from ulog_fixture import write_ulog
 
 NOISE = 0.003  # [rad] attitude sensor noise (the simulator's default noise_attitude)
@@ -348,7 +349,7 @@ def test_cli_writes_a_block_that_slung_plan_accepts(truth, tmp_path):
         sc = slung.load_scenario(sc_path)
         assert sc.attitude_model == ("time_delay" if time_delay else "first_order")
         d = sc.to_dict()["vehicle"]["attitude_response"]
-        fit = __import__("json").loads((tmp_path / "report.json").read_text())
+        fit = json.loads((tmp_path / "report.json").read_text())
         joint = {(f["model"], f["axis"]): f for f in fit["fits"]}
         assert d["a"] == pytest.approx(joint[("first_order", "joint")]["params"]["a"], rel=1e-5)
         assert d["delay"] == pytest.approx(joint[("time_delay", "joint")]["params"]["delay"], rel=1e-5)
@@ -360,9 +361,13 @@ def test_console_script_entry_point(tmp_path, synthetic_inputs):
     t, u = synthetic_inputs
     y = np.column_stack([first_order_log(-8.0, 8.0, u[:, i], 1 / RATE, seed=40 + i) for i in range(2)])
     write_csv(tmp_path / "log.csv", t, y, u)
-    rc = ident.main([str(tmp_path / "log.csv"), "-o", str(tmp_path / "a.yaml"), "--no-plot", "--from", "10", "--to", "50"])
+    rc = ident.main([str(tmp_path / "log.csv"), "-o", str(tmp_path / "a.yaml"), "--no-plot", "--from", "10", "--to", "50",
+                     "--holdout", "0", "--json", str(tmp_path / "r.json")])
     assert rc == 0 and not (tmp_path / "a.png").exists()
     assert "vehicle:" in (tmp_path / "a.yaml").read_text()
+    report = json.loads((tmp_path / "r.json").read_text())  # strict JSON: no NaN for the empty held-out part
+    assert abs(report["duration_s"] - 40.0) < 0.02 and report["holdout"] == 0
+    assert all(f["rmse_deg"]["open_heldout"] is None for f in report["fits"])
 
 
 @pytest.mark.parametrize("content, code, words", [
