@@ -499,13 +499,19 @@ def _confidence(res, n_params: int) -> np.ndarray:
     return 1.96 * np.sqrt(np.clip(np.diag(cov), 0, None))
 
 
-def fit_model(model: str, axis: str, fit_segs: List[Segment], held_segs: List[Segment], h: float) -> Fit:
-    """Least squares on the simulated response of `model` over the fitting segments."""
+def fit_model(model: str, axis: str, fit_segs: List[Segment], held_segs: List[Segment], h: float,
+              start: Optional[Sequence[float]] = None) -> Fit:
+    """Least squares on the simulated response of `model` over the fitting segments, from `start`
+    (the per-axis fits start from the joint one) or from the start values below."""
     from scipy.optimize import least_squares
 
     axes = _axes(axis)
     fun = lambda p: _residuals(model, p, fit_segs, axes, h)  # noqa: E731
-    if model == "time_delay":
+    bounds_of = {"first_order": ([-1e3, 1e-3], [-1e-3, 1e3]), "first_order_delay": ([-1e3, 1e-3, 0.0], [-1e-3, 1e3, MAX_INPUT_DELAY]),
+                 "time_delay": ([GAMMA_RANGE[0]], [GAMMA_RANGE[1]])}
+    if start is not None:
+        p0, bounds = list(start), bounds_of[model]
+    elif model == "time_delay":
         grid = np.geomspace(GAMMA_RANGE[0] * 2, GAMMA_RANGE[1], 60)
         cost = [np.sum(fun([g]) ** 2) for g in grid]
         p0 = [grid[int(np.argmin(cost))]]
@@ -517,10 +523,11 @@ def fit_model(model: str, axis: str, fit_segs: List[Segment], held_segs: List[Se
         if model == "first_order":
             p0, bounds = [a0, b0], ([-1e3, 1e-3], [-1e-3, 1e3])
         else:
-            # the delay: the best of a coarse grid (a, b refitted at each), then all three together
+            # the delay: the best of a coarse grid (a, b refitted at each, on every 4th residual:
+            # this only picks the start), then all three together on all of them
             best = None
             for d in np.arange(0.0, 0.2001, 0.01):
-                r = least_squares(lambda q: _residuals(model, [q[0], q[1], d], fit_segs, axes, h), [a0, b0],
+                r = least_squares(lambda q: _residuals(model, [q[0], q[1], d], fit_segs, axes, h)[::4], [a0, b0],
                                   bounds=([-1e3, 1e-3], [-1e-3, 1e3]), x_scale=[10, 10], max_nfev=60)
                 if best is None or r.cost < best[0]:
                     best = (r.cost, [r.x[0], r.x[1], d])
@@ -593,8 +600,9 @@ def identify(log: AttitudeLog, holdout: float = 0.3, models: Sequence[str] = MOD
                             f"identify (fit failed; choose a part with manoeuvres, --from/--to)", 1)
     fits, rmse_all = {}, {}
     for model in models:
-        for axis in AXES:
-            f = fit_model(model, axis, fit_segs, held_segs, log.h)
+        for axis in ("joint", "roll", "pitch"):
+            start = None if axis == "joint" else list(fits[(model, "joint")].params.values())
+            f = fit_model(model, axis, fit_segs, held_segs, log.h, start)
             p = np.array(list(f.params.values()))
             f.rmse_deg["open_all"] = _rmse_deg(model, p, log.segments, _axes(axis), log.h)
             f.rmse_deg["closed_all"] = _rmse_deg(model, p, log.segments, _axes(axis), log.h, True)
