@@ -111,8 +111,9 @@ def main():
         py.append(median_ms(lambda: slung.plan(sc).t, 1))
         cpp.append(slung._core.time_plan_ms(sc._core, 1)[0])
     py_ms, cpp_ms = float(np.median(py)), float(np.median(cpp))
+    diff = float(np.median(np.subtract(py, cpp)))  # paired: each Python call against the next C++ one
     print(f"slung.plan(gap): {py_ms:.2f} ms median from Python, {cpp_ms:.2f} ms the C++ call alone: "
-          f"{py_ms - cpp_ms:+.2f} ms ({(py_ms / cpp_ms - 1) * 100:+.1f} %) for Python")
+          f"{diff:+.2f} ms ({diff / cpp_ms * 100:+.1f} %) for Python (median of the paired differences)")
     solver_ms = []
     warm_py = median_ms(lambda: solver_ms.append(planner.plan(x, t0=first.t[k], warm=first).info["solve_ms"]), 50)
     print(f"warm-started replan: {warm_py:.3f} ms per call from Python, {np.median(solver_ms):.3f} ms in the solver")
