@@ -6,8 +6,10 @@
 //                     [--sector-vertices N] [--relative-pieces N]
 //                     [--sector-pieces N] [--no-free-cones] [--no-file] [--room-fractions a,b,..]
 //                     (ablations)
-//   slung_team_scenes --scenario FILE [--count N] [ablations]
-//                     (one scenario file planned N times: status, per-stage and total medians)
+//   slung_team_scenes --scenario FILE [--count N] [--extra-obstacles K] [ablations]
+//                     (one scenario file planned N times: status, per-stage and total medians;
+//                     K extra 0.2 m boxes, seeded, at least 1.8 m sideways from the straight
+//                     start-goal line: how the time grows with the obstacle count)
 // Every scene is planned with plan_team (dense checker on: a success passed it). Prints one table
 // row per family and vehicle count (solved / total, median and max pipeline time) and the seeds
 // that failed with their stage and message. --failures writes each failing scene's YAML there.
@@ -23,6 +25,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "slung/core/random.hpp"
 #include "slung/io/scenario_io.hpp"
 #include "slung/scenes/team_scenes.hpp"
 #include "slung/team/team_planner.hpp"
@@ -48,6 +51,7 @@ int main(int argc, char** argv) {
   int count = 100, vehicles = 0;
   std::uint64_t first = 1;
   int sector_vertices = 0;  // 0: the scene's (team_planner.sector_vertices)
+  int extra_obstacles = 0;
   team::TeamPlanSettings settings;  // ablations: --no-room, --seed-bounds, --passes N, --pieces N
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -60,6 +64,7 @@ int main(int argc, char** argv) {
     };
     if (a == "--family") family = next();
     else if (a == "--scenario") scenario_file = next();
+    else if (a == "--extra-obstacles") extra_obstacles = std::stoi(next());
     else if (a == "--count") count = std::stoi(next());
     else if (a == "--first") first = std::stoull(next());
     else if (a == "--vehicles") vehicles = std::stoi(next());
@@ -118,6 +123,27 @@ int main(int argc, char** argv) {
   if (!scenario_file.empty()) {  // one file, repeated: where the time goes
     Scenario sc = io::load_scenario(scenario_file);
     if (sector_vertices > 0) sc.team_planner.sector_vertices = sector_vertices;
+    if (extra_obstacles > 0) {
+      if (!sc.world.has_bounds) {
+        std::fprintf(stderr, "--extra-obstacles needs world.bounds\n");
+        return 2;
+      }
+      Random rng(12345, 0);
+      const Eigen::Vector2d a = sc.start_load.head<2>(), b = sc.goal_load.head<2>();
+      for (int placed = 0, tries = 0; placed < extra_obstacles && tries < 100000; ++tries) {
+        Vec3 c;
+        for (int ax = 0; ax < 3; ++ax) c[ax] = rng.uniform(sc.world.lower[ax] + 0.1, sc.world.upper[ax] - 0.1);
+        const Eigen::Vector2d ab = b - a;
+        const double u = std::clamp((c.head<2>() - a).dot(ab) / std::max(1e-12, ab.squaredNorm()), 0.0, 1.0);
+        if ((c.head<2>() - (a + u * ab)).norm() < 1.8) continue;
+        Obstacle o;
+        o.shape = Obstacle::Shape::Box;
+        o.name = fmt::format("extra{}", placed++);
+        o.min = c - Vec3::Constant(0.1);
+        o.max = c + Vec3::Constant(0.1);
+        sc.obstacles.push_back(o);
+      }
+    }
     std::map<std::string, std::vector<double>> stage_ms;
     std::vector<double> total;
     std::string status, message;

@@ -77,9 +77,10 @@ struct LoadPlannerSettings {
   ConvexSettings qp = default_qp_settings();  // Clarabel settings of Problem 2
   static ConvexSettings default_qp_settings() {
     ConvexSettings c;
-    // measured on team_cluttered (thread-quiet minimum of 9): 26.5 ms with Clarabel's defaults,
-    // 12.8 without iterative refinement, 12.3 also without equilibration and presolve; same
-    // iteration counts (14-15); the dense checker verifies every answer
+    // Iterative refinement: 3 steps per KKT solve instead of Clarabel's 10 (measured on
+    // team_cluttered, thread-quiet minimum of 9: 26.5 ms with the defaults, 12.8 with none, same
+    // 14-15 iterations). With none, the joints' 5th-derivative continuity falls to ~1.7e-4
+    // relative (LoadTrajectory.SolvesClutteredScenario asks 1e-4); 1-3 steps keep it.
     c.refine_max_iter = 3;
     return c;
   }

@@ -32,8 +32,10 @@ struct TeamPlanSettings {
   // allows (levels: room_fractions of the footprint beyond the load inflation, then none; the
   // first level on which the load and tension stages solve). false = the seed's load map only.
   bool team_room = true;
-  std::vector<double> room_fractions = {1.0, 0.5, 0.25};  // of the footprint, the default levels
-                                    // (a quarter centres the load in windows a file just passes)
+  std::vector<double> room_fractions = {1.0, 0.75, 0.5, 0.25};  // of the footprint, the default
+                                    // levels (a quarter centres the load in windows a file just
+                                    // passes; three quarters: cylinder fields where the full room
+                                    // closes a gap for the load and half leaves the team too little)
   int room_level_passes = 0;        // sequential elastic passes of Problem 3 on levels before the last
   std::vector<double> room_levels;  // [m] explicit levels, tried in this order (0 = the plain load
                                     // map; not added unless listed); empty = the default above
@@ -47,8 +49,10 @@ struct TeamPlanSettings {
                                     // from scenario.team_planner
   // Teams of large_team vehicles or more plan their tensions at this degree instead of
   // tension.degree (measured on family (c), six vehicles: degree 9 solved 58/60 scenes against
-  // 53/60 at 7; on 3-5 vehicles it was no better). 0 = tension.degree for every team.
-  int large_team = 6;
+  // 53/60 at 7; on 3-4 vehicles it was no better; five vehicles since 2026-12-18: cylinders seed
+  // 15 swung a vehicle to 39.6 deg of tilt at degree 7, docs/team_benchmark.md).
+  // 0 = tension.degree for every team.
+  int large_team = 5;
   int large_team_tension_degree = 9;
   double sample_dt = 0.01;          // [s] output sampling
   bool run_checker = true;

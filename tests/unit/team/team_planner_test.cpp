@@ -101,7 +101,9 @@ TEST(TeamPlanner, SectorFittedCentresPassTheGap) {
   const auto a = plan_team(sc, never);
   // (infeasible at the tension stage on the A* paths before 2026-12-18; the shortest path
   // without corner cutting passes the gap where the seed's pipeline solves too)
-  if (!a.ok()) EXPECT_EQ(a.failed_stage, "tension_socp") << a.result.message;
+  if (!a.ok()) {
+    EXPECT_EQ(a.failed_stage, "tension_socp") << a.result.message;
+  }
   EXPECT_FALSE(a.tension.centres_fitted);
   const auto b = plan_team(sc);  // default: Retry
   ASSERT_EQ(b.result.status, Status::Solved) << b.result.message;

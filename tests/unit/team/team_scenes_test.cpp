@@ -335,16 +335,19 @@ TEST(TeamScenes, TooManyVehiclesForTheSeparationFailFast) {
 // Failure cause found on family (c): at the tension degree 7 the six cables' histories solved
 // Problem 3 at full room only by swinging a vehicle past its tilt limit (53 deg at t = 0.16 s,
 // six seed 43 then, seed 12 since the A* paths without corner cutting (49.6 deg at t = 13 s);
-// the checker rejected it and no other room level solved). Six vehicles and more
-// plan their tensions at degree 9.
+// the checker rejected it and no other room level solved; the room levels of then, 1, 0.5 and
+// 0.25 of the footprint: the level at 0.75 added since solves it at degree 7 too). Five vehicles
+// and more plan their tensions at degree 9.
 TEST(TeamScenes, LargeTeamsPlanTensionsAtDegreeNine) {
   const auto g = scenes::generate_team_scene(TeamFamily::Six, 12);
-  TeamPlanSettings seven;
+  TeamPlanSettings nine;
+  nine.room_fractions = {1.0, 0.5, 0.25};
+  TeamPlanSettings seven = nine;
   seven.large_team_tension_degree = 0;
   const auto a = plan_team(g.scenario, seven);
   EXPECT_FALSE(a.ok());
   EXPECT_NE(a.result.message.find("tilt"), std::string::npos) << a.result.message;
-  const auto b = plan_team(g.scenario);
+  const auto b = plan_team(g.scenario, nine);
   ASSERT_TRUE(b.ok()) << b.result.message;
   EXPECT_EQ(b.tension.tensions[1].degree(), 9);
   EXPECT_TRUE(b.check.ok());
