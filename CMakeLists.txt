@@ -23,6 +23,10 @@ find_package(fmt REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
+# Maps (docs/maps.md): OctoMap files through liboctomap, spatial queries through nanoflann
+# (header-only; Debian's libnanoflann-dev installs /usr/include/nanoflann.hpp).
+find_package(octomap REQUIRED)
+find_path(NANOFLANN_INCLUDE_DIR nanoflann.hpp REQUIRED)
 
 set(SLUNG_WARNINGS -Wall -Wextra -Wpedantic -Wno-unused-parameter)
 # GCC 12's AVX-512 headers implement _mm256_undefined_pd as `__m256d __Y = __Y;`, which
@@ -104,6 +108,8 @@ if(SLUNG_NATIVE_ARCH)
 endif()
 slung_module(solver)
 slung_module(model)
+slung_module(map EXTRA_LIBS octomap octomath)
+target_include_directories(slung_map SYSTEM PRIVATE ${NANOFLANN_INCLUDE_DIR})
 slung_module(geometry)
 slung_module(bernstein)
 slung_module(flatness)

@@ -24,3 +24,10 @@ add_executable(slung_single_scenes single_scenes_main.cpp)
 target_compile_options(slung_single_scenes PRIVATE ${SLUNG_WARNINGS})
 target_link_libraries(slung_single_scenes PRIVATE slung::slung)
 target_compile_definitions(slung_single_scenes PRIVATE SLUNG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# The maps' scaling table (docs/maps.md): reading, indexing and planning against the obstacle
+# count and the map size, single and team.
+add_executable(slung_map_scaling map_scaling_main.cpp)
+target_compile_options(slung_map_scaling PRIVATE ${SLUNG_WARNINGS})
+target_link_libraries(slung_map_scaling PRIVATE slung::slung)
+target_compile_definitions(slung_map_scaling PRIVATE SLUNG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -10,7 +10,8 @@
 # directly. Layers (a module sits one above its highest dep):
 #   0 core
 #   1 solver (header-only templates: the model concept, iLQR)
-#   1 model (solver)  geometry  bernstein  flatness
+#   1 model (solver)  map (point clouds, OctoMaps, k-d tree)  bernstein  flatness
+#   2 geometry (map: clearances to the map's true geometry)
 #   2 plan (model, geometry)        io (geometry: YAML reader and JSON writer, no planner)
 #   3 control (plan)                scenes (io)    view (io)
 #   4 sim (control, plan: the closed-loop harness, sim/closed_loop.hpp, and the single-vehicle
@@ -22,17 +23,18 @@
 # SLUNG_OPTIONAL_MODULES may be absent from a build: a module that depends on one links it only
 # when it is built (and guards its code with the module's definition, SLUNG_HAVE_TEAM).
 
-set(SLUNG_MODULES core solver model geometry bernstein flatness plan io control scenes view sim team jobs)
+set(SLUNG_MODULES core solver model map geometry bernstein flatness plan io control scenes view sim team jobs)
 set(SLUNG_OPTIONAL_MODULES team)
 
 set(SLUNG_MODULE_DEPS_core)
 set(SLUNG_MODULE_DEPS_solver    core)
 set(SLUNG_MODULE_DEPS_model     core solver)
-set(SLUNG_MODULE_DEPS_geometry  core)
+set(SLUNG_MODULE_DEPS_map       core)
+set(SLUNG_MODULE_DEPS_geometry  core map)
 set(SLUNG_MODULE_DEPS_bernstein core)
 set(SLUNG_MODULE_DEPS_flatness  core)
 set(SLUNG_MODULE_DEPS_plan      core solver model geometry)
-set(SLUNG_MODULE_DEPS_io        core geometry)
+set(SLUNG_MODULE_DEPS_io        core geometry map)
 set(SLUNG_MODULE_DEPS_control   core model plan)
 set(SLUNG_MODULE_DEPS_scenes    core io)
 set(SLUNG_MODULE_DEPS_view      core io)

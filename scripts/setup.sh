@@ -10,7 +10,7 @@ cd "$(dirname "$0")/.."
 SUDO=""
 if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
 pkgs=(build-essential cmake ninja-build pkg-config libeigen3-dev libyaml-cpp-dev libcli11-dev libfmt-dev
-      nlohmann-json3-dev libgtest-dev libbenchmark-dev)
+      nlohmann-json3-dev libgtest-dev libbenchmark-dev liboctomap-dev libnanoflann-dev)
 missing=()
 for p in "${pkgs[@]}"; do dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p"); done
 # The viewer's browser tests use Debian's Chromium (optional for building).

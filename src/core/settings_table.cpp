@@ -147,6 +147,24 @@ const Field<T> kTeamPlanner[] = {
     {"seed", &T::seed, any(), "", "sampling seed (64-bit)"},
 };
 
+// ---- map ----------------------------------------------------------------------------------------
+
+using G = SceneMapSettings;
+const Field<G> kMap[] = {
+    {"point_cloud", &G::point_cloud, any(), "", "a point cloud, PLY (`.ply`) or PCD (`.pcd`), ascii or binary, relative to the scenario file; every point is a ball of radius `resolution`/2"},
+    {"octomap", &G::octomap, any(), "", "an OctoMap (`.bt` binary or `.ot`), relative to the scenario file; its occupied leaves are the obstacles (each voxel enclosed by a ball)"},
+    {"resolution", &G::resolution, closed(1e-3, 10), "m", "point clouds only: the points' spacing; each point is dilated by half of it (an OctoMap has its own)", false, &G::resolution_given},
+    {"block_size", &G::block_size, closed(0.05, 10), "m", "single planner: the map is binned into cubes of this size; connected occupied cubes become one cylinder (narrow in plan) or a box per column run (docs/maps.md)"},
+    {"view_points", &G::view_points, closed(0, 1e6), "", "at most this many map points (decimated) in a result, for the viewer"},
+};
+
+void map_relations(const G& g) {
+  if (!g.point_cloud.empty() && !g.octomap.empty())
+    throw InvalidInput(key_of(&G::octomap), fmt::format("give either {} or {}, not both", key_of(&G::point_cloud), key_of(&G::octomap)));
+  if (!g.octomap.empty() && g.resolution_given)
+    throw InvalidInput(key_of(&G::resolution), fmt::format("does not apply to {} (an OctoMap has its own resolution)", key_of(&G::octomap)));
+}
+
 void team_planner_relations(const T& t) {
   // A flight longer than an hour is sampled at 0.01 s into more memory than a plan needs (found
   // by the property harness: 1e6 s ended in bad_alloc).
@@ -189,6 +207,7 @@ struct CheckVisitor {
     if (choice_name(f, static_cast<int>(s.*m)).empty())
       throw InvalidInput(dotted(f), fmt::format("unknown value {}", static_cast<int>(s.*m)));
   }
+  void operator()(std::string S::*) const {}
 };
 
 std::string type_text(bool is_auto, std::string_view what, std::string_view unit) {
@@ -213,6 +232,7 @@ struct ValueText {
     return "[" + out + "]";
   }
   std::string operator()(MinkowskiMethod S::* m) const { return std::string(choice_name(f, static_cast<int>(s.*m))); }
+  std::string operator()(std::string S::* m) const { return fmt::format("\"{}\"", s.*m); }
 };
 
 template <class S>
@@ -227,6 +247,7 @@ struct TypeText {
     return type_text(false, fmt::format("{} numbers", N), f.unit);
   }
   std::string operator()(MinkowskiMethod S::*) const { return "string"; }
+  std::string operator()(std::string S::*) const { return "string (path)"; }
 };
 
 }  // namespace
@@ -264,6 +285,12 @@ const Section<TeamPlannerSettings>& section_of<TeamPlannerSettings>() {
   return s;
 }
 
+template <>
+const Section<SceneMapSettings>& section_of<SceneMapSettings>() {
+  static const Section<SceneMapSettings> s{"map", "slung::SceneMapSettings", kMap, map_relations};
+  return s;
+}
+
 template <class S>
 void validate(const S& s) {
   const Section<S>& sec = section_of<S>();
@@ -287,10 +314,14 @@ std::string markdown_table() {
       for (const Choice& c : f.choices) range += (range.empty() ? "" : " or ") + fmt::format("`{}`", c.name);
     } else if (std::holds_alternative<std::uint64_t S::*>(f.member)) {
       range = ">= 0";
+    } else if (std::holds_alternative<std::string S::*>(f.member)) {
+      range = "a readable file";
     } else if (!std::holds_alternative<bool S::*>(f.member)) {
       range = f.range.describe();
       if (range.empty()) range = "any";
-      else if (f.member.index() >= 4) range = "each " + range;  // lists
+      else if (std::holds_alternative<std::array<double, 3> S::*>(f.member) ||
+               std::holds_alternative<std::array<double, 14> S::*>(f.member))
+        range = "each " + range;  // lists
     }
     out += fmt::format("| `{}` | {} | `{}` | {} | {} |\n", f.key, std::visit(TypeText<S>{f}, f.member), value_text(f, defaults),
                        range, f.doc);
@@ -306,6 +337,7 @@ SLUNG_SETTINGS_INSTANTIATE(PlannerSettings)
 SLUNG_SETTINGS_INSTANTIATE(ControllerSettings)
 SLUNG_SETTINGS_INSTANTIATE(SimulationSettings)
 SLUNG_SETTINGS_INSTANTIATE(TeamPlannerSettings)
+SLUNG_SETTINGS_INSTANTIATE(SceneMapSettings)
 #undef SLUNG_SETTINGS_INSTANTIATE
 
 }  // namespace slung::settings

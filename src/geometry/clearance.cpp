@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "slung/geometry/shapes.hpp"
+#include "slung/map/point_map.hpp"
 
 namespace slung::geometry {
 
@@ -20,26 +21,99 @@ ClearanceChecker::ClearanceChecker(const Scenario& sc) : sc_(sc) {
       }
     }
   }
+  for (const Vec3& p : body_points_) body_reach_ = std::max(body_reach_, p.norm());
+}
+
+void ClearanceChecker::one(const Obstacle& ob, const Vec3& load, const Vec3& vehicle, const Mat3& R, double out[3]) const {
+  double dv = 1e9;
+  for (const Vec3& p : body_points_) dv = std::min(dv, signed_distance(ob, vehicle + R * p));
+  out[0] = dv;
+  out[1] = segment_signed_distance(ob, load, vehicle, 0.01);
+  out[2] = signed_distance(ob, load) - sc_.load.radius;
+}
+
+Clearance ClearanceChecker::map(const Vec3& load, const Vec3& vehicle, const Quat& att) const {
+  Clearance c;
+  if (!sc_.point_map) return c;
+  const map::PointMap& m = *sc_.point_map;
+  const Mat3 R = att.toRotationMatrix();
+  for (const Vec3& p : body_points_) c.vehicle = std::min(c.vehicle, m.distance(vehicle + R * p));
+  c.cable = m.segment_distance(load, vehicle);
+  c.load = m.distance(load) - sc_.load.radius;
+  return c;
 }
 
 Clearance ClearanceChecker::obstacles(const Vec3& load, const Vec3& vehicle, const Quat& att,
                                       double* per_obstacle) const {
-  Clearance c;
+  Clearance c = map(load, vehicle, att);
   const Mat3 R = att.toRotationMatrix();
   for (std::size_t i = 0; i < sc_.obstacles.size(); ++i) {
-    const Obstacle& ob = sc_.obstacles[i];
-    double dv = 1e9;
-    for (const Vec3& p : body_points_) dv = std::min(dv, signed_distance(ob, vehicle + R * p));
-    const double dc = segment_signed_distance(ob, load, vehicle, 0.01);
-    const double dl = signed_distance(ob, load) - sc_.load.radius;
-    c.vehicle = std::min(c.vehicle, dv);
-    c.cable = std::min(c.cable, dc);
-    c.load = std::min(c.load, dl);
-    if (per_obstacle) {
-      per_obstacle[3 * i] = dv;
-      per_obstacle[3 * i + 1] = dc;
-      per_obstacle[3 * i + 2] = dl;
+    double d[3];
+    one(sc_.obstacles[i], load, vehicle, R, d);
+    c.vehicle = std::min(c.vehicle, d[0]);
+    c.cable = std::min(c.cable, d[1]);
+    c.load = std::min(c.load, d[2]);
+    if (per_obstacle) std::copy(d, d + 3, per_obstacle + 3 * i);
+  }
+  return c;
+}
+
+Clearance ClearanceChecker::trajectory(const std::vector<Vec3>& load, const std::vector<Vec3>& vehicle,
+                                       const std::vector<Quat>& attitude, std::vector<double>& worst) const {
+  const std::size_t n = load.size(), n_obs = sc_.obstacles.size();
+  worst.assign(3 * n_obs, 1e9);
+  Clearance c;
+  std::vector<Mat3> R(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    R[i] = attitude[i].toRotationMatrix();
+    const Clearance cm = map(load[i], vehicle[i], attitude[i]);
+    c.vehicle = std::min(c.vehicle, cm.vehicle);
+    c.cable = std::min(c.cable, cm.cable);
+    c.load = std::min(c.load, cm.load);
+  }
+  if (n == 0 || n_obs == 0) return c;
+  // Chunks of samples, each with an anchor (the mid-point of the cable at its first sample) and a
+  // reach: every body point of every sample of the chunk lies within `reach` of the anchor. A
+  // signed distance is 1-Lipschitz, so sd(anchor) - reach bounds every body's clearance in the
+  // chunk from below (the load's radius subtracted too).
+  constexpr std::size_t kChunk = 16;
+  struct Chunk {
+    std::size_t begin, end;
+    Vec3 anchor;
+    double reach;
+  };
+  std::vector<Chunk> chunks;
+  for (std::size_t b = 0; b < n; b += kChunk) {
+    Chunk ch{b, std::min(n, b + kChunk), 0.5 * (load[b] + vehicle[b]), 0.0};
+    for (std::size_t i = ch.begin; i < ch.end; ++i)
+      ch.reach = std::max({ch.reach, (load[i] - ch.anchor).norm(), (vehicle[i] - ch.anchor).norm() + body_reach_});
+    chunks.push_back(ch);
+  }
+  std::vector<double> lb(chunks.size());
+  std::vector<std::size_t> order(chunks.size());
+  for (std::size_t j = 0; j < n_obs; ++j) {
+    const Obstacle& ob = sc_.obstacles[j];
+    for (std::size_t k = 0; k < chunks.size(); ++k)
+      lb[k] = signed_distance(ob, chunks[k].anchor) - chunks[k].reach - sc_.load.radius;
+    for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return lb[a] < lb[b]; });
+    double* w = &worst[3 * j];
+    for (std::size_t k : order) {
+      // The chunk cannot lower any of the three minima: neither can any later one (sorted).
+      if (lb[k] >= std::max({w[0], w[1], w[2]})) break;
+      for (std::size_t i = chunks[k].begin; i < chunks[k].end; ++i) {
+        // Per sample: the load's exact value, then the others only where they can still drop.
+        const double s_mid = signed_distance(ob, 0.5 * (load[i] + vehicle[i]));
+        const double reach_i = std::max(0.5 * (vehicle[i] - load[i]).norm() + body_reach_, 0.0);
+        if (s_mid - reach_i - sc_.load.radius >= std::max({w[0], w[1], w[2]})) continue;
+        double d[3];
+        one(ob, load[i], vehicle[i], R[i], d);
+        for (int b = 0; b < 3; ++b) w[b] = std::min(w[b], d[b]);
+      }
     }
+    c.vehicle = std::min(c.vehicle, w[0]);
+    c.cable = std::min(c.cable, w[1]);
+    c.load = std::min(c.load, w[2]);
   }
   return c;
 }

@@ -1,5 +1,6 @@
 // Writer for `slung-result/1` JSON (docs/formats.md).
 #include "slung/io/result_io.hpp"
+#include "slung/map/point_map.hpp"
 #include "slung/io/scenario_io.hpp"
 
 #include <cerrno>
@@ -468,6 +469,15 @@ json result_to_json(const Result& r) {
   j["trajectory"] = trajectory_json(r.trajectory);
   if (r.reference) j["reference"] = trajectory_json(*r.reference);
   add_extras(j, r.extras);  // typed: their keys cannot collide with the standard ones
+  if (r.scenario && r.scenario->point_map) {
+    // The scenario's map for viewers (docs/maps.md): its file, kind, ball radius and at most
+    // map.view_points of its points (decimated).
+    const map::PointMap& m = *r.scenario->point_map;
+    json pts = json::array();
+    for (const Vec3& p : m.decimated(static_cast<std::size_t>(r.scenario->map.view_points))) pts.push_back({p.x(), p.y(), p.z()});
+    j["map"] = {{"source", m.source()}, {"kind", m.kind()}, {"radius", m.radius()}, {"total_points", m.size()},
+                {"points", std::move(pts)}};
+  }
   std::string path;
   std::vector<std::string> non_finite;
   round_tree(j, path, non_finite);

@@ -23,6 +23,8 @@
 #include "slung/core/error.hpp"
 #include "slung/core/settings_table.hpp"
 #include "slung/geometry/shapes.hpp"
+#include "slung/map/point_map.hpp"
+#include "slung/map/readers.hpp"
 
 namespace slung::io {
 namespace {
@@ -285,6 +287,7 @@ struct FieldReader {
   void operator()(std::array<double, N> S::* m) const {
     out.*m = s.ctx().template numbers<N>(n, path());
   }
+  void operator()(std::string S::* m) const { out.*m = s.ctx().string(n, path()); }
   void operator()(MinkowskiMethod S::* m) const {
     const std::string v = s.ctx().string(n, path());
     std::string names;
@@ -452,6 +455,21 @@ Obstacle parse_obstacle(const Ctx& ctx, const YAML::Node& node, const std::strin
   return ob;
 }
 
+/// Reads the map the `map:` keys name (paths relative to the scenario file); a problem with the
+/// file is an error on its key, naming the file and what is wrong.
+void load_map_files(const Ctx& ctx, Scenario& sc) {
+  const std::string key = !sc.map.octomap.empty() ? settings::key_of(&SceneMapSettings::octomap)
+                                                  : settings::key_of(&SceneMapSettings::point_cloud);
+  const std::string base = std::filesystem::path(ctx.source).parent_path().string();
+  try {
+    sc.point_map = map::load_map(sc.map, base);
+  } catch (const InvalidInput& e) {
+    ctx.fail(key, e.what());
+  } catch (const std::bad_alloc&) {
+    ctx.fail(key, "the map does not fit in memory");
+  }
+}
+
 std::string obstacle_label(const Scenario& sc, std::size_t i) {
   const std::string& name = sc.obstacles[i].name;
   return name.empty() ? fmt::format("obstacles[{}]", i) : fmt::format("obstacles[{}] '{}'", i, name);
@@ -474,6 +492,21 @@ void check_endpoint(const Ctx& ctx, const Scenario& sc, const Vec3& load, const 
     if (outside(load)) ctx.fail(field, fmt::format("load [{}, {}, {}] is outside world.bounds", load.x(), load.y(), load.z()));
     if (single && outside(vehicle)) {
       ctx.fail(field, fmt::format("vehicle above the load (z = {}) is outside world.bounds", vehicle.z()));
+    }
+  }
+  if (sc.point_map) {
+    const map::PointMap& m = *sc.point_map;
+    const std::string what = fmt::format("the map {}", m.source());
+    const double dL = m.distance(load);
+    if (dL < rL) ctx.fail(field, fmt::format("load (radius {} m) intersects {}: distance {:.4g} m", rL, what, dL));
+    if (single) {
+      const double dM = m.distance(vehicle);
+      if (dM < sc.vehicle.radius)
+        ctx.fail(field, fmt::format("vehicle (radius {} m, {} m above the load) intersects {}: distance {:.4g} m",
+                                    sc.vehicle.radius, sc.cable.length, what, dM));
+      const double dC = m.segment_distance(load, vehicle);
+      if (dC < sc.cable.radius)
+        ctx.fail(field, fmt::format("vertical cable (radius {} m) intersects {}: distance {:.4g} m", sc.cable.radius, what, dC));
     }
   }
   for (std::size_t i = 0; i < sc.obstacles.size(); ++i) {
@@ -507,7 +540,8 @@ Scenario parse_root(const Ctx& ctx, const YAML::Node& root) {
   }
   s.allow({"format", "name", "system", "gravity", "vehicle", "load", "cable", "start", "goal", "obstacles", "world",
            "vehicles", settings::section_of<PlannerSettings>().name, settings::section_of<ControllerSettings>().name,
-           settings::section_of<SimulationSettings>().name, settings::section_of<TeamPlannerSettings>().name});
+           settings::section_of<SimulationSettings>().name, settings::section_of<TeamPlannerSettings>().name,
+           settings::section_of<SceneMapSettings>().name});
 
   Scenario sc;
   sc.source = ctx.source;
@@ -604,6 +638,8 @@ Scenario parse_root(const Ctx& ctx, const YAML::Node& root) {
   parse_settings(ctx, s, sc.controller);
   parse_settings(ctx, s, sc.simulation);
   parse_settings(ctx, s, sc.team_planner);
+  parse_settings(ctx, s, sc.map);
+  load_map_files(ctx, sc);
   if (sc.vehicle.attitude_model == AttitudeModel::TimeDelay) {
     try {
       check_delay_step(sc.vehicle.attitude_delay, sc.planner.dt, settings::key_of(&PlannerSettings::dt));
@@ -633,7 +669,9 @@ void settings_json(nlohmann::json& j, const S& v) {
   for (const settings::Field<S>& f : table.fields) {
     o[std::string(f.key)] = std::visit([&](auto m) -> json {
       using T = std::remove_cv_t<std::remove_reference_t<decltype(v.*m)>>;
-      if constexpr (std::is_same_v<T, MinkowskiMethod>) {
+      if constexpr (sizeof(T) > sizeof(S)) {
+        return json();  // no such member in S (a member type of another section; keeps -Warray-bounds quiet)
+      } else if constexpr (std::is_same_v<T, MinkowskiMethod>) {
         return std::string(settings::choice_name(f, static_cast<int>(v.*m)));
       } else if constexpr (std::is_arithmetic_v<T> && !std::is_same_v<T, bool>) {
         if (f.auto_zero && v.*m == T{}) return "auto";
@@ -794,6 +832,15 @@ nlohmann::json scenario_to_json(const Scenario& sc) {
   settings_json(j, sc.controller);
   settings_json(j, sc.simulation);
   settings_json(j, sc.team_planner);
+  if (sc.point_map) {
+    // The map's keys with its path resolved (the normalized form is read from anywhere).
+    SceneMapSettings m = sc.map;
+    (m.octomap.empty() ? m.point_cloud : m.octomap) = sc.point_map->source();
+    settings_json(j, m);
+    if (!m.octomap.empty()) j["map"].erase("resolution");  // the file's own, not a key
+    if (m.octomap.empty()) j["map"].erase("octomap");
+    else j["map"].erase("point_cloud");
+  }
   return j;
 }
 

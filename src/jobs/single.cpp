@@ -15,6 +15,7 @@
 #include "slung/core/stats.hpp"
 #include "slung/model/first_order.hpp"
 #include "slung/model/time_delay.hpp"
+#include "slung/plan/near_obstacles.hpp"
 #include "slung/plan/planner.hpp"
 #include "slung/sim/closed_loop.hpp"
 #include "slung/sim/disturbance.hpp"
@@ -48,7 +49,7 @@ Result plan_single_with(const Scenario& sc) {
   // the result does not depend on the machine's load.
   const M mdl = M::from(sc);
   const State x0 = mdl.rest_state(sc.start_load);
-  const plan::Plan p = plan::plan_to_goal<M>(sc, x0, sc.goal_load);
+  const plan::Plan p = plan::plan_to_goal_near<M>(sc, x0, sc.goal_load);
   const control::Reference ref = control::make_reference(mdl, p, 0.01);
   Result r;
   r.system = "single";

@@ -25,6 +25,14 @@ class FirstOrderAxis final : public ThrustAxis {
 const FirstOrderAxis kFirstOrderAxis;
 }  // namespace
 
+void flight_slab(const Scenario& sc, double& z_lo, double& z_hi) {
+  z_lo = sc.world.floor_z();
+  // The slab the system flies in: the world's, else from the floor to 10 m, or higher when start
+  // or goal (with the vehicle a cable length above the load) are higher.
+  z_hi = sc.world.has_bounds ? sc.world.upper.z()
+                             : std::max(z_lo + 10.0, std::max(sc.start_load.z(), sc.goal_load.z()) + sc.cable.length + 5.0);
+}
+
 SafetyModel::SafetyModel(const Scenario& sc, const PlannerSettings& s, const ThrustAxis* axis)
     : method_(s.minkowski),
       r_vehicle_(sc.vehicle.radius),
@@ -44,12 +52,8 @@ SafetyModel::SafetyModel(const Scenario& sc, const PlannerSettings& s, const Thr
   tension_min_ = s.min_tension_ratio * sc.load.mass * sc.gravity;
   cable_length_ = sc.cable.length;
   gravity_ = sc.gravity;
-  const double z_lo = sc.world.floor_z();
-  // The slab the system flies in: the world's, else from the floor to 10 m, or higher when start
-  // or goal (with the vehicle a cable length above the load) are higher.
-  const double z_hi = sc.world.has_bounds
-                          ? sc.world.upper.z()
-                          : std::max(z_lo + 10.0, std::max(sc.start_load.z(), sc.goal_load.z()) + sc.cable.length + 5.0);
+  double z_lo = 0.0, z_hi = 0.0;
+  flight_slab(sc, z_lo, z_hi);
   for (std::size_t i = 0; i < sc.obstacles.size(); ++i) {
     geometry::Ellipsoid e = geometry::enclosing_ellipsoid(sc.obstacles[i], z_lo, z_hi);
     if (s.margin > 0.0) {

@@ -14,6 +14,7 @@
 #include "slung/core/stats.hpp"
 #include "slung/control/reference.hpp"
 #include "slung/geometry/clearance.hpp"
+#include "slung/plan/near_obstacles.hpp"
 #include "slung/plan/planner.hpp"
 #include "slung/sim/attitude_controller.hpp"
 #include "slung/sim/closed_loop.hpp"
@@ -106,7 +107,7 @@ std::optional<double> opt_num(bool present, double v) { return present ? std::op
 /// min_clearance of the single-vehicle metrics: null without obstacles; per obstacle the worst of
 /// vehicle, cable and load (`worst` holds three values per obstacle).
 SingleClearances single_clearances(const Scenario& sc, const geometry::Clearance& minc, const std::vector<double>& worst) {
-  const bool has_obs = !sc.obstacles.empty();
+  const bool has_obs = !sc.obstacles.empty() || sc.point_map != nullptr;
   SingleClearances c;
   c.vehicle = opt_num(has_obs, minc.vehicle);
   c.cable = opt_num(has_obs, minc.cable);
@@ -133,17 +134,12 @@ template Trajectory to_trajectory(const model::SlungTimeDelay&, double, double, 
 SingleCheck check_single(const Scenario& sc, const Trajectory& tr) {
   SingleCheck out;
   geometry::ClearanceChecker cc(sc);
-  const std::size_t n_obs = sc.obstacles.size();
-  std::vector<double> per(3 * n_obs), worst(3 * n_obs, 1e9);
-  geometry::Clearance minc;
-  double floor_min = 1e9, tension_min = 1e9, tilt_max = 0.0, f_min = 1e9, f_max = -1e9, cable_angle_max = 0.0;
+  const bool n_obs = !sc.obstacles.empty() || sc.point_map != nullptr;  // anything to collide with
+  std::vector<double> worst;
   const auto& veh = tr.vehicles.at(0);
+  const geometry::Clearance minc = cc.trajectory(tr.load_position, veh.position, veh.attitude, worst);
+  double floor_min = 1e9, tension_min = 1e9, tilt_max = 0.0, f_min = 1e9, f_max = -1e9, cable_angle_max = 0.0;
   for (std::size_t i = 0; i < tr.size(); ++i) {
-    const auto c = cc.obstacles(tr.load_position[i], veh.position[i], veh.attitude[i], per.data());
-    minc.vehicle = std::min(minc.vehicle, c.vehicle);
-    minc.cable = std::min(minc.cable, c.cable);
-    minc.load = std::min(minc.load, c.load);
-    for (std::size_t j = 0; j < per.size(); ++j) worst[j] = std::min(worst[j], per[j]);
     floor_min = std::min(floor_min, cc.floor_clearance(tr.load_position[i], veh.position[i], veh.attitude[i]));
     const Vec3 cable = veh.position[i] - tr.load_position[i];
     tension_min = std::min(tension_min, tr.cables[0].tension[i].dot(cable.normalized()));
@@ -185,7 +181,12 @@ Result fly_single_with(const Scenario& sc_in, std::uint64_t seed) {
   sc.simulation.seed = seed;
   const SimulationSettings& ss = sc.simulation;
   ElasticSlungTruthModel truth = ElasticSlungTruthModel::from(sc);
-  plan::BasicPlanner<M> planner(sc);
+  // On a map or a large scene, the replanner plans on the obstacles near the path (gathered by a
+  // complete plan first, plan::plan_to_goal_near); the checks measure every obstacle and the map.
+  Scenario plan_sc;
+  const bool near = sc.point_map || sc.obstacles.size() > plan::kNearObstaclesFrom;
+  if (near) (void)plan::plan_to_goal_near<M>(sc, M::from(sc).rest_state(sc.start_load), sc.goal_load, &plan_sc);
+  plan::BasicPlanner<M> planner(near ? plan_sc : sc);
   planner.set_time_budget(0.0);
   control::BasicMpc<M> mpc(sc);
   mpc.set_goal(sc.goal_load);
@@ -320,7 +321,7 @@ Result fly_single_with(const Scenario& sc_in, std::uint64_t seed) {
       if (!ts.load_position.allFinite() || !ts.vehicle_position().allFinite() || !ts.attitude.coeffs().allFinite() ||
           (ts.load_position - sc.goal_load).norm() > 100.0)
         return LoopEnd{Status::Diverged, fmt::format("state diverged at t = {:.2f} s", t)};
-      if ((!sc.obstacles.empty() && std::min({c.vehicle, c.cable, c.load}) < 0.0) || fl < 0.0)
+      if (((!sc.obstacles.empty() || sc.point_map) && std::min({c.vehicle, c.cable, c.load}) < 0.0) || fl < 0.0)
         return LoopEnd{Status::Collision,
                        fmt::format("collision at t = {:.2f} s (vehicle {:.3f} m, cable {:.3f} m, load {:.3f} m, floor {:.3f} m)",
                                    t, c.vehicle, c.cable, c.load, fl)};
@@ -381,7 +382,7 @@ Result fly_single_with(const Scenario& sc_in, std::uint64_t seed) {
   m.seed = seed;
   r.timing = SingleSimTiming{summarize(plan_ms), summarize(mpc_ms)};
   r.extras.timing_series = TimingSeries{{std::move(plan_t), std::move(plan_ms)}, {std::move(mpc_t), std::move(mpc_ms)}};
-  if (!sc.obstacles.empty())
+  if (!sc.obstacles.empty() || sc.point_map)
     r.extras.clearance_series = ClearanceSeries{std::move(clr_t), std::move(clr_v), std::move(clr_c), std::move(clr_l)};
   r.extras.safety_ellipsoids = safety_ellipsoids(sc);
   r.extras.tension_bounds = TensionBounds{0.0, std::nullopt};  // no upper bound

@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include "slung/geometry/shapes.hpp"
+#include "slung/map/point_map.hpp"
 
 namespace slung::team {
 
@@ -50,6 +51,11 @@ CheckReport check_team_trajectory(const Scenario& sc, const Trajectory& tr, doub
       min_clear_load = std::min(min_clear_load, d);
       if (d < -st.clearance_tol) mark(t_load, t);
     }
+    if (sc.point_map) {  // the map's true geometry (docs/maps.md)
+      const double d = sc.point_map->distance(xL) - rL;
+      min_clear_load = std::min(min_clear_load, d);
+      if (d < -st.clearance_tol) mark(t_load, t);
+    }
     min_floor = std::min(min_floor, xL.z() - rL - sc.world.floor_z());
     if (sc.world.has_bounds) {
       const double b = std::min((xL - Vec3::Constant(rL) - sc.world.lower).minCoeff(),
@@ -79,6 +85,14 @@ CheckReport check_team_trajectory(const Scenario& sc, const Trajectory& tr, doub
         if (dv < -st.clearance_tol) mark(t_veh, t);
         if (geometry::signed_distance(ob, xL) > len + rc) continue;
         const double dc = geometry::segment_signed_distance(ob, xL, x[i], st.cable_step) - rc;
+        min_clear_cable = std::min(min_clear_cable, dc);
+        if (dc < -st.clearance_tol) mark(t_cab, t);
+      }
+      if (sc.point_map) {
+        const double dv = sc.point_map->distance(x[i]) - rv;
+        min_clear_vehicle = std::min(min_clear_vehicle, dv);
+        if (dv < -st.clearance_tol) mark(t_veh, t);
+        const double dc = sc.point_map->segment_distance(xL, x[i]) - rc;
         min_clear_cable = std::min(min_clear_cable, dc);
         if (dc < -st.clearance_tol) mark(t_cab, t);
       }

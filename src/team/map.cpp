@@ -112,6 +112,7 @@ OccupancyGrid OccupancyGrid::from_scenario(const Scenario& sc, const MapSettings
           if (within(ob, g.center_of(c), thr)) g.occ_[idx] = 1;
         }
   }
+  if (sc.point_map) mark_map_points(g, *sc.point_map, thr);  // the map straight into the grid (map_points.cpp)
   if (s.floor_is_obstacle) {
     const double floor = sc.world.lower.z();
     for (int k = 0; k < g.dims_.z(); ++k) {

@@ -154,6 +154,7 @@ TeamPlanResult plan_team_stages(const Scenario& sc, const TeamPlanSettings& sett
       formation_tensions(n, sc.load.mass, sc.gravity, out.formation_elevation, out.formation_heading);
   tin.goal_tension = tin.start_tension;
   tin.obstacles = sc.obstacles;
+  tin.map = sc.point_map;  // the map's points (sectors, candidate checks), docs/maps.md
   tin.world = sc.world;
   TensionSettings ts = settings.tension;
   if (settings.large_team_tension_degree > 0 && n >= settings.large_team) ts.degree = settings.large_team_tension_degree;

@@ -14,6 +14,7 @@
 #include "slung/core/deadline.hpp"
 #include "slung/core/error.hpp"
 #include "slung/geometry/shapes.hpp"
+#include "slung/map/point_map.hpp"
 #include "slung/sim/closed_loop.hpp"
 #include "slung/sim/disturbance.hpp"
 #include "slung/team/formation_baseline.hpp"
@@ -337,7 +338,7 @@ Result fly_team(const Scenario& sc, const Trajectory& reference, std::uint64_t s
   }
   truth.reset(reference.load_position[0], Vec3::Zero(), x0, sp0);
 
-  const std::size_t n_obs = sc.obstacles.size();
+  const std::size_t n_obs = sc.obstacles.size() + (sc.point_map ? 1 : 0);  // the map counts as one
   const double rv = sc.vehicle.radius, rc = sc.cable.radius, rL = sc.load.radius;
   constexpr double kInf = std::numeric_limits<double>::infinity();
   double min_v = kInf, min_c = kInf, min_l = kInf, min_floor = kInf, min_sep = kInf, min_T = kInf, max_T = 0.0;
@@ -400,6 +401,7 @@ Result fly_team(const Scenario& sc, const Trajectory& reference, std::uint64_t s
           cl = kInf;
           fl = xl.z() - rL - sc.world.floor_z();
           for (const auto& ob : sc.obstacles) cl = std::min(cl, geometry::signed_distance(ob, xl) - rL);
+          if (sc.point_map) cl = std::min(cl, sc.point_map->distance(xl) - rL);  // docs/maps.md
           finite = xl.allFinite();
           for (int i = 0; i < n; ++i) {
             const auto iu = static_cast<std::size_t>(i);
@@ -418,6 +420,10 @@ Result fly_team(const Scenario& sc, const Trajectory& reference, std::uint64_t s
               cv = std::min(cv, geometry::signed_distance(ob, s.position) - rv);
               if (geometry::signed_distance(ob, xl) > (s.position - xl).norm() + rc) continue;
               cc = std::min(cc, geometry::segment_signed_distance(ob, xl, s.position, 0.25) - rc);
+            }
+            if (sc.point_map) {
+              cv = std::min(cv, sc.point_map->distance(s.position) - rv);
+              cc = std::min(cc, sc.point_map->segment_distance(xl, s.position) - rc);
             }
             for (int j = 0; j < i; ++j) min_sep = std::min(min_sep, (s.position - truth.vehicle(j).position).norm());
           }

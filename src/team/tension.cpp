@@ -183,6 +183,7 @@ bool candidate_feasible(const CheckContext& c, const std::vector<PiecewiseBernst
         if (geometry::signed_distance(ob, x[i]) < in.vehicle_radius) return false;
         if (geometry::segment_signed_distance(ob, xL, x[i], 0.05) < in.cable_radius) return false;
       }
+      if (in.map && !map_clear(*in.map, xL, x[i], in.vehicle_radius, in.cable_radius)) return false;
       for (int j = 0; j < i; ++j)
         if ((x[i] - x[j]).norm() < c.separation) return false;
     }
@@ -359,6 +360,7 @@ SamplingOutcome sample_tensions(const TensionInput& in, const TensionSettings& s
       centre[i][k] = joint_load[k] + (ffit.beta.empty() ? off : Vec3(l * unit_dir(az + ffit.dpsi[k], ffit.beta[k])));
       double clear = kInf;
       for (const auto& ob : in.obstacles) clear = std::min(clear, geometry::signed_distance(ob, centre[i][k]));
+      if (in.map) clear = std::min(clear, in.map->distance(centre[i][k]));
       eps[i][k] = std::clamp(st.c_distance * (clear - in.vehicle_radius), st.min_sampling_radius,
                              st.max_sampling_radius);
     }
@@ -1699,6 +1701,9 @@ TensionResult plan_tensions(const TensionInput& in, const TensionSettings& st) {
   const double reach = l + in.vehicle_radius + 2.0;
   auto surface = obstacle_surface_points(in.obstacles, st.point_spacing, zmin - 0.5, zmax + l + 0.5,
                                          path_lo.array() - reach, path_hi.array() + reach);
+  if (in.map)  // the map's own points in that region (map_points.cpp)
+    append_map_points(*in.map, st.point_spacing, Vec3(path_lo.x() - reach, path_lo.y() - reach, zmin - 0.5),
+                      Vec3(path_hi.x() + reach, path_hi.y() + reach, zmax + l + 0.5), surface);
   if (in.world.has_bounds) {  // the world's side walls and ceiling near the load path
     Vec3 lo = in.load.evaluate3(0.0), hi = lo;
     for (int s = 0; s <= 200; ++s) {

@@ -202,6 +202,12 @@ export class Scene3D {
     };
     add(this.model.traj);
     add(this.model.ref);
+    const mp = this.model.raw?.map?.points;
+    if (Array.isArray(mp) && mp.length > 0 && !this.model.scenario?.world) {
+      // A map without world bounds: a stride of its points is enough for the extent.
+      const stride = Math.max(1, Math.floor(mp.length / 2000));
+      for (let i = 0; i < mp.length; i += stride) box.expandByPoint(new THREE.Vector3(mp[i][0], mp[i][1], mp[i][2]));
+    }
     for (const o of this.obstacleList()) {
       if (o.shape === 'box' && Array.isArray(o.min) && Array.isArray(o.max)) {
         box.expandByPoint(new THREE.Vector3(...(o.min as Vec3)));
@@ -241,7 +247,30 @@ export class Scene3D {
     this.add('bounds', helper);
   }
 
+  /** The result's map (docs/maps.md): its decimated points as one static point set (built once:
+   * scrubbing moves only the vehicles, so a map costs nothing per step). */
+  private buildMap() {
+    const m = this.model.raw?.map;
+    if (!m || !Array.isArray(m.points) || m.points.length === 0) return;
+    const n = m.points.length;
+    const pos = new Float32Array(3 * n);
+    for (let i = 0; i < n; i++) {
+      const p = m.points[i];
+      pos[3 * i] = p[0];
+      pos[3 * i + 1] = p[1];
+      pos[3 * i + 2] = p[2];
+    }
+    const g = new THREE.BufferGeometry();
+    g.setAttribute('position', new THREE.BufferAttribute(pos, 3));
+    g.computeBoundingSphere();
+    const size = Math.max(0.02, 2 * (typeof m.radius === 'number' ? m.radius : 0.05));
+    const pts = new THREE.Points(g, new THREE.PointsMaterial({ color: '#5b6b4e', size, sizeAttenuation: true }));
+    pts.name = 'map';
+    this.add('obstacles', pts);
+  }
+
   private buildObstacles() {
+    this.buildMap();
     const mat = new THREE.MeshStandardMaterial({ color: '#7d8793', roughness: 0.85, metalness: 0.0, transparent: true, opacity: 0.72 });
     const edgeMat = new THREE.LineBasicMaterial({ color: '#4b5563', transparent: true, opacity: 0.6 });
     for (const o of this.obstacleList()) {

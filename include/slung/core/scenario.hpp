@@ -1,6 +1,7 @@
 #pragma once
 // In-memory scenario (format `slung-scenario/1`, docs/formats.md). Parsed and validated by
 // slung/io/scenario_io.hpp; everything here is in SI units and already checked.
+#include <memory>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -8,6 +9,10 @@
 
 #include "slung/core/settings.hpp"
 #include "slung/core/types.hpp"
+
+namespace slung::map {
+class PointMap;  // slung/map/point_map.hpp (module map; core only holds the pointer)
+}
 
 namespace slung {
 
@@ -102,6 +107,11 @@ struct Scenario {
   ControllerSettings controller;
   SimulationSettings simulation;
   TeamPlannerSettings team_planner;
+  /// `map:` (docs/maps.md): the files' keys, and the map read from them (null: no map). Its
+  /// occupied space counts as obstacles for both planners, the checks and the metrics, together
+  /// with `obstacles`.
+  SceneMapSettings map;
+  std::shared_ptr<const map::PointMap> point_map;
 };
 
 }  // namespace slung

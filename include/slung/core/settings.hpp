@@ -124,4 +124,16 @@ struct TeamPlannerSettings {
   std::uint64_t seed = 1;
 };
 
+/// A map of the world read from a file (`map:`, docs/formats.md "map"): a point cloud (PLY or
+/// PCD) or an OctoMap (.bt/.ot), together with the scenario's primitives. Paths are relative to
+/// the scenario file (the reader resolves them; the normalized JSON holds them as written).
+struct SceneMapSettings {
+  std::string point_cloud;          // PLY (.ply) or PCD (.pcd) file, ascii or binary; "" none
+  std::string octomap;              // OctoMap file (.bt binary or .ot full); "" none
+  double resolution = 0.1;          // [m] point clouds: every point is a ball of radius resolution/2
+  bool resolution_given = false;    // set by the reader (an OctoMap has its own resolution)
+  double block_size = 0.4;          // [m] single planner: occupied space as one box per block
+  int view_points = 100000;         // decimated points a result carries for the viewer
+};
+
 }  // namespace slung

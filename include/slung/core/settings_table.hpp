@@ -40,7 +40,7 @@ struct Choice {
 
 template <class S>
 using Member = std::variant<double S::*, int S::*, std::uint64_t S::*, bool S::*, std::array<double, 3> S::*,
-                            std::array<double, 14> S::*, MinkowskiMethod S::*>;
+                            std::array<double, 14> S::*, MinkowskiMethod S::*, std::string S::*>;
 
 template <class S>
 struct Field {
@@ -73,6 +73,8 @@ template <>
 const Section<SimulationSettings>& section_of<SimulationSettings>();
 template <>
 const Section<TeamPlannerSettings>& section_of<TeamPlannerSettings>();
+template <>
+const Section<SceneMapSettings>& section_of<SceneMapSettings>();
 
 /// Checks every field against its range, then the relations between fields. Throws
 /// InvalidInput naming the dotted key ("planner.dt") for the first violation.

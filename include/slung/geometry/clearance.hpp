@@ -24,6 +24,16 @@ class ClearanceChecker {
   /// receives [vehicle, cable, load] per obstacle.
   Clearance obstacles(const Vec3& load, const Vec3& vehicle, const Quat& attitude,
                       double* per_obstacle = nullptr) const;
+  /// The same over a trajectory (n samples): the minimum clearance of each body to every obstacle
+  /// and, with a map, to the map; `worst` (size 3 * n_obstacles) receives per obstacle the
+  /// minimum over the samples of [vehicle, cable, load]. Exact (the same values as obstacles() at
+  /// every sample), but an obstacle is evaluated in full only at the samples where a 1-Lipschitz
+  /// lower bound (its signed distance at one anchor per chunk of samples, less the chunk's reach)
+  /// could beat its current minimum: far obstacles cost a few distance evaluations each.
+  Clearance trajectory(const std::vector<Vec3>& load, const std::vector<Vec3>& vehicle,
+                       const std::vector<Quat>& attitude, std::vector<double>& worst) const;
+  /// Clearances of each body to the scenario's map alone (1e9 without a map).
+  Clearance map(const Vec3& load, const Vec3& vehicle, const Quat& attitude) const;
   /// Height of the lowest point of the system above the floor [m].
   double floor_clearance(const Vec3& load, const Vec3& vehicle, const Quat& attitude) const;
   std::size_t num_obstacles() const { return sc_.obstacles.size(); }
@@ -31,6 +41,9 @@ class ClearanceChecker {
  private:
   const Scenario& sc_;
   std::vector<Vec3> body_points_;  // vehicle body sample points in the body frame
+  double body_reach_ = 0.0;        // [m] largest |body point|
+  /// Exact clearances of the three bodies to obstacle `ob` at one sample.
+  void one(const Obstacle& ob, const Vec3& load, const Vec3& vehicle, const Mat3& R, double out[3]) const;
 };
 
 }  // namespace slung::geometry

@@ -126,6 +126,11 @@ class ModelThrustAxis final : public ThrustAxis {
 /// thrust direction does not pull the cable (n.q^ <= 0: no thrust gives the tension).
 double thrust_for_tension(const model::State& x, double t_min, double mass_vehicle, double mass_load);
 
+/// The z range [z_lo, z_hi] the system flies in, to which boxes and cylinders are cut before
+/// their enclosing ellipsoids are taken: the world's, else from the floor to 10 m or to the higher
+/// of start and goal plus the cable length plus 5 m.
+void flight_slab(const Scenario& sc, double& z_lo, double& z_hi);
+
 class SafetyModel {
  public:
   /// `axis` (must outlive the model; null: the first-order model's, from roll~ and pitch~).

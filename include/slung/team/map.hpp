@@ -14,6 +14,7 @@
 
 #include "slung/core/scenario.hpp"
 #include "slung/core/types.hpp"
+#include "slung/map/point_map.hpp"
 
 namespace slung::team {
 
@@ -105,6 +106,10 @@ class OccupancyGrid {
   std::vector<float> dist_;         // [m]
   std::vector<std::int32_t> integral_;  // (nx+1)(ny+1)(nz+1) prefix sums of occ_
 };
+
+/// Marks every cell whose centre lies within `thr` of the map's occupied set (a point's ball),
+/// one pass over the map's points inside the grid (src/team/map_points.cpp).
+void mark_map_points(OccupancyGrid& g, const map::PointMap& m, double thr);
 
 /// One-dimensional squared EDT of Felzenszwalb & Huttenlocher (exposed for tests):
 /// out[q] = min_p (q - p)^2 + f[p], f = 0 at sites and a large value elsewhere.

@@ -11,6 +11,7 @@
 // sits at x_L + l T_i/|T_i|. Vehicle indices are 0-based in code: index 0 is the seed's
 // "first multirotor" whose tension is not a decision variable.
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -18,6 +19,7 @@
 #include "slung/core/scenario.hpp"
 #include "slung/core/status.hpp"
 #include "slung/core/types.hpp"
+#include "slung/map/point_map.hpp"
 #include "slung/team/convex.hpp"
 #include "slung/team/load_trajectory.hpp"
 
@@ -142,6 +144,12 @@ struct TensionSettings {
 };
 
 /// Everything the tension stage needs (no scenario parsing here).
+/// The map's hooks of the tension stage (src/team/map_points.cpp): whether a vehicle at x and its
+/// cable from the load at xL keep their radii from the map; and the map's points inside [lo, hi]
+/// thinned to one per cube of `spacing`, appended to `out` (the sectors' obstacle points).
+bool map_clear(const map::PointMap& m, const Vec3& xL, const Vec3& x, double vehicle_radius, double cable_radius);
+void append_map_points(const map::PointMap& m, double spacing, const Vec3& lo, const Vec3& hi, std::vector<Vec3>& out);
+
 struct TensionInput {
   bernstein::PiecewiseBernstein load;  // x_L(t), dim 3 (degree d_L >= 2)
   int vehicles = 3;
@@ -156,6 +164,7 @@ struct TensionInput {
   std::vector<Vec3> start_tension;  // [N] T_i at t = 0 (at rest), one per vehicle
   std::vector<Vec3> goal_tension;   // [N] T_i at t_f (at rest)
   std::vector<Obstacle> obstacles;
+  std::shared_ptr<const map::PointMap> map;  // the scenario's map (null: none), docs/maps.md
   WorldParams world;                // side walls and ceiling (when bounded) also limit the sectors
 };
 

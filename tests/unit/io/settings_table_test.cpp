@@ -60,6 +60,7 @@ struct Perturb {
         return;
       }
   }
+  void operator()(std::string S::* m) const { s.*m += "x"; }
 };
 
 template <class S>
@@ -228,6 +229,7 @@ TEST(SettingsTable, NoSourceFileSpellsADottedSettingsKey) {
   expect_no_copies<ControllerSettings>(files);
   expect_no_copies<SimulationSettings>(files);
   expect_no_copies<TeamPlannerSettings>(files);
+  expect_no_copies<SceneMapSettings>(files);
 }
 
 // docs/formats.md holds the generated tables between `<!-- settings:NAME -->` and
@@ -267,6 +269,7 @@ TEST(SettingsTable, DocsTablesMatchTheSettingsTables) {
   sync_docs<ControllerSettings>(doc, update);
   sync_docs<SimulationSettings>(doc, update);
   sync_docs<TeamPlannerSettings>(doc, update);
+  sync_docs<SceneMapSettings>(doc, update);
   if (update) std::ofstream(path) << doc;
 }
 

@@ -1,0 +1,309 @@
+// The single-vehicle planner on the obstacles near its path; see
+// include/slung/plan/near_obstacles.hpp.
+#include "slung/plan/near_obstacles.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+
+#include <fmt/format.h>
+
+#include "slung/geometry/shapes.hpp"
+#include "slung/plan/safety.hpp"
+
+namespace slung::plan {
+namespace {
+// Beyond the relevance radius, for the states between the checked substeps (which move less than
+// this: 5 m/s for 0.01 s) and |q| off the cable length by rounding.
+constexpr double kPad = 0.1;
+}  // namespace
+
+// ---- the map as boxes ---------------------------------------------------------------------------
+
+std::vector<Obstacle> map_obstacles(const map::PointMap& m, double block) {
+  if (m.size() == 0) return {};
+  // Occupied blocks: key -> the indices of their points.
+  const Vec3 origin = m.lower();
+  auto cell = [&](const Vec3& p) {
+    return Eigen::Vector3i(static_cast<int>(std::floor((p.x() - origin.x()) / block)),
+                           static_cast<int>(std::floor((p.y() - origin.y()) / block)),
+                           static_cast<int>(std::floor((p.z() - origin.z()) / block)));
+  };
+  auto pack = [](const Eigen::Vector3i& c) {
+    return (static_cast<std::int64_t>(c.x()) << 42) ^ (static_cast<std::int64_t>(c.y() & 0x1fffff) << 21) ^
+           static_cast<std::int64_t>(c.z() & 0x1fffff);
+  };
+  std::unordered_map<std::int64_t, std::vector<std::uint32_t>> blocks;
+  std::unordered_map<std::int64_t, Eigen::Vector3i> where;
+  for (std::size_t i = 0; i < m.size(); ++i) {
+    const Eigen::Vector3i c = cell(m.points()[i]);
+    const std::int64_t k = pack(c);
+    auto& v = blocks[k];
+    if (v.empty()) where.emplace(k, c);
+    v.push_back(static_cast<std::uint32_t>(i));
+  }
+  const double r = std::max(m.radius(), 1e-3);  // an obstacle must have extent
+  std::vector<Obstacle> out;
+  // Connected components of the occupied blocks (26-neighbourhood).
+  std::unordered_map<std::int64_t, int> comp;
+  std::vector<std::int64_t> stack, members;
+  std::vector<std::pair<int, std::int64_t>> order;
+  for (const auto& [k, c] : where) order.emplace_back(0, k);
+  std::sort(order.begin(), order.end());  // a fixed order (the hash map's is not)
+  for (const auto& [unused, k0] : order) {
+    if (comp.count(k0)) continue;
+    members.clear();
+    stack.assign(1, k0);
+    comp[k0] = 1;
+    while (!stack.empty()) {
+      const std::int64_t k = stack.back();
+      stack.pop_back();
+      members.push_back(k);
+      const Eigen::Vector3i c = where.at(k);
+      for (int dz = -1; dz <= 1; ++dz)
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx) {
+            const std::int64_t kn = pack(c + Eigen::Vector3i(dx, dy, dz));
+            if (!blocks.count(kn) || comp.count(kn)) continue;
+            comp[kn] = 1;
+            stack.push_back(kn);
+          }
+    }
+    Vec3 lo = Vec3::Constant(1e300), hi = Vec3::Constant(-1e300);
+    for (std::int64_t k : members)
+      for (std::uint32_t i : blocks.at(k)) {
+        lo = lo.cwiseMin(m.points()[i]);
+        hi = hi.cwiseMax(m.points()[i]);
+      }
+    if ((hi - lo).head<2>().maxCoeff() <= kCompactWidth) {
+      // Narrow in plan (a trunk, a post): one vertical cylinder around its points' balls.
+      Obstacle ob;
+      ob.shape = Obstacle::Shape::Cylinder;
+      ob.name = "map";
+      ob.center = Vec3(0.5 * (lo.x() + hi.x()), 0.5 * (lo.y() + hi.y()), 0.0);
+      double rad = 0.0;
+      for (std::int64_t k : members)
+        for (std::uint32_t i : blocks.at(k)) rad = std::max(rad, (m.points()[i] - ob.center).head<2>().norm());
+      ob.radius = rad + r;
+      ob.z_min = lo.z() - r;
+      ob.z_max = hi.z() + r;
+      out.push_back(ob);
+      continue;
+    }
+    // Otherwise (walls, shelves): per column of blocks, runs of consecutive blocks, each the
+    // bounding box of its points' balls.
+    std::sort(members.begin(), members.end(), [&](std::int64_t u, std::int64_t v) {
+      const auto& a = where.at(u);
+      const auto& b = where.at(v);
+      return std::make_tuple(a.x(), a.y(), a.z()) < std::make_tuple(b.x(), b.y(), b.z());
+    });
+    for (std::size_t i = 0; i < members.size();) {
+      const Eigen::Vector3i c0 = where.at(members[i]);
+      Vec3 blo = Vec3::Constant(1e300), bhi = Vec3::Constant(-1e300);
+      std::size_t j = i;
+      int z = c0.z();
+      for (; j < members.size(); ++j) {
+        const Eigen::Vector3i cj = where.at(members[j]);
+        if (cj.x() != c0.x() || cj.y() != c0.y() || cj.z() != z) break;
+        for (std::uint32_t p : blocks.at(members[j])) {
+          blo = blo.cwiseMin(m.points()[p]);
+          bhi = bhi.cwiseMax(m.points()[p]);
+        }
+        ++z;
+      }
+      Obstacle ob;
+      ob.shape = Obstacle::Shape::Box;
+      ob.name = "map";
+      ob.min = blo - Vec3::Constant(r);
+      ob.max = bhi + Vec3::Constant(r);
+      out.push_back(ob);
+      i = j;
+    }
+  }
+  return out;
+}
+
+// ---- relevance ----------------------------------------------------------------------------------
+
+double relevance_radius(const Scenario& sc, double o_min, double o_max, double tr_min, double tr_max) {
+  const double l = sc.cable.length;
+  const double rs[3] = {sc.vehicle.radius, sc.cable.radius, sc.load.radius};
+  const double hs[3] = {0.5 * sc.vehicle.height, 0.5 * l, sc.load.radius};
+  const double offset[3] = {0.5 * l, 0.0, 0.5 * l};  // body centre from the cable's midpoint
+  const bool dir = sc.planner.minkowski == MinkowskiMethod::Directional;
+  double R = 0.0;
+  for (int b = 0; b < 3; ++b) {
+    const double s_max = std::max(rs[b], hs[b]), s_min = std::min(rs[b], hs[b]);
+    const double tr1 = 2.0 * rs[b] * rs[b] + hs[b] * hs[b];
+    // rho_tr = sqrt(tr Qo / tr Q1) lies in [A, B]; the planner clamps rho to [rho_tr/4, 4 rho_tr]
+    // (directional, narrowed from p to [t / s_max, t / s_min] with t^2 in [o_min, o_max]) or uses
+    // rho_tr itself (trace_min). clamp(x, lo, hi) >= max(lo, min(x, hi)) and <= min(hi, max(x, lo)).
+    const double A = std::sqrt(tr_min / tr1), B = std::sqrt(tr_max / tr1);
+    double rho_lo = A, rho_hi = B;
+    if (dir) {
+      rho_lo = std::max(0.25 * A, std::min(std::sqrt(o_min) / s_max, 4.0 * A));
+      rho_hi = std::min(4.0 * B, std::max(std::sqrt(o_max) / s_min, 0.25 * B));
+    }
+    // Far-field bound (safety.cpp, bound_denominators): c >= |p|^2 / max_i(alpha + beta o_i) - 1.
+    const double w_max = ((1.0 + rho_hi) * s_max * s_max * 1.0001 + (1.0 + 1.0 / rho_lo) * 1.0001 * o_max);
+    const double G = std::sqrt(w_max * (1.0 + sc.planner.near_active));
+    R = std::max(R, offset[b] * 1.01 + G);
+  }
+  return R;
+}
+
+// ---- the near set -------------------------------------------------------------------------------
+
+struct NearObstacles::Class {
+  double radius = 0.0;             // the largest relevance radius of the class [m]
+  std::vector<int> ids;            // obstacles, by index into sc.obstacles
+  std::vector<double> reach;       // their relevance radii
+  std::unique_ptr<map::PointMap> index;  // their ellipsoids' centres
+};
+
+struct NearObstacles::Candidate {
+  bool taken = false;
+  std::unique_ptr<SafetyModel> model;  // the planner's constraints of this obstacle alone
+};
+
+NearObstacles::NearObstacles(const Scenario& sc) : sc_(sc) {
+  one_ = sc;  // copies the primitives once; cleared below
+  one_.obstacles.clear();
+  one_.point_map.reset();
+  if (sc.point_map) runs_ = map_obstacles(*sc.point_map, sc.map.block_size);
+  const std::size_t n = sc.obstacles.size() + runs_.size();
+  cand_.resize(n);
+  double z_lo = 0.0, z_hi = 0.0;
+  flight_slab(sc, z_lo, z_hi);
+  // Relevance radius of each obstacle from its planner ellipsoid (semi-axes + margin), then one
+  // index per class of radii (doubling), so that a query asks each class for its own radius.
+  std::vector<Vec3> centre(n);
+  std::vector<double> reach(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const geometry::Ellipsoid e = geometry::enclosing_ellipsoid(obstacle(i), z_lo, z_hi);
+    const Eigen::SelfAdjointEigenSolver<Mat3> es(e.shape, Eigen::EigenvaluesOnly);
+    const Vec3 o = (es.eigenvalues().cwiseMax(0.0).cwiseSqrt().array() + sc.planner.margin).square();
+    centre[i] = e.center;
+    reach[i] = relevance_radius(sc, o.minCoeff(), o.maxCoeff(), o.sum(), o.sum());
+  }
+  std::vector<std::vector<int>> by_class;
+  std::vector<double> class_r;
+  for (std::size_t i = 0; i < n; ++i) {
+    const int c = std::max(0, static_cast<int>(std::ceil(std::log2(std::max(reach[i], 1e-3) / 0.5))));
+    if (static_cast<int>(by_class.size()) <= c) {
+      by_class.resize(c + 1);
+      class_r.resize(c + 1, 0.0);
+    }
+    by_class[c].push_back(static_cast<int>(i));
+    class_r[c] = std::max(class_r[c], reach[i]);
+  }
+  for (std::size_t c = 0; c < by_class.size(); ++c) {
+    if (by_class[c].empty()) continue;
+    Class cl;
+    cl.radius = class_r[c];
+    cl.ids = by_class[c];
+    std::vector<Vec3> pts;
+    for (int i : cl.ids) {
+      pts.push_back(centre[i]);
+      cl.reach.push_back(reach[i]);
+    }
+    cl.index = std::make_unique<map::PointMap>(std::move(pts), 0.0, "obstacles", "primitives");
+    classes_.push_back(std::move(cl));
+  }
+}
+
+NearObstacles::~NearObstacles() = default;
+
+double NearObstacles::min_constraint(std::size_t i, const State& x) {
+  Candidate& cand = cand_[i];
+  if (!cand.model) {
+    one_.obstacles.assign(1, obstacle(i));
+    cand.model = std::make_unique<SafetyModel>(one_, one_.planner);
+    one_.obstacles.clear();
+  }
+  c_.resize(static_cast<std::size_t>(cand.model->num_state()));
+  cand.model->state_constraints(x, c_.data(), nullptr);
+  return std::min({c_[0], c_[1], c_[2]});
+}
+
+int NearObstacles::gather(const State& x_in, double below) {
+  State x = x_in;
+  x.tail<2>().setZero();  // the first-order model's upright axis (the time-delay tail: no force)
+  const Vec3 mid = x.segment<3>(model::Idx::xL) + 0.5 * x.segment<3>(model::Idx::q);
+  int added = 0;
+  for (const Class& cl : classes_) {
+    buf_.clear();
+    cl.index->points_within(mid, cl.radius + kPad, buf_);
+    for (std::size_t k : buf_) {
+      const auto i = static_cast<std::size_t>(cl.ids[k]);
+      if (cand_[i].taken || (cl.index->points()[k] - mid).norm() > cl.reach[k] + kPad) continue;
+      if (min_constraint(i, x) > below) continue;
+      cand_[i].taken = true;
+      ++(i < sc_.obstacles.size() ? taken_prim_ : taken_runs_);
+      ++added;
+    }
+  }
+  return added;
+}
+
+Scenario NearObstacles::planning_scenario() const {
+  Scenario ps = one_;
+  ps.obstacles.clear();
+  for (std::size_t i = 0; i < cand_.size(); ++i)
+    if (cand_[i].taken) ps.obstacles.push_back(obstacle(i));
+  return ps;
+}
+
+template <class M>
+Plan plan_to_goal_near(const Scenario& sc, const State& x0, const Vec3& goal_load, Scenario* planning, int max_rounds) {
+  if (!sc.point_map && sc.obstacles.size() <= kNearObstaclesFrom) {
+    if (planning) *planning = sc;
+    return plan_to_goal<M>(sc, x0, goal_load);
+  }
+  NearObstacles near(sc);
+  // The first guess: along the straight line, hovering (wider: the plan bends around it).
+  {
+    const M mdl = M::from(sc);
+    const int n = std::max(2, static_cast<int>(std::ceil((goal_load - sc.start_load).norm() / 0.05)));
+    for (int i = 0; i <= n; ++i)
+      near.gather(mdl.rest_state(sc.start_load + (goal_load - sc.start_load) * (static_cast<double>(i) / n)),
+                  3.0 * kGatherBelow);
+  }
+  Plan p;
+  Scenario ps;
+  int rounds = 0;
+  for (;;) {
+    ++rounds;
+    ps = near.planning_scenario();
+    p = plan_to_goal<M>(ps, x0, goal_load);
+    if (!p.valid() || rounds >= max_rounds) break;
+    // Every constraint substep of the plan (planner.constraint_substep; the RK4 step split into
+    // as many parts): what is near and not yet in the set.
+    int added = 0;
+    const M mdl = M::from(ps);
+    const int sub = std::max(1, static_cast<int>(std::ceil(p.dt / sc.planner.constraint_substep - 1e-9)));
+    for (std::size_t k = 0; k < p.x.size(); ++k) {
+      State x = p.x[k];
+      for (int s = 0; s < (k < p.u.size() ? sub : 1); ++s) {
+        added += near.gather(x);
+        if (k >= p.u.size()) break;
+        State next;
+        mdl.step(x, p.u[k], p.dt / sub, next);
+        x = next;
+      }
+    }
+    if (added == 0) break;
+  }
+  std::string what;
+  if (!sc.obstacles.empty()) what = fmt::format("{} of {} obstacles", near.primitives(), sc.obstacles.size());
+  if (sc.point_map)
+    what += fmt::format("{}{} of the map's {} boxes", what.empty() ? "" : " and ", near.blocks(), near.map_boxes());
+  p.info.message += fmt::format(" (planned on the {} near the path, {} solve{})", what, rounds, rounds == 1 ? "" : "s");
+  if (planning) *planning = std::move(ps);
+  return p;
+}
+
+template Plan plan_to_goal_near<model::SlungFirstOrder>(const Scenario&, const State&, const Vec3&, Scenario*, int);
+template Plan plan_to_goal_near<model::SlungTimeDelay>(const Scenario&, const State&, const Vec3&, Scenario*, int);
+
+}  // namespace slung::plan
