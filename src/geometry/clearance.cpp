@@ -1,8 +1,10 @@
 #include "slung/geometry/clearance.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
+#include "slung/geometry/ball_index.hpp"
 #include "slung/geometry/shapes.hpp"
 #include "slung/map/point_map.hpp"
 
@@ -72,45 +74,93 @@ Clearance ClearanceChecker::trajectory(const std::vector<Vec3>& load, const std:
     c.load = std::min(c.load, cm.load);
   }
   if (n == 0 || n_obs == 0) return c;
-  // Chunks of samples, each with an anchor (the mid-point of the cable at its first sample) and a
-  // reach: every body point of every sample of the chunk lies within `reach` of the anchor. A
-  // signed distance is 1-Lipschitz, so sd(anchor) - reach bounds every body's clearance in the
-  // chunk from below (the load's radius subtracted too).
+  // Chunks of samples; per chunk and body an anchor (the body's centre at the chunk's first
+  // sample: vehicle, cable mid-point, load) and a reach: every point of that body at every sample
+  // of the chunk lies within `reach` of the anchor. A signed distance is 1-Lipschitz, so
+  // sd(anchor) - reach bounds the body's clearance over the chunk from below; per sample the same
+  // with the sample's own centre. A body is evaluated in full only where its bound is below its
+  // minimum so far.
   constexpr std::size_t kChunk = 16;
   struct Chunk {
     std::size_t begin, end;
-    Vec3 anchor;
-    double reach;
+    Vec3 anchor[3];
+    double reach[3];
   };
+  const double rL = sc_.load.radius;
   std::vector<Chunk> chunks;
   for (std::size_t b = 0; b < n; b += kChunk) {
-    Chunk ch{b, std::min(n, b + kChunk), 0.5 * (load[b] + vehicle[b]), 0.0};
-    for (std::size_t i = ch.begin; i < ch.end; ++i)
-      ch.reach = std::max({ch.reach, (load[i] - ch.anchor).norm(), (vehicle[i] - ch.anchor).norm() + body_reach_});
+    Chunk ch{b, std::min(n, b + kChunk), {vehicle[b], 0.5 * (load[b] + vehicle[b]), load[b]}, {0.0, 0.0, 0.0}};
+    for (std::size_t i = ch.begin; i < ch.end; ++i) {
+      ch.reach[0] = std::max(ch.reach[0], (vehicle[i] - ch.anchor[0]).norm() + body_reach_);
+      ch.reach[1] = std::max({ch.reach[1], (load[i] - ch.anchor[1]).norm(), (vehicle[i] - ch.anchor[1]).norm()});
+      ch.reach[2] = std::max(ch.reach[2], (load[i] - ch.anchor[2]).norm() + rL);
+    }
     chunks.push_back(ch);
   }
-  std::vector<double> lb(chunks.size());
-  std::vector<std::size_t> order(chunks.size());
-  for (std::size_t j = 0; j < n_obs; ++j) {
-    const Obstacle& ob = sc_.obstacles[j];
-    for (std::size_t k = 0; k < chunks.size(); ++k)
-      lb[k] = signed_distance(ob, chunks[k].anchor) - chunks[k].reach - sc_.load.radius;
-    for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
-    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return lb[a] < lb[b]; });
-    double* w = &worst[3 * j];
-    for (std::size_t k : order) {
-      // The chunk cannot lower any of the three minima: neither can any later one (sorted).
-      if (lb[k] >= std::max({w[0], w[1], w[2]})) break;
-      for (std::size_t i = chunks[k].begin; i < chunks[k].end; ++i) {
-        // Per sample: the load's exact value, then the others only where they can still drop.
-        const double s_mid = signed_distance(ob, 0.5 * (load[i] + vehicle[i]));
-        const double reach_i = std::max(0.5 * (vehicle[i] - load[i]).norm() + body_reach_, 0.0);
-        if (s_mid - reach_i - sc_.load.radius >= std::max({w[0], w[1], w[2]})) continue;
-        double d[3];
-        one(ob, load[i], vehicle[i], R[i], d);
-        for (int b = 0; b < 3; ++b) w[b] = std::min(w[b], d[b]);
-      }
+  // Which obstacles come within kReportRange of some body at some sample: through an index of
+  // their bounding balls, queried at each chunk's cable anchor. Only those are evaluated (and
+  // reported per obstacle), unless none comes that close: then every obstacle is, so that the
+  // minima stay exact.
+  std::vector<int> cand;
+  {
+    double z_lo = 1e300, z_hi = -1e300, reach_max = 0.0;
+    for (const Chunk& ch : chunks) reach_max = std::max(reach_max, ch.reach[1] + body_reach_ + rL);
+    for (std::size_t i = 0; i < n; ++i) {
+      z_lo = std::min({z_lo, load[i].z(), vehicle[i].z()});
+      z_hi = std::max({z_hi, load[i].z(), vehicle[i].z()});
     }
+    z_lo -= kReportRange + reach_max;
+    z_hi += kReportRange + reach_max;
+    std::vector<Vec3> centres(n_obs);
+    std::vector<double> radii(n_obs);
+    for (std::size_t j = 0; j < n_obs; ++j) bounding_ball(sc_.obstacles[j], z_lo, z_hi, centres[j], radii[j]);
+    const BallIndex index(centres, radii);
+    std::vector<char> mark(n_obs, 0);
+    for (const Chunk& ch : chunks) index.within(ch.anchor[1], ch.reach[1] + body_reach_ + rL + kReportRange, cand, mark);
+    std::sort(cand.begin(), cand.end());
+  }
+  std::vector<std::array<double, 3>> lb(chunks.size());
+  std::vector<std::size_t> order(chunks.size());
+  std::vector<char> done(n_obs, 0);
+  for (std::size_t jj = 0; jj < n_obs; ++jj) {
+    std::size_t j = 0;
+    if (jj < cand.size()) {
+      j = static_cast<std::size_t>(cand[jj]);
+    } else {
+      // Past the candidates: the rest only when nothing came within kReportRange.
+      if (std::min({c.vehicle, c.cable, c.load}) < kReportRange) break;
+      while (j < n_obs && done[j]) ++j;
+      if (j == n_obs) break;
+    }
+    done[j] = 1;
+    const Obstacle& ob = sc_.obstacles[j];
+    double* w = &worst[3 * j];
+    for (std::size_t k = 0; k < chunks.size(); ++k)
+      for (int b = 0; b < 3; ++b) lb[k][b] = signed_distance(ob, chunks[k].anchor[b]) - chunks[k].reach[b];
+    // Nearest chunks first, so that the minima drop early and the others are skipped.
+    for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+    std::sort(order.begin(), order.end(), [&](std::size_t u, std::size_t v) {
+      return std::min({lb[u][0], lb[u][1], lb[u][2]}) < std::min({lb[v][0], lb[v][1], lb[v][2]});
+    });
+    for (std::size_t k : order) {
+        if (lb[k][0] >= w[0] && lb[k][1] >= w[1] && lb[k][2] >= w[2]) continue;
+        for (std::size_t i = chunks[k].begin; i < chunks[k].end; ++i) {
+          if (lb[k][0] < w[0]) {
+            const Vec3& v = vehicle[i];
+            if (signed_distance(ob, v) - body_reach_ < w[0])
+              for (const Vec3& p : body_points_) w[0] = std::min(w[0], signed_distance(ob, v + R[i] * p));
+          }
+          if (lb[k][1] < w[1]) {
+            // The cable in 8 pieces: sd(piece centre) - half its length bounds the piece.
+            const Vec3 d = (vehicle[i] - load[i]) / 8.0;
+            const double half = 0.5 * d.norm();
+            double lo = 1e300;
+            for (int q = 0; q < 8 && lo >= w[1]; ++q) lo = std::min(lo, signed_distance(ob, load[i] + (q + 0.5) * d) - half);
+            if (lo < w[1]) w[1] = std::min(w[1], segment_signed_distance(ob, load[i], vehicle[i], 0.01));
+          }
+          if (lb[k][2] < w[2]) w[2] = std::min(w[2], signed_distance(ob, load[i]) - rL);
+        }
+      }
     c.vehicle = std::min(c.vehicle, w[0]);
     c.cable = std::min(c.cable, w[1]);
     c.load = std::min(c.load, w[2]);

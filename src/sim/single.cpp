@@ -113,7 +113,8 @@ SingleClearances single_clearances(const Scenario& sc, const geometry::Clearance
   c.cable = opt_num(has_obs, minc.cable);
   c.load = opt_num(has_obs, minc.load);
   for (std::size_t j = 0; j < sc.obstacles.size(); ++j)
-    c.per_obstacle.push_back({j, sc.obstacles[j].name, worst[3 * j], worst[3 * j + 1], worst[3 * j + 2]});
+    if (std::min({worst[3 * j], worst[3 * j + 1], worst[3 * j + 2]}) < 1e9)  // farther: not evaluated
+      c.per_obstacle.push_back({j, sc.obstacles[j].name, worst[3 * j], worst[3 * j + 1], worst[3 * j + 2]});
   return c;
 }
 

@@ -7,8 +7,10 @@
 
 #include <fmt/format.h>
 
+#include "slung/geometry/clearance.hpp"
 #include "slung/geometry/shapes.hpp"
 #include "slung/map/point_map.hpp"
+#include "slung/team/map.hpp"
 
 namespace slung::team {
 
@@ -41,12 +43,18 @@ CheckReport check_team_trajectory(const Scenario& sc, const Trajectory& tr, doub
   };
   const bool check_thrust = sc.vehicle.thrust_max > sc.vehicle.thrust_min && sc.vehicle.thrust_max > 0;
   std::vector<Vec3> x(static_cast<std::size_t>(n));
+  // The obstacles within reach of the team (the load, the cables and the vehicles within
+  // l + r + kReportRange of the load path), through an index of bounding balls; all of them when
+  // none is that close, so that the clearances stay exact (docs/maps.md).
+  std::vector<Obstacle> near_storage;
+  const std::vector<Obstacle>& near = obstacles_near_path(sc, tr.load_position, l + std::max(rv, rc) + geometry::kReportRange,
+                                                          near_storage);
   for (std::size_t s = 0; s < N; ++s) {
     const double t = tr.t[s];
     if (s > 0) max_step = std::max(max_step, t - tr.t[s - 1]);
     const Vec3& xL = tr.load_position[s];
     // load
-    for (const auto& ob : sc.obstacles) {
+    for (const auto& ob : near) {
       const double d = geometry::signed_distance(ob, xL) - rL;
       min_clear_load = std::min(min_clear_load, d);
       if (d < -st.clearance_tol) mark(t_load, t);
@@ -79,7 +87,7 @@ CheckReport check_team_trajectory(const Scenario& sc, const Trajectory& tr, doub
       max_dir_err = std::max(max_dir_err, ang);
       if (ang > st.direction_tol) mark(t_dir, t);
       // clearances; obstacles farther than l + r from the load cannot touch this cable/vehicle
-      for (const auto& ob : sc.obstacles) {
+      for (const auto& ob : near) {
         const double dv = geometry::signed_distance(ob, x[i]) - rv;
         min_clear_vehicle = std::min(min_clear_vehicle, dv);
         if (dv < -st.clearance_tol) mark(t_veh, t);

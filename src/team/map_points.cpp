@@ -6,6 +6,7 @@
 #include <unordered_set>
 
 #include "slung/core/deadline.hpp"
+#include "slung/geometry/ball_index.hpp"
 #include "slung/team/map.hpp"
 #include "slung/team/tension.hpp"
 
@@ -53,6 +54,46 @@ void append_map_points(const map::PointMap& m, double spacing, const Vec3& lo, c
                              static_cast<std::int64_t>(f.z());
     if (taken.insert(key).second) out.push_back(p);
   }
+}
+
+const std::vector<Obstacle>& obstacles_near_path(const Scenario& sc, const std::vector<Vec3>& path, double reach,
+                                                 std::vector<Obstacle>& storage) {
+  if (sc.obstacles.size() <= kNearPathFrom || path.empty()) return sc.obstacles;
+  double z_lo = 1e300, z_hi = -1e300;
+  for (const Vec3& p : path) {
+    z_lo = std::min(z_lo, p.z());
+    z_hi = std::max(z_hi, p.z());
+  }
+  std::vector<Vec3> centres(sc.obstacles.size());
+  std::vector<double> radii(sc.obstacles.size());
+  for (std::size_t j = 0; j < sc.obstacles.size(); ++j)
+    geometry::bounding_ball(sc.obstacles[j], z_lo - reach, z_hi + reach, centres[j], radii[j]);
+  const geometry::BallIndex index(centres, radii);
+  std::vector<int> hit;
+  std::vector<char> mark(sc.obstacles.size(), 0);
+  // Path samples at most half the reach apart (the query radius covers the gaps).
+  Vec3 last = path.front();
+  index.within(last, reach, hit, mark);
+  for (const Vec3& p : path) {
+    if ((p - last).norm() < 0.25 * reach && &p != &path.back()) continue;
+    index.within(p, reach + (p - last).norm(), hit, mark);
+    last = p;
+  }
+  if (hit.empty()) return sc.obstacles;
+  std::sort(hit.begin(), hit.end());
+  storage.clear();
+  for (int j : hit) storage.push_back(sc.obstacles[j]);
+  return storage;
+}
+
+std::vector<Obstacle> near_load_path_obstacles(const Scenario& sc, const bernstein::PiecewiseBernstein& load) {
+  if (sc.obstacles.size() <= kNearPathFrom) return sc.obstacles;
+  std::vector<Vec3> path;
+  const int n = 400;
+  for (int s = 0; s <= n; ++s) path.push_back(load.evaluate3(load.duration() * s / n));
+  std::vector<Obstacle> storage;
+  const auto& near = obstacles_near_path(sc, path, sc.cable.length + sc.vehicle.radius + 3.0, storage);
+  return &near == &storage ? std::move(storage) : near;
 }
 
 }  // namespace slung::team

@@ -277,6 +277,7 @@ TeamPlanResult plan_team_stages(const Scenario& sc, const TeamPlanSettings& sett
       continue;
     }
     tin.load = out.load.trajectory;
+    tin.obstacles = near_load_path_obstacles(sc, tin.load);  // large scenes: the ones in reach (map_points.cpp)
     // Levels before the last get one tension attempt without sequential passes: when the
     // roomy path does not admit a tension history quickly, the next level is tried.
     TensionSettings tq = ts;

@@ -139,6 +139,7 @@ struct CheckContext {
   std::vector<double> times;
   std::vector<Vec3> load_pos;
   std::vector<std::vector<int>> near;  // obstacles within reach of the team at each time
+  std::vector<char> map_near;          // the map within reach of the team at each time
 };
 
 CheckContext make_check_context(const TensionInput& in, const TensionSettings& st) {
@@ -160,6 +161,7 @@ CheckContext make_check_context(const TensionInput& in, const TensionSettings& s
     for (int o = 0; o < static_cast<int>(in.obstacles.size()); ++o)
       if (geometry::signed_distance(in.obstacles[o], p) < reach) nb.push_back(o);
     c.near.push_back(std::move(nb));
+    c.map_near.push_back(in.map && in.map->any_within(p, reach + in.map->radius()) ? 1 : 0);
   }
   return c;
 }
@@ -183,7 +185,7 @@ bool candidate_feasible(const CheckContext& c, const std::vector<PiecewiseBernst
         if (geometry::signed_distance(ob, x[i]) < in.vehicle_radius) return false;
         if (geometry::segment_signed_distance(ob, xL, x[i], 0.05) < in.cable_radius) return false;
       }
-      if (in.map && !map_clear(*in.map, xL, x[i], in.vehicle_radius, in.cable_radius)) return false;
+      if (c.map_near[s] && !map_clear(*in.map, xL, x[i], in.vehicle_radius, in.cable_radius)) return false;
       for (int j = 0; j < i; ++j)
         if ((x[i] - x[j]).norm() < c.separation) return false;
     }

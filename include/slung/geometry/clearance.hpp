@@ -17,6 +17,10 @@ struct Clearance {
   double vehicle = 1e9, cable = 1e9, load = 1e9;  // [m] minimum over obstacles (and floor if asked)
 };
 
+/// Obstacles farther than this from every body over a whole trajectory are not evaluated, and not
+/// reported per obstacle (ClearanceChecker::trajectory).
+inline constexpr double kReportRange = 2.0;  // [m]
+
 class ClearanceChecker {
  public:
   explicit ClearanceChecker(const Scenario& sc);
@@ -26,10 +30,11 @@ class ClearanceChecker {
                       double* per_obstacle = nullptr) const;
   /// The same over a trajectory (n samples): the minimum clearance of each body to every obstacle
   /// and, with a map, to the map; `worst` (size 3 * n_obstacles) receives per obstacle the
-  /// minimum over the samples of [vehicle, cable, load]. Exact (the same values as obstacles() at
-  /// every sample), but an obstacle is evaluated in full only at the samples where a 1-Lipschitz
-  /// lower bound (its signed distance at one anchor per chunk of samples, less the chunk's reach)
-  /// could beat its current minimum: far obstacles cost a few distance evaluations each.
+  /// minimum over the samples of [vehicle, cable, load] for the obstacles that come within
+  /// kReportRange of the system (1e9 for the others: farther than that). The minima are exact
+  /// (the values obstacles() gives at the samples): the obstacles are found through an index of
+  /// their bounding balls, and evaluated in full only at the samples where a 1-Lipschitz lower
+  /// bound could beat their current minimum.
   Clearance trajectory(const std::vector<Vec3>& load, const std::vector<Vec3>& vehicle,
                        const std::vector<Quat>& attitude, std::vector<double>& worst) const;
   /// Clearances of each body to the scenario's map alone (1e9 without a map).

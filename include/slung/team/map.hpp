@@ -111,6 +111,13 @@ class OccupancyGrid {
 /// one pass over the map's points inside the grid (src/team/map_points.cpp).
 void mark_map_points(OccupancyGrid& g, const map::PointMap& m, double thr);
 
+/// sc.obstacles when there are at most kNearPathFrom of them or none comes within `reach` of a
+/// point of `path`; else (in `storage`) those whose bounding balls do, in their order, found
+/// through an index (src/team/map_points.cpp): the team's stages and checks on large scenes.
+inline constexpr std::size_t kNearPathFrom = 256;
+const std::vector<Obstacle>& obstacles_near_path(const Scenario& sc, const std::vector<Vec3>& path, double reach,
+                                                 std::vector<Obstacle>& storage);
+
 /// One-dimensional squared EDT of Felzenszwalb & Huttenlocher (exposed for tests):
 /// out[q] = min_p (q - p)^2 + f[p], f = 0 at sites and a large value elsewhere.
 void distance_transform_1d(const float* f, int n, float* out, int* v, float* z);

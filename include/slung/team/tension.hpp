@@ -149,6 +149,9 @@ struct TensionSettings {
 /// thinned to one per cube of `spacing`, appended to `out` (the sectors' obstacle points).
 bool map_clear(const map::PointMap& m, const Vec3& xL, const Vec3& x, double vehicle_radius, double cable_radius);
 void append_map_points(const map::PointMap& m, double spacing, const Vec3& lo, const Vec3& hi, std::vector<Vec3>& out);
+/// The obstacles the tension stage needs for this load path: all of sc's on small scenes, else
+/// those within l + r_M + 3 m of the path (team/map.hpp, obstacles_near_path).
+std::vector<Obstacle> near_load_path_obstacles(const Scenario& sc, const bernstein::PiecewiseBernstein& load);
 
 struct TensionInput {
   bernstein::PiecewiseBernstein load;  // x_L(t), dim 3 (degree d_L >= 2)
