@@ -4,6 +4,7 @@
 // stage timed apart; and the forest example's conservatism (free space lost to the planner's
 // ellipsoids near the path).
 //   ./build/bench/slung_map_scaling [--quick]
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -103,12 +104,25 @@ Row run(const std::string& what, const std::string& yaml_path, F plan) {
     row.read_ms = ms_since(t0);
     t0 = Clock::now();
     map::PointMap again(std::move(pts), sc.point_map->radius(), "", "");
+    (void)again.obstacles(sc.map.block_size);  // the single planner's obstacles, as the reader does
     row.index_ms = ms_since(t0);
   }
-  t0 = Clock::now();
-  Result r = plan(sc);
-  row.plan_ms = ms_since(t0);
-  if (const auto* t = r.timing_as<SinglePlanTiming>()) row.planner_ms = t->planner_ms;
+  // The median of three plans (the development machine is shared: single runs vary by 2-3x).
+  std::vector<double> plan_ms, planner_ms;
+  Result r;
+  for (int rep = 0; rep < 3; ++rep) {
+    t0 = Clock::now();
+    r = plan(sc);
+    plan_ms.push_back(ms_since(t0));
+    if (const auto* t = r.timing_as<SinglePlanTiming>()) planner_ms.push_back(t->planner_ms);
+  }
+  auto median = [](std::vector<double> v) {
+    if (v.empty()) return 0.0;
+    std::sort(v.begin(), v.end());
+    return v[v.size() / 2];
+  };
+  row.plan_ms = median(plan_ms);
+  row.planner_ms = median(planner_ms);
   r.scenario = sc;
   t0 = Clock::now();
   const std::string json = io::result_to_json(r).dump();

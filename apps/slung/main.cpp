@@ -15,7 +15,9 @@
 #include "demo_scenario.hpp"
 #include "slung/core/deadline.hpp"
 #include "slung/core/error.hpp"
+#include "slung/geometry/voxelize.hpp"
 #include "slung/io/result_io.hpp"
+#include "slung/map/readers.hpp"
 #include "slung/io/scenario_io.hpp"
 #include "slung/view/view.hpp"
 #include "slung/jobs/single.hpp"
@@ -166,6 +168,13 @@ int main(int argc, char** argv) {
   bench->add_option("-n,--repeats", repeats, "cold solves to time")->check(CLI::Range(1, 10000));
   time_limit(bench, bench_limit);
 
+  std::string vox_out;
+  double vox_res = 0.1;
+  auto* voxelize = app.add_subcommand("voxelize", "write an OctoMap (.bt) of a scenario's obstacles (docs/maps.md)");
+  voxelize->add_option("scenario", scenario, "scenario YAML")->required();
+  voxelize->add_option("-o,--output", vox_out, "OctoMap file to write (.bt)")->required();
+  voxelize->add_option("--resolution", vox_res, "voxel edge [m] (default 0.1)")->check(CLI::Range(0.01, 10.0));
+
   auto* view = app.add_subcommand("view", "write a self-contained HTML page for a result JSON");
   view->add_option("result", view_in, "result JSON (slung-result/1)")->required();
   view->add_option("-o,--output", view_out, "HTML file to write ('-' = standard output)");
@@ -242,6 +251,18 @@ int main(int argc, char** argv) {
                                  bench_limit);
         return kExitFailed;
       }
+      return kExitOk;
+    }
+    if (*voxelize) {
+      const slung::Scenario sc = slung::io::load_scenario(scenario);
+      check_outputs(scenario, vox_out, "");
+      const std::vector<slung::Vec3> cells = slung::geometry::occupied_voxels(sc, vox_res);
+      try {
+        slung::io::write_file_atomic(vox_out, slung::map::octomap_bt(cells, vox_res));
+      } catch (const std::exception& e) {
+        throw IoError(e.what());
+      }
+      std::cout << fmt::format("wrote {} ({} occupied voxels of {} m)\n", vox_out, cells.size(), vox_res);
       return kExitOk;
     }
     if (*view) {

@@ -14,13 +14,12 @@
 
 #include "slung/core/error.hpp"
 #include "slung/map/readers.hpp"
+#include "map_file.hpp"
 
 namespace slung::map {
 namespace {
 
-[[noreturn]] void fail(const std::string& path, const std::string& reason) {
-  throw InvalidInput("", fmt::format("{}: {}", path, reason));
-}
+using detail::fail;
 
 /// More occupied voxels than this (after expanding pruned leaves) is refused: 24 bytes each.
 constexpr double kMaxVoxels = 5e7;
@@ -28,10 +27,7 @@ constexpr double kMaxVoxels = 5e7;
 }  // namespace
 
 OctoMapVoxels read_octomap(const std::string& path) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) fail(path, "is a directory, not a map file");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) fail(path, "cannot open the map file (missing or unreadable)");
+  std::ifstream in = detail::open_map_file(path);
   std::string first;
   std::getline(in, first);
   in.clear();

@@ -16,19 +16,15 @@
 
 #include "slung/core/error.hpp"
 #include "slung/map/readers.hpp"
+#include "map_file.hpp"
 
 namespace slung::map {
 namespace {
 
-[[noreturn]] void fail(const std::string& path, const std::string& reason) {
-  throw InvalidInput("", fmt::format("{}: {}", path, reason));
-}
+using detail::fail;
 
 std::string read_all(const std::string& path) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) fail(path, "is a directory, not a map file");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) fail(path, "cannot open the map file (missing or unreadable)");
+  std::ifstream in = detail::open_map_file(path);
   std::ostringstream ss;
   ss << in.rdbuf();
   if (in.bad()) fail(path, "error while reading the map file");

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <string>
 
 #include <fmt/format.h>
@@ -87,6 +88,30 @@ TEST(MapPlan, SingleAndTeamPlansOnAPointCloudPassTheDenseCheck) {
       EXPECT_GT(j["metrics"]["check"]["min_clearance_vehicle_m"].get<double>(), 0.0);
     }
   }
+}
+
+// An OctoMap written by `slung voxelize` from the warehouse example's primitives, planned on.
+TEST(MapPlan, SinglePlanOnAnOctomapPassesTheDenseCheck) {
+  const fs::path d = tmpdir();
+  const std::string src = SLUNG_SOURCE_DIR;
+  auto r = slung::test::run_cli(fmt::format("voxelize {}/examples/warehouse_primitives.yaml -o {} --resolution 0.1", src,
+                                            (d / "warehouse.bt").string()));
+  ASSERT_EQ(r.code, 0) << r.output;
+  std::ifstream in(src + "/examples/warehouse_map.yaml");
+  std::string sc((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  sc.replace(sc.find("octomap: maps/warehouse.bt"), 26, "octomap: warehouse.bt");
+  std::ofstream(d / "warehouse.yaml") << sc;
+  r = slung::test::run_cli(fmt::format("plan {} -o {}", (d / "warehouse.yaml").string(), (d / "warehouse.json").string()));
+  EXPECT_EQ(r.code, 0) << r.output;
+  std::ifstream jin(d / "warehouse.json");
+  const auto j = nlohmann::json::parse(jin);
+  EXPECT_EQ(j["status"], "solved") << j["message"];
+  EXPECT_EQ(j["metrics"]["dense_check"], "passed");
+  EXPECT_EQ(j["map"]["kind"], "octomap");
+  EXPECT_GT(j["map"]["total_points"].get<int>(), 100000);
+  EXPECT_LE(j["map"]["points"].size(), 100000u);
+  for (const char* b : {"vehicle", "cable", "load"}) EXPECT_GT(j["metrics"]["min_clearance"][b].get<double>(), 0.0) << b;
+  EXPECT_LT(j["metrics"]["min_clearance"]["vehicle"].get<double>(), 1.0);  // it passes the pallets
 }
 
 TEST(MapPlan, MalformedMapFilesExitTwoNamingKeyAndFile) {

@@ -181,6 +181,39 @@ describe('viewer page', { skip }, () => {
     }
   });
 
+  test('a map of 10^6 points (10^5 in the page) draws and scrubs within 2x of no map', async () => {
+    const scrub = async (result, file) => {
+      const { page, context, errors } = await open(browser, writeHtml(file, result));
+      try {
+        // Warm up, then 30 setTime calls including scene render and plot cursors.
+        await page.evaluate(() => slungViewer.setTime(slungViewer.t0));
+        const ms = await page.evaluate(async () => {
+          const t0 = performance.now();
+          for (let k = 0; k < 30; k++) slungViewer.setTime(slungViewer.t0 + (k / 30) * slungViewer.duration);
+          return (performance.now() - t0) / 30;
+        });
+        const snap = await canvasSnapshot(page);
+        assert.deepEqual(errors, []);
+        return { ms, snap };
+      } finally {
+        await context.close();
+      }
+    };
+    const plain = makeResult({ system: 'single', command: 'plan' });
+    const withMap = makeResult({ system: 'single', command: 'plan' });
+    const pts = [];
+    for (let i = 0; i < 100000; i++) {
+      const a = (i % 97) * 0.065, k = Math.floor(i / 97);
+      pts.push([3 + 0.3 * Math.cos(a) + (k % 7), 1.5 + 0.3 * Math.sin(a), (k % 40) * 0.05]);
+    }
+    withMap.map = { source: 'cloud.ply', kind: 'point_cloud', radius: 0.05, total_points: 1000000, points: pts };
+    const a = await scrub(plain, 'single-nomap.html');
+    const b = await scrub(withMap, 'single-map.html');
+    console.log(`map of 1e5 points: ${b.ms.toFixed(1)} ms per scrub step, without: ${a.ms.toFixed(1)} ms (software GL)`);
+    assert.notEqual(a.snap, b.snap, 'the map is drawn');
+    assert.ok(b.ms <= 2 * a.ms + 5, `scrub step ${b.ms} ms with the map, ${a.ms} ms without`);
+  });
+
   test('bad input shows a message, not a blank page', async () => {
     const tpl = readFileSync(templatePath(), 'utf8');
     const cases = [

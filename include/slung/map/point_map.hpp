@@ -8,9 +8,11 @@
 // Distances to the map are exact for that union of balls: |p - nearest point| - radius.
 #include <cstddef>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
+#include "slung/core/scenario.hpp"
 #include "slung/core/types.hpp"
 
 namespace slung::map {
@@ -45,6 +47,9 @@ class PointMap {
   /// At most `max_points` points spread over the map (every k-th point of a spatially sorted
   /// copy), for the viewer.
   std::vector<Vec3> decimated(std::size_t max_points) const;
+  /// map_obstacles(*this, block), computed on the first call for that block size (the reader
+  /// asks for it, so that it is part of indexing) and kept.
+  const std::vector<Obstacle>& obstacles(double block) const;
 
  private:
   struct Index;
@@ -53,6 +58,19 @@ class PointMap {
   std::string source_, kind_;
   Vec3 lower_ = Vec3::Zero(), upper_ = Vec3::Zero();
   std::unique_ptr<Index> index_;
+  mutable std::mutex obstacles_mutex_;
+  mutable double obstacles_block_ = -1.0;
+  mutable std::vector<Obstacle> obstacles_;
 };
+
+/// The map's occupied space as obstacles the planner encloses by ellipsoids: the points are binned
+/// into blocks of `block` (cubes), and each connected set of occupied blocks (26-neighbourhood)
+/// becomes, when it is at most kCompactWidth wide in plan (a trunk, a post), one vertical cylinder
+/// around its points' balls, else one box per run of consecutive occupied blocks of each column
+/// (the bounding box of its points' balls: a wall is a row of columns, a shelf above a gap stays
+/// apart from what is below). Every point's ball lies inside one of them. O(points).
+inline constexpr double kCompactWidth = 1.0;  // [m]
+std::vector<Obstacle> map_obstacles(const PointMap& m, double block);
+
 
 }  // namespace slung::map

@@ -6,7 +6,7 @@
 //    the far-field lower bound of every planner constraint of the pair (docs/collision.md) exceeds
 //    planner.near_active, whatever the attitude and the cable's direction, so the pair's augmented
 //    term and its curvature are exactly zero (relevance_radius()).
-//  - A map's occupied space becomes cylinders and boxes (map_obstacles), which the planner
+//  - A map's occupied space becomes cylinders and boxes (map::map_obstacles), which the planner
 //    encloses by ellipsoids like any primitive, and which are near or not like any primitive.
 // The set grows lazily: first what is near the straight line from start to goal, then, after each
 // solve, what is near the planned trajectory (every constraint substep) and was not in the set,
@@ -22,15 +22,6 @@
 #include "slung/plan/planner.hpp"
 
 namespace slung::plan {
-
-/// The map's occupied space as obstacles the planner encloses by ellipsoids: the points are binned
-/// into blocks of `block` (cubes), and each connected set of occupied blocks (26-neighbourhood)
-/// becomes, when it is at most kCompactWidth wide in plan (a trunk, a post), one vertical cylinder
-/// around its points' balls, else one box per run of consecutive occupied blocks of each column
-/// (the bounding box of its points' balls: a wall is a row of columns, a shelf above a gap stays
-/// apart from what is below). Every point's ball lies inside one of them. O(points).
-inline constexpr double kCompactWidth = 1.0;  // [m]
-std::vector<Obstacle> map_obstacles(const map::PointMap& m, double block);
 
 /// Radius [m] around the cable's midpoint beyond which every planner constraint (vehicle, cable,
 /// load) against an obstacle ellipsoid, whose shape (with the margin) has eigenvalues in

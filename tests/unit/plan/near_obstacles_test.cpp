@@ -25,7 +25,7 @@ TEST(MapObstacles, EveryPointsBallLiesInAnObstacle) {
     for (auto& p : pts) p = Vec3(u(rng), u(rng), 0.5 * u(rng));
     const double radius = 0.05 * (1 + scene % 3), block = 0.2 + 0.15 * scene;
     const map::PointMap m(pts, radius, "random", "point_cloud");
-    const auto boxes = plan::map_obstacles(m, block);
+    const auto boxes = map::map_obstacles(m, block);
     EXPECT_LT(boxes.size(), pts.size());
     for (const Vec3& p : pts) {
       const bool in = std::any_of(boxes.begin(), boxes.end(),
@@ -43,7 +43,7 @@ TEST(MapObstacles, EveryPointsBallLiesInAnObstacle) {
   std::vector<Vec3> trunk;
   for (int k = 0; k < 60; ++k)
     for (int i = 0; i < 16; ++i) trunk.emplace_back(1 + 0.25 * std::cos(i * M_PI / 8), 2 + 0.25 * std::sin(i * M_PI / 8), 0.1 * k);
-  const auto one = plan::map_obstacles(map::PointMap(trunk, 0.05, "trunk", "point_cloud"), 0.4);
+  const auto one = map::map_obstacles(map::PointMap(trunk, 0.05, "trunk", "point_cloud"), 0.4);
   ASSERT_EQ(one.size(), 1u);
   EXPECT_EQ(one[0].shape, Obstacle::Shape::Cylinder);
   EXPECT_NEAR(one[0].radius, 0.30, 0.01);
@@ -57,7 +57,7 @@ TEST(MapObstacles, EveryPointsBallLiesInAnObstacle) {
     for (int k = 0; k < 5; ++k) shelf.emplace_back(0.05, 0.05, 2.05 + 0.1 * k);  // 2..2.5 m
     if (wide)
       for (int i = 0; i < 30; ++i) shelf.emplace_back(0.05 + 0.1 * i, 0.05, 2.05);  // a wide board at 2 m
-    const auto two = plan::map_obstacles(map::PointMap(shelf, 0.05, "shelf", "point_cloud"), 0.2);
+    const auto two = map::map_obstacles(map::PointMap(shelf, 0.05, "shelf", "point_cloud"), 0.2);
     ASSERT_GE(two.size(), 2u);
     for (const auto& b : two) {
       const auto [lo, hi] = z_range(b);
@@ -195,7 +195,7 @@ TEST(NearObstacles, NeverLeavesOutAMapBoxAConstraintSees) {
     for (const auto& x : xs) near.gather(x);
     // Brute force: every box of the map; kept = the ones the near set gathered.
     Scenario full = base_scene();
-    full.obstacles = plan::map_obstacles(*sc.point_map, sc.map.block_size);
+    full.obstacles = map::map_obstacles(*sc.point_map, sc.map.block_size);
     const Scenario ps = near.planning_scenario();
     std::vector<char> kept(full.obstacles.size(), 0);
     for (std::size_t o = 0; o < full.obstacles.size(); ++o)
