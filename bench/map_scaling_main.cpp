@@ -86,8 +86,9 @@ struct Row {
 };
 
 void print(const Row& r) {
-  std::printf("| %s | %.0f | %.0f | %.0f | %.0f | %.0f | %s |\n", r.what.c_str(), r.read_ms, r.index_ms, r.plan_ms,
-              r.planner_ms, r.write_ms, r.status.c_str());
+  const std::string planner = r.planner_ms > 0.0 ? fmt::format("{:.0f}", r.planner_ms) : "-";  // team: no such timing
+  std::printf("| %s | %.0f | %.0f | %.0f | %s | %.0f | %s |\n", r.what.c_str(), r.read_ms, r.index_ms, r.plan_ms,
+              planner.c_str(), r.write_ms, r.status.c_str());
   std::fflush(stdout);
 }
 
@@ -134,7 +135,7 @@ Row run(const std::string& what, const std::string& yaml_path, F plan) {
 // Free space lost: sampled points near the plan's path (within 1.5 m of the load's straight line,
 // z in [0.3, 3]) that are outside the map's balls but inside one of the planner's ellipsoids
 // (with the margin), over those outside the map's balls.
-void conservatism(const std::string& yaml, double block) {
+void conservatism(const std::string& name, const std::string& yaml, double block) {
   Scenario sc = io::load_scenario(yaml);
   sc.map.block_size = block;
   plan::NearObstacles near(sc);
@@ -176,7 +177,7 @@ void conservatism(const std::string& yaml, double block) {
     // What the margin alone costs: free points within planner.margin of the map's balls.
     if (sc.point_map->distance(q) <= sc.planner.margin) ++lost_margin_only;
   }
-  std::printf("| %.2f | %zu | %.1f %% | %.1f %% |\n", block, ps.obstacles.size(), 100.0 * lost / free_pts,
+  std::printf("| %s | %.2f | %zu | %.1f %% | %.1f %% |\n", name.c_str(), block, ps.obstacles.size(), 100.0 * lost / free_pts,
               100.0 * lost_margin_only / free_pts);
 }
 
@@ -184,61 +185,68 @@ void conservatism(const std::string& yaml, double block) {
 
 int main(int argc, char** argv) {
   const bool quick = argc > 1 && std::string(argv[1]) == "--quick";
+  const bool conservatism_only = argc > 1 && std::string(argv[1]) == "--conservatism";
   const std::string src = SLUNG_SOURCE_DIR;
   const auto dir = std::filesystem::temp_directory_path() / "slung_map_scaling";
   std::filesystem::create_directories(dir);
-  std::printf("| scene | read [ms] | index [ms] | plan (job) [ms] | planner [ms] | result JSON [ms] | status |\n"
-              "|---|---|---|---|---|---|---|\n");
-  const std::string gap = slurp(src + "/examples/gap.yaml");
-  std::vector<int> counts = {0, 1, 10, 100, 1000, 10000};
-  if (quick) counts = {0, 100};
-  for (int n : counts) {
-    std::string y = gap;
-    if (n > 0) {
-      const auto pos = y.find("obstacles:\n");
-      y.insert(y.find('\n', y.find("lower", pos)) + 1, spheres_yaml(n, 5.0, 60.0, -30.0, 36.0, 1));
+  if (!conservatism_only) {
+    std::printf("| scene | read [ms] | index [ms] | plan (job) [ms] | planner [ms] | result JSON [ms] | status |\n"
+                "|---|---|---|---|---|---|---|\n");
+    const std::string gap = slurp(src + "/examples/gap.yaml");
+    std::vector<int> counts = {0, 1, 10, 100, 1000, 10000};
+    if (quick) counts = {0, 100};
+    for (int n : counts) {
+      std::string y = gap;
+      if (n > 0) {
+        const auto pos = y.find("obstacles:\n");
+        y.insert(y.find('\n', y.find("lower", pos)) + 1, spheres_yaml(n, 5.0, 60.0, -30.0, 36.0, 1));
+      }
+      const std::string p = (dir / fmt::format("gap_{}.yaml", n)).string();
+      std::ofstream(p) << y;
+      print(run(fmt::format("single, gap + {} spheres", n), p, [](const Scenario& sc) { return jobs::plan_single(sc); }));
     }
-    const std::string p = (dir / fmt::format("gap_{}.yaml", n)).string();
-    std::ofstream(p) << y;
-    print(run(fmt::format("single, gap + {} spheres", n), p, [](const Scenario& sc) { return jobs::plan_single(sc); }));
-  }
-  std::vector<std::size_t> sizes = {10000, 100000, 1000000};
-  if (quick) sizes = {10000};
-  for (std::size_t n : sizes) {
-    const std::string cloud = (dir / fmt::format("cloud_{}.ply", n)).string();
-    write_cloud(cloud, n, -30.0, 36.0, 5.0, 60.0);
-    std::string y = gap + fmt::format("map: {{point_cloud: cloud_{}.ply, resolution: 0.1}}\n", n);
-    const std::string p = (dir / fmt::format("gap_cloud_{}.yaml", n)).string();
-    std::ofstream(p) << y;
-    print(run(fmt::format("single, gap + {} points", n), p, [](const Scenario& sc) { return jobs::plan_single(sc); }));
-  }
-#ifdef SLUNG_BENCH_TEAM
-  const std::string team = slurp(src + "/examples/team_cluttered.yaml");
-  for (int n : counts) {
-    std::string y = team;
-    if (n > 0) {
-      y.insert(y.find('\n', y.find("name: right")) + 1, spheres_yaml(n, 5.0, 60.0, -30.0, 36.0, 2));
+    std::vector<std::size_t> sizes = {10000, 100000, 1000000};
+    if (quick) sizes = {10000};
+    for (std::size_t n : sizes) {
+      const std::string cloud = (dir / fmt::format("cloud_{}.ply", n)).string();
+      write_cloud(cloud, n, -30.0, 36.0, 5.0, 60.0);
+      std::string y = gap + fmt::format("map: {{point_cloud: cloud_{}.ply, resolution: 0.1}}\n", n);
+      const std::string p = (dir / fmt::format("gap_cloud_{}.yaml", n)).string();
+      std::ofstream(p) << y;
+      print(run(fmt::format("single, gap + {} points", n), p, [](const Scenario& sc) { return jobs::plan_single(sc); }));
     }
-    const std::string p = (dir / fmt::format("team_{}.yaml", n)).string();
-    std::ofstream(p) << y;
-    print(run(fmt::format("team, cluttered + {} spheres", n), p, [](const Scenario& sc) { return jobs::plan_team(sc); }));
+  #ifdef SLUNG_BENCH_TEAM
+    const std::string team = slurp(src + "/examples/team_cluttered.yaml");
+    for (int n : counts) {
+      std::string y = team;
+      if (n > 0) {
+        y.insert(y.find('\n', y.find("name: right")) + 1, spheres_yaml(n, 5.0, 60.0, -30.0, 36.0, 2));
+      }
+      const std::string p = (dir / fmt::format("team_{}.yaml", n)).string();
+      std::ofstream(p) << y;
+      print(run(fmt::format("team, cluttered + {} spheres", n), p, [](const Scenario& sc) { return jobs::plan_team(sc); }));
+    }
+    for (std::size_t n : sizes) {
+      std::string y = team + fmt::format("map: {{point_cloud: cloud_{}.ply, resolution: 0.1}}\n", n);
+      const std::string p = (dir / fmt::format("team_cloud_{}.yaml", n)).string();
+      std::ofstream(p) << y;
+      print(run(fmt::format("team, cluttered + {} points", n), p, [](const Scenario& sc) { return jobs::plan_team(sc); }));
+    }
+  #endif
   }
-  for (std::size_t n : sizes) {
-    std::string y = team + fmt::format("map: {{point_cloud: cloud_{}.ply, resolution: 0.1}}\n", n);
-    const std::string p = (dir / fmt::format("team_cloud_{}.yaml", n)).string();
-    std::ofstream(p) << y;
-    print(run(fmt::format("team, cluttered + {} points", n), p, [](const Scenario& sc) { return jobs::plan_team(sc); }));
-  }
-#endif
   const std::string forest = src + "/examples/forest_map.yaml";
-  if (std::filesystem::exists(src + "/examples/maps/forest.ply")) {
+  if (std::filesystem::exists(src + "/examples/maps/forest.ply") && !conservatism_only) {
     print(run("single, forest example", forest, [](const Scenario& sc) { return jobs::plan_single(sc); }));
 #ifdef SLUNG_BENCH_TEAM
     print(run("team, forest example", src + "/examples/team_forest_map.yaml", [](const Scenario& sc) { return jobs::plan_team(sc); }));
 #endif
-    std::printf("\n| block [m] | boxes near the path | free space lost to the ellipsoids | of which within the margin |\n"
-                "|---|---|---|---|\n");
-    for (double b : {0.2, 0.4, 0.8}) conservatism(forest, b);
+  }
+  std::printf("\n| map | block [m] | obstacles near the path | free space lost to the ellipsoids | of which within the margin |\n"
+              "|---|---|---|---|---|\n");
+  for (double b : {0.2, 0.4, 0.8}) {
+    if (std::filesystem::exists(src + "/examples/maps/forest.ply")) conservatism("forest", forest, b);
+    if (std::filesystem::exists(src + "/examples/maps/warehouse.bt"))
+      conservatism("warehouse", src + "/examples/warehouse_map.yaml", b);
   }
   return 0;
 }

@@ -463,7 +463,8 @@ void load_map_files(const Ctx& ctx, Scenario& sc) {
   const std::string base = std::filesystem::path(ctx.source).parent_path().string();
   try {
     sc.point_map = map::load_map(sc.map, base);
-    if (sc.point_map) (void)sc.point_map->obstacles(sc.map.block_size);  // indexing: the planner's obstacles
+    // Indexing: the single planner's obstacles of the map (plan/near_obstacles.hpp).
+    if (sc.point_map && sc.system == SystemKind::Single) (void)sc.point_map->obstacles(sc.map.block_size);
   } catch (const InvalidInput& e) {
     ctx.fail(key, e.what());
   } catch (const std::bad_alloc&) {
