@@ -192,7 +192,7 @@ Plan plan_to_goal_near(const Scenario& sc, const State& x0, const Vec3& goal_loa
   std::string what;
   if (!sc.obstacles.empty()) what = fmt::format("{} of {} obstacles", near.primitives(), sc.obstacles.size());
   if (sc.point_map)
-    what += fmt::format("{}{} of the map's {} boxes", what.empty() ? "" : " and ", near.blocks(), near.map_boxes());
+    what += fmt::format("{}{} of the map's {} obstacles", what.empty() ? "" : " and ", near.blocks(), near.map_boxes());
   p.info.message += fmt::format(" (planned on the {} near the path, {} solve{})", what, rounds, rounds == 1 ? "" : "s");
   if (planning) *planning = std::move(ps);
   return p;
