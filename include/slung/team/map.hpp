@@ -14,6 +14,7 @@
 
 #include "slung/core/scenario.hpp"
 #include "slung/core/types.hpp"
+#include "slung/map/point_map.hpp"
 
 namespace slung::team {
 
@@ -106,6 +107,17 @@ class OccupancyGrid {
   std::vector<float> dist_;         // [m]
   std::vector<std::int32_t> integral_;  // (nx+1)(ny+1)(nz+1) prefix sums of occ_
 };
+
+/// Marks every cell whose centre lies within `thr` of the map's occupied set (a point's ball),
+/// one pass over the map's points inside the grid (src/team/map_points.cpp).
+void mark_map_points(OccupancyGrid& g, const map::PointMap& m, double thr);
+
+/// sc.obstacles when there are at most kNearPathFrom of them or none comes within `reach` of a
+/// point of `path`; else (in `storage`) those whose bounding balls do, in their order, found
+/// through an index (src/team/map_points.cpp): the team's stages and checks on large scenes.
+inline constexpr std::size_t kNearPathFrom = 256;
+const std::vector<Obstacle>& obstacles_near_path(const Scenario& sc, const std::vector<Vec3>& path, double reach,
+                                                 std::vector<Obstacle>& storage);
 
 /// One-dimensional squared EDT of Felzenszwalb & Huttenlocher (exposed for tests):
 /// out[q] = min_p (q - p)^2 + f[p], f = 0 at sites and a large value elsewhere.
