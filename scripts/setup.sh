@@ -50,6 +50,7 @@ jobs=$(nproc 2>/dev/null || echo 2)
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DSLUNG_BUILD_TESTS=ON \
   -DSLUNG_BUILD_PYTHON=ON -DPython_EXECUTABLE="$PWD/.venv/bin/python"
 cmake --build build -j"$jobs"
+scripts/make_example_maps.sh   # the map examples' files (generated, not committed)
 
 if [ "${SLUNG_SKIP_DEMO:-0}" != 1 ]; then
   ./build/bin/slung demo --dir slung-demo

@@ -17,6 +17,7 @@ if [ ! -f build/CMakeCache.txt ] || ! grep -q '^SLUNG_BUILD_PYTHON:BOOL=ON$' bui
     -DSLUNG_BUILD_PYTHON=ON -DPython_EXECUTABLE="$PWD/.venv/bin/python"
 fi
 cmake --build build -j"$jobs"
+scripts/make_example_maps.sh   # the map examples' files (the shipped-examples tests read them)
 ctest --test-dir build --output-on-failure -j"$jobs" --timeout 900
 # The unit tests again in a build with assertions on, AddressSanitizer and UBSan (-O1, NDEBUG
 # undefined: SLUNG_ASSERT and Eigen's bounds checks active; any sanitizer report fails the test).
