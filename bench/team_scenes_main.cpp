@@ -3,7 +3,7 @@
 //                     [--failures DIR] [--jsonl FILE]
 //                     [--no-room] [--seed-bounds] [--passes N] [--pieces N] [--tension-degree N]
 //                     [--no-rigid] [--no-fixed-direction] [--tension-min-share S] [--refine N] [--large-team N] [--cruise V] [--boxes] [--shared-sector]
-//                     [--sector-vertices N] [--relative-pieces N]
+//                     [--sector-vertices N] [--relative-pieces N] [--no-lazy] [--lazy-margin S]
 //                     [--sector-pieces N] [--no-free-cones] [--no-file] [--room-fractions a,b,..]
 //                     (ablations)
 //   slung_team_scenes --scenario FILE [--count N] [--extra-obstacles K] [ablations]
@@ -114,6 +114,8 @@ int main(int argc, char** argv) {
     else if (a == "--shared-sector") settings.tension.per_vehicle_sectors = false;
     else if (a == "--no-free-cones") settings.tension.free_cones = false;
     else if (a == "--no-file") settings.tension.file_reference = false;
+    else if (a == "--no-lazy") settings.tension.lazy_sector_rows = false;
+    else if (a == "--lazy-margin") settings.tension.lazy_sector_margin = std::stod(next());
     else if (a == "--sector-vertices") sector_vertices = std::stoi(next());
     else {
       std::fprintf(stderr, "unknown argument %s\n", a.c_str());
@@ -148,6 +150,7 @@ int main(int argc, char** argv) {
     std::vector<double> total;
     std::string status, message;
     double room = 0.0;
+    int passes = 0, lazy = 0, rows = 0, kept = 0;
     for (int r = 0; r < count; ++r) {
       const team::TeamPlanResult res = team::plan_team(sc, settings);
       const auto* timing = res.result.timing_as<TeamPlanTiming>();
@@ -159,8 +162,14 @@ int main(int argc, char** argv) {
       status = to_string(res.result.status);
       message = res.result.message;
       room = res.load.team_clearance;
+      passes = res.tension.socp_passes;
+      lazy = res.tension.lazy_rounds;
+      rows = res.tension.sector_rows;
+      kept = res.tension.sector_rows_kept;
     }
     std::printf("%s: %s (%s), room %.2f m\n", scenario_file.c_str(), status.c_str(), message.c_str(), room);
+    std::printf("  Problem 3: %d solves (%d lazy re-solves), sector planes %d of %d imposed in the last\n", passes,
+                lazy, kept, rows);
     for (const auto& [name, v] : stage_ms) std::printf("  %-18s %8.2f ms\n", name.c_str(), median(v));
     std::printf("  %-18s %8.2f ms (median of %d)\n", "total", median(total), count);
     return 0;

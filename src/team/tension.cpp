@@ -1268,13 +1268,96 @@ bool segment_free(const std::vector<SafeFlightSector>& sectors, int nB, int k) {
   return true;
 }
 
+// Rows of Problem 3 that a solve may leave out (solve_problem3): per sector plane
+// (for_each_sector_row order), per constraint point of the tension bounds (for_each_point order)
+// and per relative-sector row (for_each_relative_row order); empty = every row.
+struct LazyMask {
+  std::vector<char> sector, lower, upper, relative;
+  static bool kept(const std::vector<char>& v, int q) { return v.empty() || v[static_cast<std::size_t>(q)]; }
+};
+
+// Every constraint point of the tension bounds in assembly order: f(q, i, k, j) for row j of
+// b.weights(i) on vehicle i's control points in segment k.
+template <class F>
+void for_each_point(const SocpBase& b, F&& f) {
+  int q = 0;
+  for (int k = 0; k < b.nB; ++k)
+    for (int i = 0; i < b.n; ++i)
+      for (int j = 0; j < b.weights(i).rows(); ++j) f(q++, i, k, j);
+}
+
+// Every relative-sector row of Problem 3: f(row, q, side, j, W) for lin.relative[q]; the sphere
+// form (side -1) has one row per control point j at the pair's common degree (W unused), the
+// plane form one per row j of W = relative_weights on each side (linear or cone, lin.use_cone).
+template <class F>
+void for_each_relative_row(const SocpBase& b, const Linearization& lin, F&& f) {
+  int row = 0;
+  const Eigen::MatrixXd none;
+  for (std::size_t q = 0; q < lin.relative.size(); ++q) {
+    const auto& r = lin.relative[q];
+    if (r.sphere) {
+      const int d = std::max(b.ncp(r.a), b.ncp(r.b)) - 1;
+      for (int j = 0; j <= d; ++j) f(row++, q, -1, j, none);
+      continue;
+    }
+    for (int side = 0; side < 2; ++side) {
+      const Eigen::MatrixXd W = b.relative_weights(side == 0 ? r.a : r.b, r);
+      for (int j = 0; j < W.rows(); ++j) f(row++, q, side, j, W);
+    }
+  }
+}
+
+// The margin of a relative-sector row (>= 0 when it holds) and the size of the tensions it
+// compares, at control points cp(i, k, m) (a Vec3).
+template <class CP>
+std::pair<double, double> relative_row_margin(const SocpBase& b, const Linearization& lin, double Tmax, std::size_t q,
+                                              int side, int j, const Eigen::MatrixXd& W, CP&& cp) {
+  const auto& r = lin.relative[q];
+  if (side < 0) {
+    const int da = b.ncp(r.a) - 1, db = b.ncp(r.b) - 1, d = std::max(da, db);
+    const Eigen::MatrixXd Ea = bernstein::elevation_matrix(da, d - da), Eb = bernstein::elevation_matrix(db, d - db);
+    Vec3 pa = Vec3::Zero(), pb = Vec3::Zero();
+    for (int m = 0; m <= da; ++m) pa += Ea(j, m) * cp(r.a, r.segment, m);
+    for (int m = 0; m <= db; ++m) pb += Eb(j, m) * cp(r.b, r.segment, m);
+    return {r.normal.dot(pa - pb) - r.delta, std::max(pa.norm(), pb.norm())};
+  }
+  const int i = side == 0 ? r.a : r.b;
+  const Vec3 g = side == 0 ? r.normal : Vec3(-r.normal);
+  Vec3 p = Vec3::Zero();
+  for (int m = 0; m < W.cols(); ++m)
+    if (W(j, m) != 0.0) p += W(j, m) * cp(i, r.segment, m);
+  return {g.dot(p) - r.sine * (lin.use_cone[q][side] ? p.norm() : Tmax), p.norm()};
+}
+
+// Every sector plane of Problem 3 in assembly order: f(row, W, i, k, j, h) for the plane
+// h . (W.row(j) c_{i,k}) >= 0 on the control points c of vehicle i in segment k (row: the plane's
+// index among all sector planes; build_socp, the lazy rows and their checks share this order).
+template <class F>
+void for_each_sector_row(const SocpBase& b, const std::vector<SafeFlightSector>& sectors, const Linearization& lin,
+                         F&& f) {
+  const int P = static_cast<int>(sectors.size()) / b.nB;
+  int row = 0;
+  for (int q = 0; q < static_cast<int>(sectors.size()); ++q) {
+    if (sectors[q].free_space) continue;
+    const int k = q / P;
+    for (int i = 0; i < b.n; ++i) {
+      const Eigen::MatrixXd W = P == 1 ? b.weights(i)
+                                       : Eigen::MatrixXd(bernstein::subdivision_matrix(b.ncp(i) - 1, static_cast<double>(q % P) / P,
+                                                                                       static_cast<double>(q % P + 1) / P));
+      const std::vector<Vec3>& normals = lin.sector_normals.empty() ? sectors[q].normals : lin.sector_normals[i][q];
+      for (int j = 0; j < W.rows(); ++j)
+        for (const Vec3& h : normals) f(row++, W, i, k, j, h);
+    }
+  }
+}
+
 // Assembles Problem 3 for a linearization. Elastic: every inequality of a group (family, segment,
 // vehicle or pair) is relaxed by that group's slack s_g >= 0, and the objective becomes
 // cost / cost_scale + slack_weight sum_g s_g (always feasible; where the slacks are positive is
 // what blocks the real problem).
 Socp build_socp(const TensionInput& in, const TensionSettings& st, const SocpBase& b,
                 const std::vector<SafeFlightSector>& sectors, const Linearization& lin, bool elastic,
-                double cost_scale) {
+                double cost_scale, const LazyMask* lazy = nullptr) {
   const int n = b.n, nB = b.nB;
   std::vector<Group> groups;
   auto group_index = [&](Family f, int k, int a, int c) {  // each group is created exactly once
@@ -1350,51 +1433,39 @@ Socp build_socp(const TensionInput& in, const TensionSettings& st, const SocpBas
   };
   const double Tmin = in.bounds.tension_min * (1.0 + st.tension_margin);
   const double Tmax = in.bounds.tension_max * (1.0 - st.tension_margin);
-  for (int k = 0; k < nB; ++k)
-    for (int i = 0; i < n; ++i)
-      for (int j = 0; j < b.weights(i).rows(); ++j)
-        add_ge(i, k, j, lin.lower_dir[i][k], Tmin, elastic ? g_lower[k * n + i] : -1);  // |T| >= u . T >= T_min
-  // sectors: per part of the segment (sector_pieces), on that part's control points
-  const int P = static_cast<int>(sectors.size()) / nB;
-  for (int q = 0; q < static_cast<int>(sectors.size()); ++q) {
-    if (sectors[q].free_space) continue;
-    const int k = q / P;
-    for (int i = 0; i < n; ++i) {
-      const Eigen::MatrixXd W = P == 1 ? b.weights(i)
-                                       : Eigen::MatrixXd(bernstein::subdivision_matrix(b.ncp(i) - 1, static_cast<double>(q % P) / P,
-                                                                                       static_cast<double>(q % P + 1) / P));
-      for (int j = 0; j < W.rows(); ++j)
-        for (const auto& h : lin.sector_normals.empty() ? sectors[q].normals : lin.sector_normals[i][q])
-          add_ge_w(W, i, k, j, h, 0.0, elastic ? g_sector[k * n + i] : -1);
-    }
-  }
-  for (std::size_t q = 0; q < lin.relative.size(); ++q) {
+  for_each_point(b, [&](int q, int i, int k, int j) {  // |T| >= u . T >= T_min
+    if (lazy && !LazyMask::kept(lazy->lower, q)) return;
+    add_ge(i, k, j, lin.lower_dir[i][k], Tmin, elastic ? g_lower[k * n + i] : -1);
+  });
+  // sectors: per part of the segment (sector_pieces), on that part's control points (the lazy
+  // rows left out: lazy)
+  for_each_sector_row(b, sectors, lin, [&](int row, const Eigen::MatrixXd& W, int i, int k, int j, const Vec3& h) {
+    if (lazy && !LazyMask::kept(lazy->sector, row)) return;
+    add_ge_w(W, i, k, j, h, 0.0, elastic ? g_sector[k * n + i] : -1);
+  });
+  for_each_relative_row(b, lin, [&](int row, std::size_t q, int side, int j, const Eigen::MatrixXd& W) {
+    if (lazy && !LazyMask::kept(lazy->relative, row)) return;
     const auto& r = lin.relative[q];
     const int grp = elastic ? g_rel[q] : -1;
-    if (r.sphere) {  // h . (c_a,j - c_b,j) >= delta at the common degree (3.31)
+    if (side < 0) {  // sphere form: h . (c_a,j - c_b,j) >= delta at the common degree (3.31)
       const int da = b.ncp(r.a) - 1, db = b.ncp(r.b) - 1, d = std::max(da, db);
       const Eigen::MatrixXd Ea = bernstein::elevation_matrix(da, d - da), Eb = bernstein::elevation_matrix(db, d - db);
-      for (int j = 0; j <= d; ++j) {
-        const int row = static_cast<int>(rhs.size());
-        for (int m = 0; m <= da; ++m)
-          if (Ea(j, m) != 0.0)
-            for (int ax = 0; ax < 3; ++ax) trip.emplace_back(row, b.var(r.a, ax, r.segment, m), -Ea(j, m) * r.normal[ax]);
-        for (int m = 0; m <= db; ++m)
-          if (Eb(j, m) != 0.0)
-            for (int ax = 0; ax < 3; ++ax) trip.emplace_back(row, b.var(r.b, ax, r.segment, m), Eb(j, m) * r.normal[ax]);
-        if (grp >= 0) trip.emplace_back(row, out.slack0 + grp, -1.0);
-        rhs.push_back(-r.delta);
-      }
-      continue;
+      const int rr = static_cast<int>(rhs.size());
+      for (int m = 0; m <= da; ++m)
+        if (Ea(j, m) != 0.0)
+          for (int ax = 0; ax < 3; ++ax) trip.emplace_back(rr, b.var(r.a, ax, r.segment, m), -Ea(j, m) * r.normal[ax]);
+      for (int m = 0; m <= db; ++m)
+        if (Eb(j, m) != 0.0)
+          for (int ax = 0; ax < 3; ++ax) trip.emplace_back(rr, b.var(r.b, ax, r.segment, m), Eb(j, m) * r.normal[ax]);
+      if (grp >= 0) trip.emplace_back(rr, out.slack0 + grp, -1.0);
+      rhs.push_back(-r.delta);
+      return;
     }
-    for (int side = 0; side < 2; ++side) {
-      if (lin.use_cone[q][side]) continue;
-      const int i = side == 0 ? r.a : r.b;
-      const Vec3 g = side == 0 ? r.normal : Vec3(-r.normal);
-      const Eigen::MatrixXd W = b.relative_weights(i, r);
-      for (int j = 0; j < W.rows(); ++j) add_ge_w(W, i, r.segment, j, g, r.sine * Tmax, grp);
-    }
-  }
+    if (lin.use_cone[q][side]) return;  // below, with the cones
+    const int i = side == 0 ? r.a : r.b;
+    const Vec3 g = side == 0 ? r.normal : Vec3(-r.normal);
+    add_ge_w(W, i, r.segment, j, g, r.sine * Tmax, grp);
+  });
   {
     SpMat A(static_cast<int>(rhs.size()), prob.num_variables());
     A.setFromTriplets(trip.begin(), trip.end());
@@ -1406,20 +1477,120 @@ Socp build_socp(const TensionInput& in, const TensionSettings& st, const SocpBas
       prob.add_linear(out.slack0 + g, st.elastic_weight);
     }
   }
-  for (int k = 0; k < nB; ++k)
-    for (int i = 0; i < n; ++i)
-      for (int j = 0; j < b.weights(i).rows(); ++j)
-        add_soc(i, k, j, Vec3::Zero(), Tmax, 1.0, elastic ? g_upper[k * n + i] : -1);
-  for (std::size_t q = 0; q < lin.relative.size(); ++q)  // s |T_a| <= n . T_a, s |T_b| <= -n . T_b
-    for (int side = 0; side < 2; ++side) {
-      if (!lin.use_cone[q][side]) continue;
-      const auto& r = lin.relative[q];
-      const int i = side == 0 ? r.a : r.b;
-      const Vec3 g = side == 0 ? r.normal : Vec3(-r.normal);
-      const Eigen::MatrixXd W = b.relative_weights(i, r);
-      for (int j = 0; j < W.rows(); ++j) add_soc_w(W, i, r.segment, j, g, 0.0, r.sine, elastic ? g_rel[q] : -1);
-    }
+  for_each_point(b, [&](int q, int i, int k, int j) {  // |T| <= T_max
+    if (lazy && !LazyMask::kept(lazy->upper, q)) return;
+    add_soc(i, k, j, Vec3::Zero(), Tmax, 1.0, elastic ? g_upper[k * n + i] : -1);
+  });
+  // s |T_a| <= n . T_a, s |T_b| <= -n . T_b
+  for_each_relative_row(b, lin, [&](int row, std::size_t q, int side, int j, const Eigen::MatrixXd& W) {
+    if (side < 0 || !lin.use_cone[q][side] || (lazy && !LazyMask::kept(lazy->relative, row))) return;
+    const auto& r = lin.relative[q];
+    const int i = side == 0 ? r.a : r.b;
+    const Vec3 g = side == 0 ? r.normal : Vec3(-r.normal);
+    add_soc_w(W, i, r.segment, j, g, 0.0, r.sine, elastic ? g_rel[q] : -1);
+  });
   return out;
+}
+
+// Problem 3 itself (not the elastic copy) with lazy rows (TensionSettings::lazy_sector_rows):
+// the sector planes with an angular margin above lazy_sector_margin at the reference history,
+// and the tension bounds its constraint points keep by more than lazy_bound_margin of the range,
+// are left out; after each solve every row left out is evaluated at the solution, the violated
+// ones are added and the problem is solved again. The reduced problem is a relaxation of the full
+// one, so a solution that satisfies every row left out is the full problem's optimum, and an
+// infeasible reduced problem proves the full one infeasible.
+struct Problem3Solve {
+  ConvexResult sol;
+  int rounds = 0;          // re-solves that added rows
+  int rows = 0, kept = 0;  // lazy-capable rows (sector planes, bound points x 2) and those imposed last
+};
+
+Problem3Solve solve_problem3(const TensionInput& in, const TensionSettings& st, const SocpBase& b,
+                             const std::vector<SafeFlightSector>& sectors, const Linearization& lin,
+                             const std::vector<PiecewiseBernstein>& ref, double cost_scale) {
+  Problem3Solve out;
+  int nsec = 0, npts = 0, nrel = 0;
+  for_each_sector_row(b, sectors, lin, [&](int, const Eigen::MatrixXd&, int, int, int, const Vec3&) { ++nsec; });
+  for_each_point(b, [&](int, int, int, int) { ++npts; });
+  for_each_relative_row(b, lin, [&](int, std::size_t, int, int, const Eigen::MatrixXd&) { ++nrel; });
+  out.rows = nsec + 2 * npts + nrel;
+  LazyMask mask;
+  mask.sector.assign(static_cast<std::size_t>(nsec), 1);
+  mask.lower.assign(static_cast<std::size_t>(npts), 1);
+  mask.upper.assign(static_cast<std::size_t>(npts), 1);
+  mask.relative.assign(static_cast<std::size_t>(nrel), 1);
+  const double Tmin = in.bounds.tension_min * (1.0 + st.tension_margin);
+  const double Tmax = in.bounds.tension_max * (1.0 - st.tension_margin);
+  const bool ref_ok = static_cast<int>(ref.size()) == b.n && [&] {
+    for (int i = 0; i < b.n; ++i)
+      if (ref[i].segments() != b.nB || ref[i].degree() + 1 != b.ncp(i)) return false;
+    return true;
+  }();
+  if (st.lazy_sector_rows && ref_ok) {
+    for_each_sector_row(b, sectors, lin, [&](int row, const Eigen::MatrixXd& W, int i, int k, int j, const Vec3& h) {
+      const Vec3 c = (W.row(j) * ref[i].segment_control_points(k)).transpose();
+      const double norm = c.norm() * h.norm();
+      mask.sector[static_cast<std::size_t>(row)] = !(norm > 0.0) || h.dot(c) < st.lazy_sector_margin * norm ? 1 : 0;
+    });
+    const double band = st.lazy_bound_margin * (Tmax - Tmin);
+    for_each_point(b, [&](int q, int i, int k, int j) {
+      const Vec3 c = (b.weights(i).row(j) * ref[i].segment_control_points(k)).transpose();
+      mask.lower[static_cast<std::size_t>(q)] = lin.lower_dir[i][k].dot(c) < Tmin + band ? 1 : 0;
+      mask.upper[static_cast<std::size_t>(q)] = c.norm() > Tmax - band ? 1 : 0;
+    });
+    auto ref_cp = [&](int i, int k, int m) -> Vec3 { return ref[i].segment_control_points(k).row(m).transpose(); };
+    for_each_relative_row(b, lin, [&](int row, std::size_t q, int side, int j, const Eigen::MatrixXd& W) {
+      const auto [margin, size] = relative_row_margin(b, lin, Tmax, q, side, j, W, ref_cp);
+      mask.relative[static_cast<std::size_t>(row)] = !(size > 0.0) || margin < st.lazy_sector_margin * size ? 1 : 0;
+    });
+  }
+  auto count = [](const std::vector<char>& v) { return static_cast<int>(std::count(v.begin(), v.end(), 1)); };
+  auto keep_all = [&] {
+    for (auto* v : {&mask.sector, &mask.lower, &mask.upper, &mask.relative}) std::fill(v->begin(), v->end(), 1);
+  };
+  // a row left out counts as satisfied within the solver's own feasibility tolerance
+  const double tol = st.socp.tol_feas * std::max(1.0, in.bounds.tension_max);
+  auto point = [&](const Eigen::MatrixXd& W, int i, int k, int j) {
+    Vec3 c = Vec3::Zero();
+    for (int m = 0; m < W.cols(); ++m)
+      if (W(j, m) != 0.0)
+        for (int a = 0; a < 3; ++a) c[a] += W(j, m) * out.sol.x(b.var(i, a, k, m));
+    return c;
+  };
+  for (int round = 0;; ++round) {
+    if (round >= st.lazy_max_rounds) keep_all();
+    out.kept = count(mask.sector) + count(mask.lower) + count(mask.upper) + count(mask.relative);
+    out.sol = build_socp(in, st, b, sectors, lin, false, cost_scale, &mask).prob.solve(st.socp);
+    if (out.kept == out.rows || out.sol.status == Status::Infeasible) return out;
+    if (!out.sol.ok()) {  // a numerical failure of the reduced problem: the full one decides
+      keep_all();
+      out.kept = out.rows;
+      out.sol = build_socp(in, st, b, sectors, lin, false, cost_scale, &mask).prob.solve(st.socp);
+      return out;
+    }
+    int added = 0;
+    for_each_sector_row(b, sectors, lin, [&](int row, const Eigen::MatrixXd& W, int i, int k, int j, const Vec3& h) {
+      char& kept = mask.sector[static_cast<std::size_t>(row)];
+      if (!kept && h.dot(point(W, i, k, j)) < -tol * h.norm()) kept = 1, ++added;
+    });
+    for_each_point(b, [&](int q, int i, int k, int j) {
+      char& lo = mask.lower[static_cast<std::size_t>(q)];
+      char& hi = mask.upper[static_cast<std::size_t>(q)];
+      if (lo && hi) return;
+      const Vec3 c = point(b.weights(i), i, k, j);
+      if (!lo && lin.lower_dir[i][k].dot(c) < Tmin - tol) lo = 1, ++added;
+      if (!hi && c.norm() > Tmax + tol) hi = 1, ++added;
+    });
+    auto sol_cp = [&](int i, int k, int m) -> Vec3 {
+      return Vec3(out.sol.x(b.var(i, 0, k, m)), out.sol.x(b.var(i, 1, k, m)), out.sol.x(b.var(i, 2, k, m)));
+    };
+    for_each_relative_row(b, lin, [&](int row, std::size_t q, int side, int j, const Eigen::MatrixXd& W) {
+      char& kept = mask.relative[static_cast<std::size_t>(row)];
+      if (!kept && relative_row_margin(b, lin, Tmax, q, side, j, W, sol_cp).first < -tol) kept = 1, ++added;
+    });
+    if (added == 0) return out;
+    ++out.rounds;
+  }
 }
 
 // Tension histories from a solution vector: T_2..T_n as solved, T_1 from (3.21) (exactly
@@ -1805,9 +1976,17 @@ TensionResult plan_tensions(const TensionInput& in, const TensionSettings& st) {
       r.message = "solved";
     };
     t = Clock::now();
-    ConvexResult sol = build_socp(in, st, base, r.sectors, lin, false, cost_scale).prob.solve(st.socp);
-    r.timing.socp_ms += ms_since(t);
+    auto solve = [&](const std::vector<PiecewiseBernstein>& ref) {
+      const Problem3Solve p = solve_problem3(in, st, base, r.sectors, lin, ref, cost_scale);
+      r.lazy_rounds += p.rounds;
+      r.socp_passes += p.rounds;
+      r.sector_rows = p.rows;
+      r.sector_rows_kept = p.kept;
+      return p.sol;
+    };
     r.socp_passes = 1;
+    ConvexResult sol = solve(init.best);
+    r.timing.socp_ms += ms_since(t);
     if (sol.ok()) {
       finish_solved(sol);
       if (st.always_diagnose) {  // tests: the elastic copy of a feasible problem relaxes nothing
@@ -1836,9 +2015,9 @@ TensionResult plan_tensions(const TensionInput& in, const TensionSettings& st) {
         lin = linearize(in, st, base, r.sectors, part_obstacles, ref, st.max_margin_linearization, sphere);
         r.timing.sectors_ms += ms_since(t);
         t = Clock::now();
-        const ConvexResult rs = build_socp(in, st, base, r.sectors, lin, false, cost_scale).prob.solve(st.socp);
-        r.timing.socp_ms += ms_since(t);
         ++r.socp_passes;
+        const ConvexResult rs = solve(ref);
+        r.timing.socp_ms += ms_since(t);
         if (rs.ok()) {
           finish_solved(rs);
           return r;
@@ -1861,8 +2040,8 @@ TensionResult plan_tensions(const TensionInput& in, const TensionSettings& st) {
       if (r.diagnosis.total_slack > st.elastic_tolerance) continue;
       // relaxation gone: the real problem around the elastic solution
       t = Clock::now();
-      sol = build_socp(in, st, base, r.sectors, lin, false, cost_scale).prob.solve(st.socp);
       ++r.socp_passes;
+      sol = solve(ref);
       r.timing.socp_ms += ms_since(t);
       if (sol.ok()) {
         finish_solved(sol);
@@ -1883,7 +2062,7 @@ TensionResult plan_tensions(const TensionInput& in, const TensionSettings& st) {
     plan.emplace_back(false, RelativeSectorForm::Sphere);
   TensionResult out;
   TensionTimings sum;
-  int passes = 0;
+  int passes = 0, lazy = 0;
   std::string messages;
   for (std::size_t q = 0; q < plan.size(); ++q) {
     out = attempt(plan[q].first, plan[q].second);
@@ -1892,6 +2071,7 @@ TensionResult plan_tensions(const TensionInput& in, const TensionSettings& st) {
     sum.sectors_ms += out.timing.sectors_ms - (q > 0 ? with_sectors.timing.sectors_ms : 0.0);
     sum.socp_ms += out.timing.socp_ms;
     passes += out.socp_passes;
+    lazy += out.lazy_rounds;
     if (out.failed_stage != TensionStage::Socp) break;  // solved, or a failure a restart cannot fix
     messages += (messages.empty() ? "" : " | ") + out.message;
   }
@@ -1899,6 +2079,7 @@ TensionResult plan_tensions(const TensionInput& in, const TensionSettings& st) {
   out.timing.sectors_ms = sum.sectors_ms;
   out.timing.socp_ms = sum.socp_ms;
   out.socp_passes = passes;
+  out.lazy_rounds = lazy;
   if (!out.ok() && out.attempts > 1) out.message = fmt::format("{} attempts: {}", out.attempts, messages);
   out.timing.total_ms = ms_since(t_start);
   return out;

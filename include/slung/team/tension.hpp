@@ -126,6 +126,17 @@ struct TensionSettings {
   double regularization = 1e-6;     // eps/max|H| of the proximal term eps |c - c_eq|^2 that makes
                                     // Problem 3 well conditioned (c_eq: optimum of the equalities
                                     // alone, so the solution is unchanged when no inequality is active)
+  // Problem 3's sector planes and tension bounds as lazy rows (docs/team_tension.md, "Lazy
+  // rows"): a plane
+  // whose angular margin at the linearization's reference is above lazy_sector_margin (sine) is
+  // left out of the solve and added back when the solution violates it; the returned solution
+  // satisfies every plane (it solves the full problem: the reduced one is a relaxation). A
+  // reduced problem that is infeasible proves the full one infeasible. false: all rows at once.
+  bool lazy_sector_rows = true;
+  double lazy_sector_margin = 0.25;
+  double lazy_bound_margin = 0.2;   // the tension bounds likewise, when a constraint point of the
+                                    // reference keeps them by more than this share of the range
+  int lazy_max_rounds = 4;          // re-solves that add violated rows; then all rows at once
   int threads = 0;                  // 0 = hardware concurrency (sampling)
   std::uint64_t seed = 1;
   ConvexSettings socp = default_socp_settings();
@@ -245,6 +256,9 @@ struct TensionResult {
   bool centres_fitted = false;      // Algorithm 5 sampled around the sector-fitted formation
   int attempts = 1;                 // Problem 3 attempts (multi-start on infeasibility)
   int socp_passes = 0;              // SOCP solves in all (real and elastic)
+  int lazy_rounds = 0;              // re-solves that added violated sector rows back
+  int sector_rows = 0, sector_rows_kept = 0;  // of the last real solve: lazy-capable rows (sector planes,
+                                              // bound points x 2) and those imposed
   ElasticDiagnosis diagnosis;       // of the last elastic pass (solved = false if none ran)
   int samples = 0;
   int improving_samples = 0;        // candidates that passed the cost filter and were checked
