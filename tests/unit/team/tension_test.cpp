@@ -322,6 +322,51 @@ TEST(Tension, SolvesWithObstaclesForThreeFourFiveVehicles) {
     }
 }
 
+// Lazy rows (docs/team_tension.md): Problem 3 with the rows the reference keeps left out, and with
+// every lazy-capable row left out at first (each violated one added back round by round), gives
+// the same optimum as the problem with every row; the rounds really ran in the second case.
+TEST(Tension, LazyRowsGiveTheFullProblemsOptimum) {
+  for (int n : {3, 4})
+    for (RelativeSectorForm form : {RelativeSectorForm::Planes, RelativeSectorForm::Sphere}) {
+      if (n == 4 && form == RelativeSectorForm::Sphere) continue;  // the seed's form is for three
+      auto in = make_input(n, Vec3(0, 0, 1), Vec3(10, 0, 1), {cylinder(5, 1.25, 0.4), cylinder(7, -1.3, 0.4)});
+      TensionSettings st = fast_settings();
+      st.relative_form = form;
+      st.lazy_sector_rows = false;
+      const auto full = plan_tensions(in, st);
+      ASSERT_EQ(full.status, Status::Solved) << n << ": " << full.message;
+      st.lazy_sector_rows = true;
+      const auto lazy = plan_tensions(in, st);
+      st.lazy_sector_margin = -2.0;   // every plane left out (margins are >= -1)
+      st.lazy_bound_margin = -1e6;    // every bound left out
+      st.lazy_max_rounds = 100;
+      const auto none = plan_tensions(in, st);
+      for (const TensionResult* r : {&lazy, &none}) {
+        ASSERT_EQ(r->status, Status::Solved) << n << ": " << r->message;
+        EXPECT_LT(r->sector_rows_kept, r->sector_rows) << n;
+        // the same optimum within the solver's tolerance: the objective (which carries the proximal
+        // term's constant) to its relative gap, the control points to 1e-3 N
+        EXPECT_NEAR(r->socp.objective, full.socp.objective, 10 * st.socp.tol_gap_rel * std::abs(full.socp.objective)) << n;
+        double diff = 0.0;
+        for (int i = 0; i < n; ++i)
+          diff = std::max(diff, (r->tensions[i].control_points() - full.tensions[i].control_points()).cwiseAbs().maxCoeff());
+        EXPECT_LT(diff, 1e-3) << n << ": control points differ by " << diff << " N";
+        const auto rep = dense_check(in, *r);
+        EXPECT_GE(rep.min_sep, in.min_separation) << n;
+        EXPECT_GE(rep.min_T, in.bounds.tension_min - 1e-6) << n;
+        EXPECT_LE(rep.max_T, in.bounds.tension_max + 1e-6) << n;
+        EXPECT_GE(rep.min_clear, 0.0) << n;
+      }
+      // three vehicles: the equalities' optimum already keeps every row here (no round needed);
+      // four: rows are active and the rounds add them back
+      if (n == 4) EXPECT_GT(none.lazy_rounds, 0);
+      EXPECT_LT(none.lazy_rounds, 100) << n << ": the rounds did not converge (every row imposed at the end)";
+      std::printf("n=%d %s: rows %d, kept %d (reference margins) / %d (from none, %d rounds)\n", n,
+                  form == RelativeSectorForm::Sphere ? "sphere" : "planes", full.sector_rows, lazy.sector_rows_kept,
+                  none.sector_rows_kept, none.lazy_rounds);
+    }
+}
+
 // The seed's relative safe flight sectors (3.27)-(3.31): T_a - T_b outside the sphere of radius
 // delta_RSFS, linearized along h. The sphere must contain every relative tension of a colliding
 // pair (angle < theta_sep, magnitudes in the SOCP's bounds); the solution satisfies the half-spaces
