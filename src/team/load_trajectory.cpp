@@ -232,7 +232,7 @@ OccupancyGrid load_map(const Scenario& sc, const LoadPlannerSettings& s) {
   ms.inflation = sc.load.radius + s.inflation_margin;
   ms.column_height = s.column_height < 0.0 ? sc.cable.length : s.column_height;
   OccupancyGrid g = OccupancyGrid::from_scenario(sc, ms);
-  g.compute_distance_field();
+  g.compute_distance_field(sc.team_planner.threads);
   g.compute_integral();
   return g;
 }
@@ -250,8 +250,8 @@ LoadTrajectoryResult plan_load_trajectory(const Scenario& sc, const LoadPlannerS
 
 OccupancyGrid team_room_map(const Scenario& sc, const OccupancyGrid& load_map, double extra) {
   OccupancyGrid g = load_map;
-  g.inflate_horizontally(extra, sc.world.has_bounds);
-  g.compute_distance_field();
+  g.inflate_horizontally(extra, sc.world.has_bounds, sc.team_planner.threads);
+  g.compute_distance_field(sc.team_planner.threads);
   g.compute_integral();
   return g;
 }

@@ -10,6 +10,7 @@
 
 #include "slung/core/deadline.hpp"
 #include "slung/core/error.hpp"
+#include "slung/core/parallel.hpp"
 #include "slung/geometry/shapes.hpp"
 
 namespace slung::team {
@@ -51,6 +52,25 @@ bool within(const Obstacle& ob, const Vec3& p, double thr) {
     if ((y.array() / ob.semi_axes.array()).square().sum() <= 1.0) return true;
   }
   return geometry::signed_distance(ob, p) <= thr;
+}
+
+// One 1-D squared-distance pass over `lines` independent lines of n cells (cell q of line L at
+// index(L, q) in g), in chunks on both cores; pad adds one occupied cell beyond each end.
+template <class Index>
+void edt_pass(std::vector<float>& g, int lines, int n, int pad, int threads, Index&& index) {
+  const int chunks = std::min(lines, 4 * resolve_threads(threads));
+  parallel_for(chunks, threads, [&](int c) {
+    std::vector<float> f(n + 2 * pad), d(n + 2 * pad), z(n + 2 * pad + 1);
+    std::vector<int> v(n + 2 * pad);
+    const int L0 = static_cast<int>(static_cast<long>(lines) * c / chunks);
+    const int L1 = static_cast<int>(static_cast<long>(lines) * (c + 1) / chunks);
+    for (int L = L0; L < L1; ++L) {
+      if (pad) f[0] = f[n + 1] = 0.0f;
+      for (int q = 0; q < n; ++q) f[q + pad] = g[index(L, q)];
+      distance_transform_1d(f.data(), n + 2 * pad, d.data(), v.data(), z.data());
+      for (int q = 0; q < n; ++q) g[index(L, q)] = d[q + pad];
+    }
+  });
 }
 
 }  // namespace
@@ -232,28 +252,19 @@ void OccupancyGrid::inflate(double radius) {
   integral_.clear();
 }
 
-void OccupancyGrid::inflate_horizontally(double radius, bool border_occupied) {
+void OccupancyGrid::inflate_horizontally(double radius, bool border_occupied, int threads) {
   if (radius <= 0.0) return;
   const int nx = dims_.x(), ny = dims_.y(), nz = dims_.z();
   const float big = 1e12f;
   // Squared EDT over x and y only (per layer); with border_occupied, one occupied cell beyond
   // each side of the grid (the world's walls).
   const int pad = border_occupied ? 1 : 0;
-  const int nmax = std::max(nx, ny) + 2;
-  std::vector<float> g(occ_.size()), f(nmax), d(nmax), z(nmax + 1);
-  std::vector<int> v(nmax);
+  std::vector<float> g(occ_.size());
   for (std::size_t i = 0; i < occ_.size(); ++i) g[i] = occ_[i] ? 0.0f : big;
-  auto pass = [&](int n, auto&& index) {
-    if (pad) f[0] = f[n + 1] = 0.0f;
-    for (int q = 0; q < n; ++q) f[q + pad] = g[index(q)];
-    distance_transform_1d(f.data(), n + 2 * pad, d.data(), v.data(), z.data());
-    for (int q = 0; q < n; ++q) g[index(q)] = d[q + pad];
-  };
-  for (int k = 0; k < nz; ++k) {
-    throw_if_deadline_passed("map");
-    for (int j = 0; j < ny; ++j) pass(nx, [&](int q) { return linear(Index3(q, j, k)); });
-    for (int i = 0; i < nx; ++i) pass(ny, [&](int q) { return linear(Index3(i, q, k)); });
-  }
+  throw_if_deadline_passed("map");
+  edt_pass(g, ny * nz, nx, pad, threads, [&](int L, int q) { return linear(Index3(q, L % ny, L / ny)); });
+  throw_if_deadline_passed("map");
+  edt_pass(g, nx * nz, ny, pad, threads, [&](int L, int q) { return linear(Index3(L % nx, q, L / nx)); });
   const float r2 = static_cast<float>((radius / h_) * (radius / h_));
   for (std::size_t i = 0; i < occ_.size(); ++i)
     if (g[i] <= r2) occ_[i] = 1;
@@ -261,33 +272,20 @@ void OccupancyGrid::inflate_horizontally(double radius, bool border_occupied) {
   integral_.clear();
 }
 
-void OccupancyGrid::compute_distance_field() {
+void OccupancyGrid::compute_distance_field(int threads) {
   const int nx = dims_.x(), ny = dims_.y(), nz = dims_.z();
   // f = 0 at occupied cells; a large finite value elsewhere (keeps the parabola arithmetic
-  // finite: q^2 + f must not overflow float for q < 2^12).
+  // finite: q^2 + f must not overflow float for q < 2^12). Lines are independent: the passes
+  // run on both cores with the same result.
   const float big = 1e12f;
   std::vector<float> g(occ_.size());
   for (std::size_t i = 0; i < occ_.size(); ++i) g[i] = occ_[i] ? 0.0f : big;
-  const int nmax = std::max({nx, ny, nz});
-  std::vector<float> f(nmax), d(nmax), z(nmax + 1);
-  std::vector<int> v(nmax);
-  auto pass = [&](int n, auto&& index) {
-    for (int q = 0; q < n; ++q) f[q] = g[index(q)];
-    distance_transform_1d(f.data(), n, d.data(), v.data(), z.data());
-    for (int q = 0; q < n; ++q) g[index(q)] = d[q];
-  };
-  for (int k = 0; k < nz; ++k) {
-    throw_if_deadline_passed("map");
-    for (int j = 0; j < ny; ++j) pass(nx, [&](int q) { return linear(Index3(q, j, k)); });
-  }
-  for (int k = 0; k < nz; ++k) {
-    throw_if_deadline_passed("map");
-    for (int i = 0; i < nx; ++i) pass(ny, [&](int q) { return linear(Index3(i, q, k)); });
-  }
-  for (int j = 0; j < ny; ++j) {
-    throw_if_deadline_passed("map");
-    for (int i = 0; i < nx; ++i) pass(nz, [&](int q) { return linear(Index3(i, j, q)); });
-  }
+  throw_if_deadline_passed("map");
+  edt_pass(g, ny * nz, nx, 0, threads, [&](int L, int q) { return linear(Index3(q, L % ny, L / ny)); });
+  throw_if_deadline_passed("map");
+  edt_pass(g, nx * nz, ny, 0, threads, [&](int L, int q) { return linear(Index3(L % nx, q, L / nx)); });
+  throw_if_deadline_passed("map");
+  edt_pass(g, nx * ny, nz, 0, threads, [&](int L, int q) { return linear(Index3(L % nx, L / nx, q)); });
   dist_.resize(occ_.size());
   for (std::size_t i = 0; i < occ_.size(); ++i)
     dist_[i] = g[i] >= 0.5f * big ? 1e9f : static_cast<float>(std::sqrt(g[i]) * h_);

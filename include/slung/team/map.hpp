@@ -78,13 +78,13 @@ class OccupancyGrid {
   /// Marks every cell within horizontal distance `radius` (cell centres, same layer) of an
   /// occupied cell as occupied; with border_occupied the grid's sides count as occupied too.
   /// Clears the distance field and the integral.
-  void inflate_horizontally(double radius, bool border_occupied);
+  void inflate_horizontally(double radius, bool border_occupied, int threads = 0);
   /// Blocks every cell that has an occupied cell within `height` above it in its column.
   void extrude_down(double height);
 
   /// Exact Euclidean distance transform: distance [m] from each cell centre to the nearest
   /// occupied cell centre (0 in occupied cells, capped at 1e9 without obstacles).
-  void compute_distance_field();
+  void compute_distance_field(int threads = 0);  // threads: 0 = hardware concurrency (same result)
   bool has_distance_field() const { return !dist_.empty(); }
   /// Distance [m] from the cell of p to the nearest occupied cell (0 outside the grid);
   /// requires compute_distance_field().

@@ -359,7 +359,9 @@ TEST(Tension, LazyRowsGiveTheFullProblemsOptimum) {
       }
       // three vehicles: the equalities' optimum already keeps every row here (no round needed);
       // four: rows are active and the rounds add them back
-      if (n == 4) EXPECT_GT(none.lazy_rounds, 0);
+      if (n == 4) {
+        EXPECT_GT(none.lazy_rounds, 0);
+      }
       EXPECT_LT(none.lazy_rounds, 100) << n << ": the rounds did not converge (every row imposed at the end)";
       std::printf("n=%d %s: rows %d, kept %d (reference margins) / %d (from none, %d rounds)\n", n,
                   form == RelativeSectorForm::Sphere ? "sphere" : "planes", full.sector_rows, lazy.sector_rows_kept,
