@@ -3,7 +3,7 @@
 //                     [--failures DIR] [--jsonl FILE]
 //                     [--no-room] [--seed-bounds] [--passes N] [--pieces N] [--tension-degree N]
 //                     [--no-rigid] [--no-fixed-direction] [--tension-min-share S] [--refine N] [--large-team N] [--cruise V] [--boxes] [--shared-sector]
-//                     [--sector-vertices N] [--relative-pieces N] [--no-lazy] [--lazy-margin S]
+//                     [--sector-vertices N] [--relative-pieces N] [--no-lazy] [--lazy-margin S] [--fallback-pieces N]
 //                     [--sector-pieces N] [--no-free-cones] [--no-file] [--room-fractions a,b,..]
 //                     (ablations)
 //   slung_team_scenes --scenario FILE [--count N] [--extra-obstacles K] [ablations]
@@ -110,6 +110,7 @@ int main(int argc, char** argv) {
     else if (a == "--tension-min-share") settings.tension_min_share = std::stod(next());
     else if (a == "--refine") settings.tension.socp.refine_max_iter = settings.load.qp.refine_max_iter = std::stoi(next());
     else if (a == "--large-team") settings.large_team = std::stoi(next());
+    else if (a == "--fallback-pieces") settings.fallback_sector_pieces = std::stoi(next());
     else if (a == "--boxes") settings.load.polytope_corridors = false;
     else if (a == "--shared-sector") settings.tension.per_vehicle_sectors = false;
     else if (a == "--no-free-cones") settings.tension.free_cones = false;

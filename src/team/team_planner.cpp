@@ -298,6 +298,28 @@ TeamPlanResult plan_team_stages(const Scenario& sc, const TeamPlanSettings& sett
     tsum.sampling_ms += out.tension.timing.sampling_ms;
     tsum.sectors_ms += out.tension.timing.sectors_ms;
     tsum.socp_ms += out.tension.timing.socp_ms;
+    if (last && out.tension.failed_stage == TensionStage::Socp && settings.fallback_sector_pieces > tq.sector_pieces &&
+        !command_deadline_passed()) {
+      tq.sector_pieces = settings.fallback_sector_pieces;
+      TensionResult again;
+      try {
+        again = plan_tensions(tin, tq);
+      } catch (const InvalidInput& ex) {
+        if (!convex_failure(ex)) throw;
+        again.status = Status::NumericalError;
+        again.failed_stage = TensionStage::Socp;
+        again.message = fmt::format("the problem built is not valid ({})", ex.what());
+      }
+      tsum.sampling_ms += again.timing.sampling_ms;
+      tsum.sectors_ms += again.timing.sectors_ms;
+      tsum.socp_ms += again.timing.socp_ms;
+      if (again.ok()) {
+        out.tension = std::move(again);
+      } else {  // both failed: say both, keep the first (its diagnosis names the blocking sector)
+        out.tension.message = fmt::format("{}; with {} sectors per segment: {}", out.tension.message, tq.sector_pieces,
+                                          again.message);
+      }
+    }
     if (out.tension.ok()) {
       // a plan the flatness map or the dense checker rejects (e.g. a vehicle tilt over the
       // limit) is not final either while another level is left

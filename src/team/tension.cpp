@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <optional>
 #include <cmath>
 #include <limits>
 #include <unordered_set>
@@ -1499,15 +1500,19 @@ Socp build_socp(const TensionInput& in, const TensionSettings& st, const SocpBas
 // ones are added and the problem is solved again. The reduced problem is a relaxation of the full
 // one, so a solution that satisfies every row left out is the full problem's optimum, and an
 // infeasible reduced problem proves the full one infeasible.
+// The elastic copy likewise (every row then holds with its group's slack, so the check adds
+// the slack of the row's group; the slacks of a reduced copy's optimum that satisfies every row
+// are the full copy's).
 struct Problem3Solve {
   ConvexResult sol;
+  std::optional<Socp> elastic;  // the last problem solved, when elastic (for the diagnosis)
   int rounds = 0;          // re-solves that added rows
   int rows = 0, kept = 0;  // lazy-capable rows (sector planes, bound points x 2) and those imposed last
 };
 
 Problem3Solve solve_problem3(const TensionInput& in, const TensionSettings& st, const SocpBase& b,
                              const std::vector<SafeFlightSector>& sectors, const Linearization& lin,
-                             const std::vector<PiecewiseBernstein>& ref, double cost_scale) {
+                             const std::vector<PiecewiseBernstein>& ref, double cost_scale, bool elastic = false) {
   Problem3Solve out;
   int nsec = 0, npts = 0, nrel = 0;
   for_each_sector_row(b, sectors, lin, [&](int, const Eigen::MatrixXd&, int, int, int, const Vec3&) { ++nsec; });
@@ -1557,36 +1562,66 @@ Problem3Solve solve_problem3(const TensionInput& in, const TensionSettings& st, 
         for (int a = 0; a < 3; ++a) c[a] += W(j, m) * out.sol.x(b.var(i, a, k, m));
     return c;
   };
+  // the elastic copy's slack groups per row family (build_socp's group order)
+  std::vector<int> g_lower(static_cast<std::size_t>(b.n * b.nB), -1), g_upper(g_lower), g_sector(g_lower), g_rel;
+  int slack0 = -1;
+  // A reduced problem gets about the iterations a full solve needs (measured: 13-30); an infeasible
+  // reduced problem can take Clarabel its whole budget to certify (200 iterations, "almost"),
+  // which costs more than the full problem's answer: such an outcome is left to the full one.
+  constexpr int kReducedMaxIter = 35;
+  ConvexSettings reduced = st.socp;
+  reduced.max_iter = std::min(st.socp.max_iter, kReducedMaxIter);
+  auto solve = [&] {
+    Socp p = build_socp(in, st, b, sectors, lin, elastic, cost_scale, &mask);
+    out.sol = p.prob.solve(out.kept == out.rows ? st.socp : reduced);
+    if (!elastic) return;
+    slack0 = p.slack0;
+    g_rel.clear();
+    for (std::size_t g = 0; g < p.groups.size(); ++g) {
+      const Group& gr = p.groups[g];
+      const std::size_t ki = static_cast<std::size_t>(gr.segment * b.n + gr.a);
+      switch (gr.family) {
+        case Family::LowerBound: g_lower[ki] = static_cast<int>(g); break;
+        case Family::UpperBound: g_upper[ki] = static_cast<int>(g); break;
+        case Family::Sector: g_sector[ki] = static_cast<int>(g); break;
+        default: g_rel.push_back(static_cast<int>(g));
+      }
+    }
+    out.elastic.emplace(std::move(p));
+  };
+  auto slack = [&](int g) { return elastic && g >= 0 ? std::max(0.0, out.sol.x(slack0 + g)) : 0.0; };
+  auto ki = [&](int k, int i) { return static_cast<std::size_t>(k * b.n + i); };
   for (int round = 0;; ++round) {
     if (round >= st.lazy_max_rounds) keep_all();
     out.kept = count(mask.sector) + count(mask.lower) + count(mask.upper) + count(mask.relative);
-    out.sol = build_socp(in, st, b, sectors, lin, false, cost_scale, &mask).prob.solve(st.socp);
-    if (out.kept == out.rows || out.sol.status == Status::Infeasible) return out;
-    if (!out.sol.ok()) {  // a numerical failure of the reduced problem: the full one decides
+    solve();
+    if (out.kept == out.rows || (out.sol.status == Status::Infeasible && !out.sol.almost)) return out;
+    if (!out.sol.ok()) {  // no clear answer from the reduced problem: the full one decides
       keep_all();
       out.kept = out.rows;
-      out.sol = build_socp(in, st, b, sectors, lin, false, cost_scale, &mask).prob.solve(st.socp);
+      solve();
       return out;
     }
     int added = 0;
     for_each_sector_row(b, sectors, lin, [&](int row, const Eigen::MatrixXd& W, int i, int k, int j, const Vec3& h) {
       char& kept = mask.sector[static_cast<std::size_t>(row)];
-      if (!kept && h.dot(point(W, i, k, j)) < -tol * h.norm()) kept = 1, ++added;
+      if (!kept && h.dot(point(W, i, k, j)) + slack(g_sector[ki(k, i)]) < -tol * h.norm()) kept = 1, ++added;
     });
     for_each_point(b, [&](int q, int i, int k, int j) {
       char& lo = mask.lower[static_cast<std::size_t>(q)];
       char& hi = mask.upper[static_cast<std::size_t>(q)];
       if (lo && hi) return;
       const Vec3 c = point(b.weights(i), i, k, j);
-      if (!lo && lin.lower_dir[i][k].dot(c) < Tmin - tol) lo = 1, ++added;
-      if (!hi && c.norm() > Tmax + tol) hi = 1, ++added;
+      if (!lo && lin.lower_dir[i][k].dot(c) + slack(g_lower[ki(k, i)]) < Tmin - tol) lo = 1, ++added;
+      if (!hi && c.norm() > Tmax + slack(g_upper[ki(k, i)]) + tol) hi = 1, ++added;
     });
     auto sol_cp = [&](int i, int k, int m) -> Vec3 {
       return Vec3(out.sol.x(b.var(i, 0, k, m)), out.sol.x(b.var(i, 1, k, m)), out.sol.x(b.var(i, 2, k, m)));
     };
     for_each_relative_row(b, lin, [&](int row, std::size_t q, int side, int j, const Eigen::MatrixXd& W) {
       char& kept = mask.relative[static_cast<std::size_t>(row)];
-      if (!kept && relative_row_margin(b, lin, Tmax, q, side, j, W, sol_cp).first < -tol) kept = 1, ++added;
+      const double s = elastic && q < g_rel.size() ? slack(g_rel[q]) : 0.0;
+      if (!kept && relative_row_margin(b, lin, Tmax, q, side, j, W, sol_cp).first + s < -tol) kept = 1, ++added;
     });
     if (added == 0) return out;
     ++out.rounds;
@@ -1959,6 +1994,7 @@ TensionResult plan_tensions(const TensionInput& in, const TensionSettings& st) {
     // when that has no feasible sample and Problem 3 is infeasible around the centres, the
     // formation carried rigidly along the load (rigid_reference) is tried next.
     Linearization lin = linearize(in, st, base, r.sectors, part_obstacles, init.best, st.max_margin_linearization && init.feasible, sphere);
+    std::vector<PiecewiseBernstein> lin_ref = init.best;  // the reference lin was built around
     r.timing.sectors_ms += ms_since(t);
     const double cost_scale = std::max(1e-9, history_cost(init.best, st.cost_order));
     auto keep = [&](const ConvexResult& sol) {  // the last solve and its linearization
@@ -2013,6 +2049,7 @@ TensionResult plan_tensions(const TensionInput& in, const TensionSettings& st) {
                 : file_formation(in, base, file_angle, tlo, thi);
         if (ref.empty()) continue;  // no file fits between the separation and beta_min
         lin = linearize(in, st, base, r.sectors, part_obstacles, ref, st.max_margin_linearization, sphere);
+        lin_ref = ref;
         r.timing.sectors_ms += ms_since(t);
         t = Clock::now();
         ++r.socp_passes;
@@ -2027,15 +2064,18 @@ TensionResult plan_tensions(const TensionInput& in, const TensionSettings& st) {
     std::string first_message = sol.message;
     for (int pass = 0; pass < st.sequential_passes; ++pass) {
       t = Clock::now();
-      const Socp e = build_socp(in, st, base, r.sectors, lin, true, cost_scale);
-      const ConvexResult er = e.prob.solve(st.socp);
-      r.diagnosis = diagnose(e, er);
+      Problem3Solve ep = solve_problem3(in, st, base, r.sectors, lin, lin_ref, cost_scale, true);
+      r.lazy_rounds += ep.rounds;
+      r.socp_passes += ep.rounds;
+      const ConvexResult& er = ep.sol;
+      r.diagnosis = diagnose(*ep.elastic, er);
       ++r.socp_passes;
       r.timing.socp_ms += ms_since(t);
       if (!er.ok()) break;
       const auto ref = extract_tensions(in, base, er.x);
       t = Clock::now();
       lin = linearize(in, st, base, r.sectors, part_obstacles, ref, true, sphere);
+      lin_ref = ref;
       r.timing.sectors_ms += ms_since(t);
       if (r.diagnosis.total_slack > st.elastic_tolerance) continue;
       // relaxation gone: the real problem around the elastic solution

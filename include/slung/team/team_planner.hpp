@@ -54,6 +54,11 @@ struct TeamPlanSettings {
   // 0 = tension.degree for every team.
   int large_team = 5;
   int large_team_tension_degree = 9;
+  // On the last room level, when Problem 3 is infeasible with tension.sector_pieces sectors per
+  // segment, it is planned once more with this many (shorter windows: each sector sees less of
+  // the load's motion, so it is less restrictive; measured on forests, docs/team_benchmark.md).
+  // 0 or <= sector_pieces: no second try.
+  int fallback_sector_pieces = 4;
   double sample_dt = 0.01;          // [s] output sampling
   bool run_checker = true;
   CheckerSettings checker;

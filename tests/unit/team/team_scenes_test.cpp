@@ -352,3 +352,34 @@ TEST(TeamScenes, LargeTeamsPlanTensionsAtDegreeNine) {
   EXPECT_EQ(b.tension.tensions[1].degree(), 9);
   EXPECT_TRUE(b.check.ok());
 }
+
+#if defined(__SANITIZE_ADDRESS__)
+#define SLUNG_TEST_UNDER_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define SLUNG_TEST_UNDER_ASAN 1
+#endif
+#endif
+
+// Forests (docs/team_benchmark.md): on the last room level, Problem 3 infeasible with sectors per
+// half segment is planned again with sectors per quarter segment (fallback_sector_pieces), which
+// see less of the load's motion each. Forest seed 65 (three vehicles) fails without the second
+// try and solves (dense check included) with it.
+TEST(TeamScenes, FinerSectorsWhenProblem3IsInfeasible) {
+#ifdef SLUNG_TEST_UNDER_ASAN
+  GTEST_SKIP() << "two 5-10 s plans in Release: too slow for the sanitizer build (the Release suite runs it)";
+#endif
+  const auto g = scenes::generate_team_scene(TeamFamily::Forest, 65);
+  ASSERT_EQ(g.scenario.team.count, 3);
+  TeamPlanSettings one;
+  one.room_levels = {0.0};  // the last level only: the one the fallback applies to
+  one.fallback_sector_pieces = 0;
+  const auto a = plan_team(g.scenario, one);
+  EXPECT_FALSE(a.ok());
+  EXPECT_EQ(a.failed_stage, "tension_socp") << a.result.message;
+  one.fallback_sector_pieces = 4;
+  const auto b = plan_team(g.scenario, one);
+  ASSERT_TRUE(b.ok()) << b.result.message;
+  EXPECT_TRUE(b.check.ok());
+  EXPECT_EQ(b.tension.sectors.size(), static_cast<std::size_t>(4 * b.load.trajectory.segments()));
+}
