@@ -264,6 +264,32 @@ TeamPlanResult plan_team_stages(const Scenario& sc, const TeamPlanSettings& sett
       out.load.failed_stage = LoadStage::LoadQpInfeasible;
       out.load.message = fmt::format("load QP (Problem 2): the problem built is not valid ({})", ex.what());
     }
+    if (last && !out.load.ok() && out.load.failed_stage == LoadStage::LoadQpInfeasible &&
+        sc.team_planner.segments <= 0 && settings.fallback_segment_factor > 1.0 && out.load.segments > 0 &&
+        !command_deadline_passed()) {
+      // more, shorter segments over the same (auto) duration
+      Scenario finer = sc;
+      finer.team_planner.segments =
+          static_cast<int>(std::ceil(settings.fallback_segment_factor * out.load.segments - 1e-9));
+      lsum.astar_ms += out.load.timing.astar_ms;
+      lsum.sampling_ms += out.load.timing.sampling_ms;
+      lsum.corridor_ms += out.load.timing.corridor_ms;
+      lsum.qp_ms += out.load.timing.qp_ms;
+      const std::string first = out.load.message;
+      const int first_segments = out.load.segments;
+      try {
+        out.load = plan_load_trajectory(finer, base_map, ls);
+      } catch (const InvalidInput& ex) {
+        if (!convex_failure(ex)) throw;
+        out.load = LoadTrajectoryResult{};
+        out.load.status = Status::NumericalError;
+        out.load.failed_stage = LoadStage::LoadQpInfeasible;
+        out.load.message = fmt::format("load QP (Problem 2): the problem built is not valid ({})", ex.what());
+      }
+      if (!out.load.ok())
+        out.load.message = fmt::format("{} with {} segments; with {}: {}", first, first_segments,
+                                       finer.team_planner.segments, out.load.message);
+    }
     out.load.team_clearance = e;
     ++room_attempts;
     lsum.astar_ms += out.load.timing.astar_ms;

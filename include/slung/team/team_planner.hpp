@@ -59,6 +59,11 @@ struct TeamPlanSettings {
   // the load's motion, so it is less restrictive; measured on forests, docs/team_benchmark.md).
   // 0 or <= sector_pieces: no second try.
   int fallback_sector_pieces = 4;
+  // On the last room level, when Problem 2 is infeasible with `segments: auto`, the load is
+  // planned once more with this factor times as many segments over the same duration (shorter
+  // corridors follow the sample more closely; measured on forests, docs/team_benchmark.md).
+  // <= 1: no second try.
+  double fallback_segment_factor = 1.5;
   double sample_dt = 0.01;          // [s] output sampling
   bool run_checker = true;
   CheckerSettings checker;

@@ -383,3 +383,22 @@ TEST(TeamScenes, FinerSectorsWhenProblem3IsInfeasible) {
   EXPECT_TRUE(b.check.ok());
   EXPECT_EQ(b.tension.sectors.size(), static_cast<std::size_t>(4 * b.load.trajectory.segments()));
 }
+
+// Forests: Problem 2 infeasible on the auto time allocation (the corridors of consecutive
+// segments leave the load no room to pass) is planned again with 1.5 times as many segments
+// over the same duration (fallback_segment_factor). Forest seed 58 (three vehicles) fails
+// without the second try and solves (dense check included) with it.
+TEST(TeamScenes, MoreSegmentsWhenTheLoadQpIsInfeasible) {
+  const auto g = scenes::generate_team_scene(TeamFamily::Forest, 58);
+  ASSERT_EQ(g.scenario.team.count, 3);
+  TeamPlanSettings s;
+  s.fallback_segment_factor = 1.0;
+  const auto a = plan_team(g.scenario, s);
+  EXPECT_FALSE(a.ok());
+  EXPECT_EQ(a.failed_stage, "load_qp") << a.result.message;
+  s.fallback_segment_factor = 1.5;
+  const auto b = plan_team(g.scenario, s);
+  ASSERT_TRUE(b.ok()) << b.result.message;
+  EXPECT_TRUE(b.check.ok());
+  EXPECT_EQ(b.load.segments, static_cast<int>(std::ceil(1.5 * a.load.segments - 1e-9)));
+}
