@@ -3,7 +3,9 @@
 // path), for the single planner (the gap example) and the team planner (team_cluttered), each
 // stage timed apart; and the forest example's conservatism (free space lost to the planner's
 // ellipsoids near the path).
-//   ./build/bench/slung_map_scaling [--quick]
+//   ./build/bench/slung_map_scaling [--quick | --single | --conservatism | --culling]
+//     --single: the single rows only; --culling: the per-stage culling table (docs/maps.md).
+// Times are the minimum of 5 runs of wall time (the development machine is shared).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -24,7 +26,9 @@
 #include "slung/jobs/single.hpp"
 #include "slung/map/point_map.hpp"
 #include "slung/map/readers.hpp"
+#include "slung/model/first_order.hpp"
 #include "slung/plan/near_obstacles.hpp"
+#include "slung/plan/planner.hpp"
 #include "slung/plan/safety.hpp"
 #if __has_include("slung/jobs/team.hpp") && defined(SLUNG_HAVE_TEAM)
 #include "slung/jobs/team.hpp"
@@ -108,22 +112,18 @@ Row run(const std::string& what, const std::string& yaml_path, F plan) {
     (void)again.obstacles(sc.map.block_size);  // the single planner's obstacles, as the reader does
     row.index_ms = ms_since(t0);
   }
-  // The median of three plans (the development machine is shared: single runs vary by 2-3x).
+  // The minimum of five plans (the development machine is shared: single runs vary by 2-3x).
   std::vector<double> plan_ms, planner_ms;
   Result r;
-  for (int rep = 0; rep < 3; ++rep) {
+  for (int rep = 0; rep < 5; ++rep) {
     t0 = Clock::now();
     r = plan(sc);
     plan_ms.push_back(ms_since(t0));
     if (const auto* t = r.timing_as<SinglePlanTiming>()) planner_ms.push_back(t->planner_ms);
   }
-  auto median = [](std::vector<double> v) {
-    if (v.empty()) return 0.0;
-    std::sort(v.begin(), v.end());
-    return v[v.size() / 2];
-  };
-  row.plan_ms = median(plan_ms);
-  row.planner_ms = median(planner_ms);
+  auto minimum = [](const std::vector<double>& v) { return v.empty() ? 0.0 : *std::min_element(v.begin(), v.end()); };
+  row.plan_ms = minimum(plan_ms);
+  row.planner_ms = minimum(planner_ms);
   r.scenario = sc;
   t0 = Clock::now();
   const std::string json = io::result_to_json(r).dump();
@@ -181,12 +181,69 @@ void conservatism(const std::string& name, const std::string& yaml, double block
               100.0 * lost_margin_only / free_pts);
 }
 
+// Culling per stage: the gap example with n small spheres in a band 2.8-6 m beside its path
+// (within the relevance radii of its states, not on the way), planned (plan_to_goal) on every
+// obstacle without culling, on every obstacle with culling per stage, and on the near set
+// (plan_to_goal_near: lazy rounds, culling per stage from planner.stage_culling_from).
+void culling_table(const std::string& src) {
+  std::printf("| obstacles | all, no culling [ms] | all, culling per stage [ms] | near set, lazy rounds [ms] | "
+              "culled = full | lazy vs full: max |dx_L| [m] |\n|---|---|---|---|---|---|\n");
+  const Scenario gap = io::load_scenario(src + "/examples/gap.yaml");
+  for (int n : {0, 2, 6, 14, 30, 100, 300, 1000, 3000}) {
+    Scenario sc = gap;
+    std::mt19937_64 rng(4);
+    std::uniform_real_distribution<double> ux(-1.0, 7.0), uy(2.8, 6.0), uz(0.5, 2.5), side(0.0, 1.0);
+    for (int i = 0; i < n; ++i) {
+      Obstacle ob;
+      ob.shape = Obstacle::Shape::Ellipsoid;
+      ob.center = Vec3(ux(rng), (side(rng) < 0.5 ? -1.0 : 1.0) * uy(rng), uz(rng));
+      ob.semi_axes = Vec3::Constant(0.1);
+      sc.obstacles.push_back(ob);
+    }
+    const model::SlungFirstOrder m = model::SlungFirstOrder::from(sc);
+    const model::State x0 = m.rest_state(sc.start_load);
+    auto timed = [&](auto f, plan::Plan& out) {
+      double best = 1e300;
+      for (int rep = 0; rep < (n >= 1000 ? 2 : 6); ++rep) {
+        const auto t0 = Clock::now();
+        out = f();
+        best = std::min(best, ms_since(t0));
+      }
+      return best;
+    };
+    plan::Plan full, culled, lazy;
+    Scenario off = sc, on = sc;
+    off.planner.stage_culling_from = 1000000000;
+    on.planner.stage_culling_from = 0;
+    const double t_full = timed([&] { return plan::plan_to_goal<model::SlungFirstOrder>(off, x0, sc.goal_load); }, full);
+    const double t_cull = timed([&] { return plan::plan_to_goal<model::SlungFirstOrder>(on, x0, sc.goal_load); }, culled);
+    const double t_lazy =
+        timed([&] { return plan::plan_to_goal_near<model::SlungFirstOrder>(sc, x0, sc.goal_load); }, lazy);
+    const bool same = full.x == culled.x && full.u == culled.u;
+    double dx = full.x.size() == lazy.x.size() ? 0.0 : -1.0;
+    for (std::size_t k = 0; dx >= 0.0 && k < full.x.size(); ++k)
+      dx = std::max(dx, (full.x[k] - lazy.x[k]).segment<3>(model::Idx::xL).norm());
+    std::printf("| %zu | %.0f | %.0f | %.0f | %s | %s |\n", sc.obstacles.size(), t_full, t_cull, t_lazy,
+                same ? "yes" : "NO", dx < 0 ? "lengths differ" : fmt::format("{:.2g}", dx).c_str());
+    std::fflush(stdout);
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   const bool quick = argc > 1 && std::string(argv[1]) == "--quick";
   const bool conservatism_only = argc > 1 && std::string(argv[1]) == "--conservatism";
+  const bool single_only = argc > 1 && std::string(argv[1]) == "--single";
   const std::string src = SLUNG_SOURCE_DIR;
+  if (argc > 1 && std::string(argv[1]) == "--culling") {
+    culling_table(src);
+    return 0;
+  }
+  if (argc > 1 && !quick && !conservatism_only && !single_only) {
+    std::printf("usage: slung_map_scaling [--quick | --single | --conservatism | --culling]\n");
+    return 2;
+  }
   const auto dir = std::filesystem::temp_directory_path() / "slung_map_scaling";
   std::filesystem::create_directories(dir);
   if (!conservatism_only) {
@@ -217,6 +274,7 @@ int main(int argc, char** argv) {
     }
   #ifdef SLUNG_BENCH_TEAM
     const std::string team = slurp(src + "/examples/team_cluttered.yaml");
+    if (single_only) counts.clear(), sizes.clear();
     for (int n : counts) {
       std::string y = team;
       if (n > 0) {
@@ -238,9 +296,11 @@ int main(int argc, char** argv) {
   if (std::filesystem::exists(src + "/examples/maps/forest.ply") && !conservatism_only) {
     print(run("single, forest example", forest, [](const Scenario& sc) { return jobs::plan_single(sc); }));
 #ifdef SLUNG_BENCH_TEAM
-    print(run("team, forest example", src + "/examples/team_forest_map.yaml", [](const Scenario& sc) { return jobs::plan_team(sc); }));
+    if (!single_only)
+      print(run("team, forest example", src + "/examples/team_forest_map.yaml", [](const Scenario& sc) { return jobs::plan_team(sc); }));
 #endif
   }
+  if (single_only) return 0;
   std::printf("\n| map | block [m] | obstacles near the path | free space lost to the ellipsoids | of which within the margin |\n"
               "|---|---|---|---|---|\n");
   for (double b : {0.2, 0.4, 0.8}) {

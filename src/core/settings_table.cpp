@@ -47,6 +47,7 @@ const Field<P> kPlanner[] = {
     {"huber_radius", &P::huber_radius, non_negative(), "m", "beyond this (weighted) distance from the goal the position cost grows linearly (0: quadratic everywhere)"},
     {"min_tension_ratio", &P::min_tension_ratio, fraction(), "", "planned cable tension >= this x m_L g (margin against slack)"},
     {"constraint_substep", &P::constraint_substep, positive(), "s", "state constraints are also checked this often between nodes; <= `dt`"},
+    {"stage_culling_from", &P::stage_culling_from, closed(0, 1000000000), "", "with more obstacles than this, each stage evaluates only those whose relevance radius reaches its state (k-d trees; the same plan, docs/maps.md)"},
     {"minkowski", &P::minkowski, any(), "", "over-approximation of the Minkowski sum of two ellipsoids", false, nullptr, kMinkowski},
     {"goal_tolerance", &P::goal_tolerance, positive(), "m", "a complete plan (`slung plan`) ends with the load this close to the goal"},
     {"goal_speed_tolerance", &P::goal_speed_tolerance, positive(), "m/s", "... and load and vehicle slower than this"},

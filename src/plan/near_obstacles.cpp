@@ -25,25 +25,10 @@ double relevance_radius(const Scenario& sc, double o_min, double o_max, double t
   const double rs[3] = {sc.vehicle.radius, sc.cable.radius, sc.load.radius};
   const double hs[3] = {0.5 * sc.vehicle.height, 0.5 * l, sc.load.radius};
   const double offset[3] = {0.5 * l, 0.0, 0.5 * l};  // body centre from the cable's midpoint
-  const bool dir = sc.planner.minkowski == MinkowskiMethod::Directional;
+  double g[3];
+  relevance_distances(rs, hs, sc.planner.minkowski, sc.planner.near_active, o_min, o_max, tr_min, tr_max, g);
   double R = 0.0;
-  for (int b = 0; b < 3; ++b) {
-    const double s_max = std::max(rs[b], hs[b]), s_min = std::min(rs[b], hs[b]);
-    const double tr1 = 2.0 * rs[b] * rs[b] + hs[b] * hs[b];
-    // rho_tr = sqrt(tr Qo / tr Q1) lies in [A, B]; the planner clamps rho to [rho_tr/4, 4 rho_tr]
-    // (directional, narrowed from p to [t / s_max, t / s_min] with t^2 in [o_min, o_max]) or uses
-    // rho_tr itself (trace_min). clamp(x, lo, hi) >= max(lo, min(x, hi)) and <= min(hi, max(x, lo)).
-    const double A = std::sqrt(tr_min / tr1), B = std::sqrt(tr_max / tr1);
-    double rho_lo = A, rho_hi = B;
-    if (dir) {
-      rho_lo = std::max(0.25 * A, std::min(std::sqrt(o_min) / s_max, 4.0 * A));
-      rho_hi = std::min(4.0 * B, std::max(std::sqrt(o_max) / s_min, 0.25 * B));
-    }
-    // Far-field bound (safety.cpp, bound_denominators): c >= |p|^2 / max_i(alpha + beta o_i) - 1.
-    const double w_max = ((1.0 + rho_hi) * s_max * s_max * 1.0001 + (1.0 + 1.0 / rho_lo) * 1.0001 * o_max);
-    const double G = std::sqrt(w_max * (1.0 + sc.planner.near_active));
-    R = std::max(R, offset[b] * 1.01 + G);
-  }
+  for (int b = 0; b < 3; ++b) R = std::max(R, offset[b] * 1.01 + g[b]);
   return R;
 }
 

@@ -120,6 +120,18 @@ class BasicPlanner<M>::AlCost final : public solver::TrajectoryCost<M> {
     sgu_.resize(S_);
     tgu_.resize(tg_.size());
     hover_ = model_.hover_input();
+    // Culling per stage: a candidate list per state block (room for every obstacle: reserved
+    // once, never exceeded), its scan flag, and scratch for a refresh and the certification.
+    nob_ = static_cast<int>(safety.obstacles().size());
+    const std::size_t blocks = static_cast<std::size_t>(N + 1) * static_cast<std::size_t>(S_);
+    if (nob_ > 0) {
+      list_.assign(blocks * static_cast<std::size_t>(nob_), 0);
+      list_n_.assign(blocks, 0);
+      scan_.assign(blocks, 1);
+      tmp_.assign(2 * static_cast<std::size_t>(nob_), 0);
+      cert_ids_.assign(static_cast<std::size_t>(nob_), 0);
+    }
+    far_ = std::max(1.0, 2.0 * near_);
   }
 
   void set_goal(const State& xf, const Input& ud) { xf_ = xf; ud_ = ud; }
@@ -127,6 +139,15 @@ class BasicPlanner<M>::AlCost final : public solver::TrajectoryCost<M> {
   /// far-field skip depends, may have changed since the last solve).
   void reset_cache() {
     for (auto& c : cache_) c.valid = false;
+    // Culling per stage (SafetyModel::stage_culling, read here: once per solve): every obstacle
+    // slot of every state block holds the stand-in far_ until its block lists it, and the
+    // multipliers, which a warm start may have set anywhere, are scanned once per block.
+    cull_ = nob_ > 0 && safety_.stage_culling();
+    if (!cull_) return;
+    for (int k = 0; k <= N_; ++k)
+      for (int b = 0; b < S_; ++b) std::fill_n(&cval_[off(k, b)], 3 * nob_, far_);
+    std::fill(list_n_.begin(), list_n_.end(), 0);
+    std::fill(scan_.begin(), scan_.end(), 1);
   }
   int stride() const { return stride_; }
   /// Cold multipliers: lambda = 0; mu = penalty_init, input constraints input_penalty_init (they
@@ -204,23 +225,96 @@ class BasicPlanner<M>::AlCost final : public solver::TrajectoryCost<M> {
     s.sub_states = false;
     s.sub_values = false;
     // The state at k = 0 is fixed, so its own constraints cannot be influenced: never evaluated.
-    if (k > 0)
-      safety_.state_constraints(x, stage_input(k, u), &cval_[off(k, 0)], nullptr, nullptr, &al_.lambda[off(k, 0)],
-                                near_);
+    if (k > 0) state_values(k, 0, x, stage_input(k, u));
     s.clear = true;
     if (k < N_) {
       Block::values(safety_, x, u, &cval_[off_input(k)]);
-      if (S_ > 1) s.clear = safety_.certified_clear_thrust(x, M::thrust_bound(x, u), dt_, s.c_lower);
+      if (S_ > 1)
+        s.clear = cull_ ? safety_.certified_clear_near(x, M::thrust_bound(x, u), dt_, s.c_lower, cert_ids_.data())
+                        : safety_.certified_clear_thrust(x, M::thrust_bound(x, u), dt_, s.c_lower);
     }
     return s;
+  }
+  // ---- Culling per stage --------------------------------------------------------------------
+  // Without it a state block evaluates every obstacle (those far away take the far-field bound of
+  // SafetyModel::state_constraints). With it, block (k, b) lists the obstacles it evaluates,
+  // sorted: those whose relevance radius reaches its state (SafetyModel::near_obstacles) and
+  // those with a nonzero multiplier in it. Every other obstacle has a zero multiplier and, beyond
+  // its radius, c > near_active: its augmented term, gradient and curvature are exactly zero, as
+  // the far-field skip makes them, and its slots hold the stand-in far_ > near_active (the update
+  // keeps such a multiplier zero, the penalty grows only on violations). The sums below visit the
+  // listed slots in index order (the omitted terms are +0), so that the iterates are bitwise
+  // those of the full evaluation (tested). The list after a refresh holds every obstacle with a
+  // nonzero multiplier in the block: the multipliers change in update() only where c < 0 (a
+  // listed slot), and after a warm start the block scans them all (scan_).
+  int block(int k, int b) const { return k * S_ + b; }
+  // Calls f(j) for the slots of block (k, b) that may be nonzero: every slot, or, culling, the
+  // listed obstacles' and the floor's, in index order.
+  template <class F>
+  void for_slots(int k, int b, F&& f) const {
+    if (!cull_) {
+      for (int j = 0; j < ns_; ++j) f(j);
+      return;
+    }
+    const int bl = block(k, b);
+    const int* L = &list_[static_cast<std::size_t>(bl) * nob_];
+    for (int t = 0, n = list_n_[static_cast<std::size_t>(bl)]; t < n; ++t)
+      for (int r = 0; r < 3; ++r) f(3 * L[t] + r);
+    f(ns_ - 2);
+    f(ns_ - 1);
+  }
+  // The state constraints of block (k, b) at xs (stage input us) into cval_, refreshing its list.
+  void state_values(int k, int b, const State& xs, const Input* us) const {
+    double* c = &cval_[off(k, b)];
+    const double* lam = &al_.lambda[off(k, b)];
+    if (!cull_) {
+      safety_.state_constraints(xs, us, c, nullptr, nullptr, lam, near_);
+      return;
+    }
+    const auto bl = static_cast<std::size_t>(block(k, b));
+    int* L = &list_[bl * nob_];
+    int& n = list_n_[bl];
+    auto has_lambda = [&](int i) { return lam[3 * i] != 0.0 || lam[3 * i + 1] != 0.0 || lam[3 * i + 2] != 0.0; };
+    int m = 0;
+    if (scan_[bl]) {
+      for (int i = 0; i < nob_; ++i)
+        if (has_lambda(i)) tmp_[m++] = i;
+      scan_[bl] = 0;
+    } else {
+      for (int t = 0; t < n; ++t)
+        if (has_lambda(L[t])) tmp_[m++] = L[t];
+    }
+    for (int t = 0; t < n; ++t) std::fill_n(c + 3 * L[t], 3, far_);
+    // The near ones without a multiplier (those with one are in tmp_ already).
+    const int end = m + safety_.near_obstacles(xs, &tmp_[static_cast<std::size_t>(m)]);
+    for (int t = m; t < end; ++t)
+      if (!has_lambda(tmp_[t])) tmp_[m++] = tmp_[t];  // m <= t: in place
+    std::sort(tmp_.begin(), tmp_.begin() + m);
+    std::copy(tmp_.begin(), tmp_.begin() + m, L);
+    n = m;
+    safety_.state_constraints_of(L, n, xs, us, c, nullptr, nullptr, lam, near_);
   }
   // True when the inter-node states of stage k carry no augmented term and need not be
   // integrated: their multipliers are zero and SafetyModel certifies every constraint positive.
   bool substeps_inactive(int k, const StageCache& s) const {
     if (S_ <= 1) return true;
     if (!s.clear) return false;
-    for (std::size_t o = off(k, 1), o1 = off(k, S_); o < o1; ++o)
-      if (al_.lambda[o] != 0.0) return false;
+    if (!cull_) {
+      for (std::size_t o = off(k, 1), o1 = off(k, S_); o < o1; ++o)
+        if (al_.lambda[o] != 0.0) return false;
+      return true;
+    }
+    for (int b = 1; b < S_; ++b) {
+      const std::size_t o = off(k, b);
+      if (scan_[static_cast<std::size_t>(block(k, b))]) {  // not listed since a warm start: every slot
+        for (int j = 0; j < ns_; ++j)
+          if (al_.lambda[o + j] != 0.0) return false;
+        continue;
+      }
+      bool zero = true;
+      for_slots(k, b, [&](int j) { zero = zero && al_.lambda[o + j] == 0.0; });
+      if (!zero) return false;
+    }
     return true;
   }
   // The inter-node states of stage k (after values()), sub[b] for b = 1..S-1, with their
@@ -235,8 +329,7 @@ class BasicPlanner<M>::AlCost final : public solver::TrajectoryCost<M> {
       s.sub_states = true;
     }
     if (!s.sub_values) {
-      for (int b = 1; b < S_; ++b)
-        safety_.state_constraints(sub[b], &s.u, &cval_[off(k, b)], nullptr, nullptr, &al_.lambda[off(k, b)], near_);
+      for (int b = 1; b < S_; ++b) state_values(k, b, sub[b], &s.u);
       s.sub_values = true;
     }
     return sub;
@@ -246,13 +339,22 @@ class BasicPlanner<M>::AlCost final : public solver::TrajectoryCost<M> {
     for (int j = 0; j < n; ++j) J += al_.phi(o + j, cval_[o + j]);
     return J;
   }
-  // Whether any constraint of the block at o (cached values) is active or near-active.
-  bool block_needed(std::size_t o) const {
-    for (int j = 0; j < ns_; ++j) {
+  // The same over state block (k, b) (its slots that may be nonzero).
+  double phi_block(int k, int b) const {
+    const std::size_t o = off(k, b);
+    double J = 0.0;
+    for_slots(k, b, [&](int j) { J += al_.phi(o + j, cval_[o + j]); });
+    return J;
+  }
+  // Whether any constraint of state block (k, b) (cached values) is active or near-active.
+  bool block_needed(int k, int b) const {
+    const std::size_t o = off(k, b);
+    bool any = false;
+    for_slots(k, b, [&](int j) {
       const double c = cval_[o + j];
-      if (al_.weight(o + j, c) > 0.0 || (near_ > 0.0 && c < near_)) return true;
-    }
-    return false;
+      any = any || al_.weight(o + j, c) > 0.0 || (near_ > 0.0 && c < near_);
+    });
+    return any;
   }
 
   // The step integrated with the inter-node states of stage k (step_dense: bitwise model.step).
@@ -266,16 +368,16 @@ class BasicPlanner<M>::AlCost final : public solver::TrajectoryCost<M> {
   double stage(int k, const State& x, const Input& u) const override {
     const StageCache& s = values(k, x, u);
     double J = quad_stage(x, u);
-    if (k > 0) J += phi_sum(off(k, 0), ns_);
+    if (k > 0) J += phi_block(k, 0);
     if (!substeps_inactive(k, s)) {
       inter_node(k);
-      for (int b = 1; b < S_; ++b) J += phi_sum(off(k, b), ns_);
+      for (int b = 1; b < S_; ++b) J += phi_block(k, b);
     }
     return J + phi_sum(off_input(k), nu_);
   }
   double terminal(const State& x) const override {
     values(N_, x, hover_);
-    return quad_terminal(x) + phi_sum(off(N_, 0), ns_);
+    return quad_terminal(x) + phi_block(N_, 0);
   }
 
   // The quadratic terms are >= 0 and phi(c, lambda, mu) >= -lambda^2 / (2 mu), so
@@ -299,18 +401,25 @@ class BasicPlanner<M>::AlCost final : public solver::TrajectoryCost<M> {
   // rank-one curvatures w[i] G[i] G[i]' (i < returned count; 0 when no constraint is active or
   // near-active). With an input-dependent axis (and gu non-null), also the gradient gu in u and
   // the terms' input parts Gu[i].
-  int block_terms(std::size_t o, const State& xs, const Input* us, State& gx, double* w, State* G,
+  int block_terms(int k, int b, const State& xs, const Input* us, State& gx, double* w, State* G,
                   Input* gu = nullptr, Input* Gu = nullptr) const {
+    const std::size_t o = off(k, b);
     const bool with_u = kInputAxis && gu != nullptr;
-    safety_.state_constraints(xs, us, c_buf_.data(), gx_buf_.data(), with_u ? gu_buf_.data() : nullptr,
-                              &al_.lambda[o], near_);
+    if (cull_) {  // the block's list, refreshed at xs by values() or inter_node()
+      const auto bl = static_cast<std::size_t>(block(k, b));
+      safety_.state_constraints_of(&list_[bl * nob_], list_n_[bl], xs, us, c_buf_.data(), gx_buf_.data(),
+                                   with_u ? gu_buf_.data() : nullptr, &al_.lambda[o], near_);
+    } else {
+      safety_.state_constraints(xs, us, c_buf_.data(), gx_buf_.data(), with_u ? gu_buf_.data() : nullptr,
+                                &al_.lambda[o], near_);
+    }
     int n = 0;
-    for (int j = 0; j < ns_; ++j) {
+    for_slots(k, b, [&](int j) {
       const double a = al_.weight(o + j, c_buf_[j]);
       const bool active = a > 0.0;
       // Near-active (0 <= c < near_): no gradient, but the curvature mu g g' of the term the step
       // would switch on (see docs/planner.md).
-      if (!active && !(near_ > 0.0 && c_buf_[j] < near_)) continue;
+      if (!active && !(near_ > 0.0 && c_buf_[j] < near_)) return;
       if (n == 0) {
         gx.setZero();
         if (with_u) gu->setZero();
@@ -323,7 +432,7 @@ class BasicPlanner<M>::AlCost final : public solver::TrajectoryCost<M> {
         Gu[n] = gu_buf_[j];
       }
       ++n;
-    }
+    });
     return n;
   }
   // e.lx += g, e.lxx += sum_i w_i G_i G_i' (a node block).
@@ -350,9 +459,9 @@ class BasicPlanner<M>::AlCost final : public solver::TrajectoryCost<M> {
     State g;
     const StageCache& s = values(k, x, u);
     // Blocks without an active or near-active constraint (cached values) contribute nothing.
-    if (k > 0 && block_needed(off(k, 0))) {
+    if (k > 0 && block_needed(k, 0)) {
       Input gu;
-      const int n = block_terms(off(k, 0), x, &u, g, tw_.data(), tg_.data(), kInputAxis ? &gu : nullptr, tgu_.data());
+      const int n = block_terms(k, 0, x, &u, g, tw_.data(), tg_.data(), kInputAxis ? &gu : nullptr, tgu_.data());
       if (n > 0) add_node_terms(e, g, n, tw_.data(), tg_.data());
       if constexpr (kInputAxis) {
         if (n > 0) {
@@ -369,8 +478,8 @@ class BasicPlanner<M>::AlCost final : public solver::TrajectoryCost<M> {
     const State* sub = substeps_inactive(k, s) ? nullptr : inter_node(k);
     int nb = 0;
     for (int b = 1; sub && b < S_; ++b) {
-      if (!block_needed(off(k, b))) continue;
-      const int n = block_terms(off(k, b), sub[b], &u, sg_[nb], &tw_[nb * ns_], &tg_[nb * ns_],
+      if (!block_needed(k, b)) continue;
+      const int n = block_terms(k, b, sub[b], &u, sg_[nb], &tw_[nb * ns_], &tg_[nb * ns_],
                                 kInputAxis ? &sgu_[nb] : nullptr, &tgu_[nb * ns_]);
       if (n == 0) continue;
       sel_theta_[nb] = theta_[b];
@@ -453,9 +562,9 @@ class BasicPlanner<M>::AlCost final : public solver::TrajectoryCost<M> {
       vxx.topLeftCorner<3, 3>() = H;
     }
     values(N_, x, hover_);
-    if (!block_needed(off(N_, 0))) return;
+    if (!block_needed(N_, 0)) return;
     State g;
-    const int n = block_terms(off(N_, 0), x, nullptr, g, tw_.data(), tg_.data());
+    const int n = block_terms(N_, 0, x, nullptr, g, tw_.data(), tg_.data());
     if (n == 0) return;
     vx += g;
     for (int i = 0; i < n; ++i) vxx.noalias() += (tw_[i] * tg_[i]) * tg_[i].transpose();
@@ -544,6 +653,13 @@ class BasicPlanner<M>::AlCost final : public solver::TrajectoryCost<M> {
   mutable std::vector<double> cval_;       // constraint values, multiplier layout
   std::vector<double> suffix_lb_;  // suffix_lower_bound(k), refreshed by refresh_bounds()
   mutable double worst_mu_ = 0.0;  // see worst_penalty()
+  // Culling per stage (see state_values()): per state block its sorted list (nob_ slots each),
+  // their count and whether its multipliers must be scanned; scratch.
+  int nob_ = 0;
+  bool cull_ = false;
+  double far_ = 1.0;  // the stand-in value of an unlisted slot (> near_active)
+  mutable std::vector<int> list_, list_n_, tmp_, cert_ids_;
+  mutable std::vector<char> scan_;
   mutable int worst_stage_ = -1;
 };
 

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 
+#include "slung/core/error.hpp"
 #include "slung/geometry/minkowski.hpp"
 
 namespace slung::plan {
@@ -90,6 +91,8 @@ SafetyModel::SafetyModel(const Scenario& sc, const PlannerSettings& s, const Thr
     }
     if (tilt_input_ > 2.0 * s.constraint_tol) tilt_input_ -= s.constraint_tol;
   }
+  near_active_ = s.near_active;
+  if (obstacles_.size() > static_cast<std::size_t>(std::max(0, s.stage_culling_from))) set_stage_culling(true);
 }
 
 namespace {
@@ -115,10 +118,43 @@ void SafetyModel::set_global_bound(ObstacleEllipsoid& oe) const {
 void SafetyModel::set_method(MinkowskiMethod m) {
   method_ = m;
   for (auto& oe : obstacles_) set_global_bound(oe);
+  if (indexed_) build_index();  // the relevance radii depend on the method
 }
+
+namespace {
+// The obstacles 0..n-1 in order (the full evaluation).
+struct AllIds {
+  int n;
+  template <class F>
+  void operator()(F&& f) const {
+    for (int i = 0; i < n; ++i) f(i);
+  }
+};
+// A list of them.
+struct ListedIds {
+  const int* ids;
+  int n;
+  template <class F>
+  void operator()(F&& f) const {
+    for (int t = 0; t < n; ++t) f(ids[t]);
+  }
+};
+}  // namespace
 
 void SafetyModel::state_constraints(const State& x, const model::Input* u, double* c, State* grad,
                                     model::Input* grad_u, const double* lambda, double skip_above) const {
+  constraints_over(AllIds{static_cast<int>(obstacles_.size())}, x, u, c, grad, grad_u, lambda, skip_above);
+}
+
+void SafetyModel::state_constraints_of(const int* ids, int n, const State& x, const model::Input* u, double* c,
+                                       State* grad, model::Input* grad_u, const double* lambda,
+                                       double skip_above) const {
+  constraints_over(ListedIds{ids, n}, x, u, c, grad, grad_u, lambda, skip_above);
+}
+
+template <class Ids>
+void SafetyModel::constraints_over(const Ids& ids, const State& x, const model::Input* u, double* c, State* grad,
+                                   model::Input* grad_u, const double* lambda, double skip_above) const {
   const Vec3 xL = x.segment<3>(Idx::xL), q = x.segment<3>(Idx::q);
   // The thrust axis (trigonometry) and the cable direction are computed on first use: far from
   // every obstacle all pairs take the far-field bound and need neither.
@@ -140,8 +176,9 @@ void SafetyModel::state_constraints(const State& x, const model::Input* u, doubl
     have_nc = true;
   };
   const Vec3 pv = xL + q, pc = xL + 0.5 * q;
-  int j = 0;
-  for (const auto& ob : obstacles_) {
+  ids([&](int i) {
+    const int j = 3 * i;
+    const ObstacleEllipsoid& ob = obstacles_[static_cast<std::size_t>(i)];
     const Vec3& po = ob.ellipsoid.center;
     const Mat3& Qo = ob.ellipsoid.shape;
     const Vec3 p[3] = {pv - po, pc - po, xL - po};
@@ -191,9 +228,9 @@ void SafetyModel::state_constraints(const State& x, const model::Input* u, doubl
         if (g) g->segment<3>(Idx::xL) = sl.dc_dp;
       }
     }
-    j += 3;
-  }
+  });
   // Floor: load sphere and vehicle ellipsoid above the floor.
+  const int j = 3 * static_cast<int>(obstacles_.size());
   c[j] = xL.z() - r_load_ - floor_;
   c[j + 1] = pv.z() - h_vehicle_ - floor_;
   if (grad_u) {
@@ -379,7 +416,7 @@ double SafetyModel::far_field(const ObstacleEllipsoid& ob, int b, const Vec3& pt
   return std::sqrt(pt.cwiseAbs2().dot(w.cwiseInverse())) - reach / std::sqrt(w.minCoeff());
 }
 
-bool SafetyModel::certified_clear_thrust(const State& x, double f, double T, double& c_lower) const {
+void SafetyModel::motion_bounds(const State& x, double f, double T, double D[3], double& floor_lb) const {
   const Vec3 xL = x.segment<3>(Idx::xL), q = x.segment<3>(Idx::q), vL = x.segment<3>(Idx::vL);
   const Vec3 w = x.segment<3>(Idx::w);
   const double l = cable_length_;
@@ -395,22 +432,157 @@ bool SafetyModel::certified_clear_thrust(const State& x, double f, double T, dou
   const Vec3 vV = vL + w.cross(q);
   const double DL = 1.5 * (vL.norm() * T + 0.5 * aL * T * T);
   const double DV = 1.5 * (vV.norm() * T + 0.5 * aV * T * T);
-  const double D[3] = {DV, std::max(DL, DV), DL};
-  const Vec3 pv = xL + q, pc = xL + 0.5 * q;
-  double lo = 1e300;
-  for (std::size_t i = 0; i < obstacles_.size(); ++i) {
-    const auto& ob = obstacles_[i];
-    const Vec3 p[3] = {pv - ob.ellipsoid.center, pc - ob.ellipsoid.center, xL - ob.ellipsoid.center};
-    for (int b = 0; b < 3; ++b) {
-      const Vec3 pt = ob.axes.transpose() * p[b];
-      double r = std::sqrt(pt.cwiseAbs2().dot(ob.inv_w[b])) - D[b] * ob.inv_sqrt_wmin[b];
-      if (!(r > 1.0) && method_ == MinkowskiMethod::Directional) r = std::max(r, far_field(ob, b, pt, D[b]));
-      if (!(r > 1.0)) return false;
-      lo = std::min(lo, r * r - 1.0);
-    }
-  }
+  D[0] = DV;
+  D[1] = std::max(DL, DV);
+  D[2] = DL;
+  const Vec3 pv = xL + q;
   // Floor: load sphere and vehicle ellipsoid stay above it.
-  const double fl = std::min(xL.z() - r_load_ - floor_ - DL, pv.z() - h_vehicle_ - floor_ - DV);
+  floor_lb = std::min(xL.z() - r_load_ - floor_ - DL, pv.z() - h_vehicle_ - floor_ - DV);
+}
+
+bool SafetyModel::pair_clear(const ObstacleEllipsoid& ob, const State& x, const double D[3], double& lo) const {
+  const Vec3 xL = x.segment<3>(Idx::xL), q = x.segment<3>(Idx::q);
+  const Vec3 pv = xL + q, pc = xL + 0.5 * q;
+  const Vec3 p[3] = {pv - ob.ellipsoid.center, pc - ob.ellipsoid.center, xL - ob.ellipsoid.center};
+  for (int b = 0; b < 3; ++b) {
+    const Vec3 pt = ob.axes.transpose() * p[b];
+    double r = std::sqrt(pt.cwiseAbs2().dot(ob.inv_w[b])) - D[b] * ob.inv_sqrt_wmin[b];
+    if (!(r > 1.0) && method_ == MinkowskiMethod::Directional) r = std::max(r, far_field(ob, b, pt, D[b]));
+    if (!(r > 1.0)) return false;
+    lo = std::min(lo, r * r - 1.0);
+  }
+  return true;
+}
+
+bool SafetyModel::certified_clear_thrust(const State& x, double f, double T, double& c_lower) const {
+  double D[3], fl;
+  motion_bounds(x, f, T, D, fl);
+  double lo = 1e300;
+  for (const auto& ob : obstacles_)
+    if (!pair_clear(ob, x, D, lo)) return false;
+  if (fl <= 0.0) return false;
+  c_lower = std::min(lo, fl);
+  return true;
+}
+
+// ---- culling per stage ----------------------------------------------------------------------------
+
+void relevance_distances(const double rs[3], const double hs[3], MinkowskiMethod method, double near_active,
+                         double o_min, double o_max, double tr_min, double tr_max, double g[3]) {
+  const bool dir = method == MinkowskiMethod::Directional;
+  for (int b = 0; b < 3; ++b) {
+    const double s_max = std::max(rs[b], hs[b]), s_min = std::min(rs[b], hs[b]);
+    const double tr1 = 2.0 * rs[b] * rs[b] + hs[b] * hs[b];
+    // rho_tr = sqrt(tr Qo / tr Q1) lies in [A, B]; the planner clamps rho to [rho_tr/4, 4 rho_tr]
+    // (directional, narrowed from p to [t / s_max, t / s_min] with t^2 in [o_min, o_max]) or uses
+    // rho_tr itself (trace_min). clamp(x, lo, hi) >= max(lo, min(x, hi)) and <= min(hi, max(x, lo)).
+    const double A = std::sqrt(tr_min / tr1), B = std::sqrt(tr_max / tr1);
+    double rho_lo = A, rho_hi = B;
+    if (dir) {
+      rho_lo = std::max(0.25 * A, std::min(std::sqrt(o_min) / s_max, 4.0 * A));
+      rho_hi = std::min(4.0 * B, std::max(std::sqrt(o_max) / s_min, 0.25 * B));
+    }
+    // Far-field bound (bound_denominators): c >= |p|^2 / max_i(alpha + beta o_i) - 1.
+    const double w_max = ((1.0 + rho_hi) * s_max * s_max * 1.0001 + (1.0 + 1.0 / rho_lo) * 1.0001 * o_max);
+    g[b] = std::sqrt(w_max * (1.0 + near_active));
+  }
+}
+
+namespace {
+// Relative and absolute slack of the query radii (rounding of the bounds they come from).
+constexpr double kRel = 1e-6, kAbs = 1e-9;
+}  // namespace
+
+void SafetyModel::set_stage_culling(bool on) {
+  cull_ = on;
+  if (on && !indexed_) build_index();
+}
+
+void SafetyModel::build_index() {
+  indexed_ = true;
+  const std::size_t n = obstacles_.size();
+  const double rs[3] = {r_vehicle_, r_cable_, r_load_}, hs[3] = {h_vehicle_, half_cable_, r_load_};
+  g_vl_.assign(n, 0.0);
+  g_c_.assign(n, 0.0);
+  cert_a_.assign(n, 0.0);
+  cert_b_.assign(n, 0.0);
+  std::vector<std::vector<int>> by_class;
+  for (std::size_t i = 0; i < n; ++i) {
+    const ObstacleEllipsoid& ob = obstacles_[i];
+    const Vec3 o = ob.eig.cwiseMax(0.0);
+    double g[3];
+    relevance_distances(rs, hs, method_, near_active_, o.minCoeff(), o.maxCoeff(), o.sum(), o.sum(), g);
+    g_vl_[i] = std::max(g[0], g[2]);
+    g_c_[i] = g[1];
+    // certified_clear_thrust's first test r = ||V'p||_{W^-1} - D / sqrt(w_min) > 1 holds when
+    // |p| > sqrt(w_max) (1 + D / sqrt(w_min)), with W the global bound's denominators.
+    for (int b = 0; b < 3; ++b) {
+      const double sw_max = 1.0 / std::sqrt(ob.inv_w[b].minCoeff());
+      cert_a_[i] = std::max(cert_a_[i], sw_max);
+      cert_b_[i] = std::max(cert_b_[i], sw_max * ob.inv_sqrt_wmin[b]);
+    }
+    const double reach = std::max(g_vl_[i] + half_cable_, g_c_[i]);
+    const int c = std::max(0, static_cast<int>(std::ceil(std::log2(std::max(reach, 1e-3) / 0.5))));
+    if (static_cast<int>(by_class.size()) <= c) by_class.resize(static_cast<std::size_t>(c) + 1);
+    by_class[static_cast<std::size_t>(c)].push_back(static_cast<int>(i));
+  }
+  classes_.clear();
+  for (auto& ids : by_class) {
+    if (ids.empty()) continue;
+    CullClass cl;
+    std::vector<Vec3> centres;
+    for (int i : ids) {
+      const auto k = static_cast<std::size_t>(i);
+      cl.g_vl = std::max(cl.g_vl, g_vl_[k]);
+      cl.g_c = std::max(cl.g_c, g_c_[k]);
+      cl.a = std::max(cl.a, cert_a_[k]);
+      cl.b = std::max(cl.b, cert_b_[k]);
+      centres.push_back(obstacles_[k].ellipsoid.center);
+    }
+    cl.ids = std::move(ids);
+    cl.tree = geometry::PointTree(std::move(centres));
+    classes_.push_back(std::move(cl));
+  }
+}
+
+int SafetyModel::near_obstacles(const State& x, int* ids, double scale) const {
+  SLUNG_ASSERT(indexed_);
+  const Vec3 q = x.segment<3>(Idx::q), mid = x.segment<3>(Idx::xL) + 0.5 * q;
+  // The vehicle's and the load's centres lie |q|/2 from the midpoint, the cable's on it.
+  const double half = 0.5 * q.norm();
+  auto reach = [&](double g_vl, double g_c) { return scale * ((std::max(g_vl + half, g_c)) * (1.0 + kRel) + kAbs); };
+  int n = 0;
+  for (const CullClass& cl : classes_) {
+    const double r = reach(cl.g_vl, cl.g_c);
+    cl.tree.within(mid, r, [&](int k) {
+      const int i = cl.ids[static_cast<std::size_t>(k)];
+      const auto u = static_cast<std::size_t>(i);
+      if ((obstacles_[u].ellipsoid.center - mid).norm() <= reach(g_vl_[u], g_c_[u])) ids[n++] = i;
+    });
+  }
+  return n;
+}
+
+bool SafetyModel::certified_clear_near(const State& x, double f, double T, double& c_lower, int* ids,
+                                       double scale) const {
+  SLUNG_ASSERT(indexed_);
+  double D[3], fl;
+  motion_bounds(x, f, T, D, fl);
+  const double d = std::max({D[0], D[1], D[2]});
+  const Vec3 q = x.segment<3>(Idx::q), mid = x.segment<3>(Idx::xL) + 0.5 * q;
+  const double half = 0.5 * q.norm();
+  auto reach = [&](double a, double b) { return scale * (half + (a + d * b) * (1.0 + kRel) + kAbs); };
+  int n = 0;
+  for (const CullClass& cl : classes_) {
+    cl.tree.within(mid, reach(cl.a, cl.b), [&](int k) {
+      const int i = cl.ids[static_cast<std::size_t>(k)];
+      const auto u = static_cast<std::size_t>(i);
+      if ((obstacles_[u].ellipsoid.center - mid).norm() <= reach(cert_a_[u], cert_b_[u])) ids[n++] = i;
+    });
+  }
+  double lo = 1e300;
+  for (int t = 0; t < n; ++t)
+    if (!pair_clear(obstacles_[static_cast<std::size_t>(ids[t])], x, D, lo)) return false;
   if (fl <= 0.0) return false;
   c_lower = std::min(lo, fl);
   return true;

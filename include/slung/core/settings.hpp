@@ -35,6 +35,9 @@ struct PlannerSettings {
   double min_tension_ratio = 0.2;   // planned cable tension >= this x m_L g (margin against slack)
   double constraint_substep = 0.01; // [s] state constraints also every this between nodes (<= dt)
   MinkowskiMethod minkowski = MinkowskiMethod::Directional;
+  int stage_culling_from = 2;       // more obstacles than this: each stage evaluates only those whose
+                                    //     relevance radius reaches its state (k-d trees; the same plan,
+                                    //     docs/maps.md)
   // Complete plans (`slung plan`, plan::plan_to_goal): the trajectory must end with the load within
   // goal_tolerance of the goal and load and vehicle slower than goal_speed_tolerance; the horizon
   // is chosen from the task and may grow up to max_duration.

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "slung/core/scenario.hpp"
+#include "slung/geometry/point_tree.hpp"
 #include "slung/geometry/shapes.hpp"
 #include "slung/model/first_order.hpp"
 #include "slung/model/time_delay.hpp"
@@ -131,6 +132,17 @@ double thrust_for_tension(const model::State& x, double t_min, double mass_vehic
 /// of start and goal plus the cable length plus 5 m.
 void flight_slab(const Scenario& sc, double& z_lo, double& z_hi);
 
+/// Far-field relevance of an obstacle ellipsoid (with the margin) whose eigenvalues lie in
+/// [o_min, o_max] and whose trace lies in [tr_min, tr_max], for the body spheroids b (semi-axes
+/// rs[b] across, hs[b] along: vehicle r, h/2; cable r_C, l/2; load r_L, r_L) and the Minkowski
+/// method `method`: g[b] is the
+/// distance from body b's centre beyond which the far-field lower bound of its constraint
+/// (docs/collision.md, with the rho range the method can take) exceeds `near_active`, for any
+/// attitude and cable direction. relevance_radius (near_obstacles.hpp) adds the bodies' offsets
+/// from the cable's midpoint.
+void relevance_distances(const double rs[3], const double hs[3], MinkowskiMethod method, double near_active,
+                         double o_min, double o_max, double tr_min, double tr_max, double g[3]);
+
 class SafetyModel {
  public:
   /// `axis` (must outlive the model; null: the first-order model's, from roll~ and pitch~).
@@ -202,6 +214,33 @@ class SafetyModel {
   MinkowskiMethod method() const { return method_; }
   void set_method(MinkowskiMethod m);
 
+  // ---- Culling per stage (docs/maps.md) ---------------------------------------------------------
+  // Each obstacle has a relevance radius around the cable's midpoint (relevance_distances, with
+  // this model's method and near_active): beyond it every one of its three constraints is
+  // > near_active whatever the attitude and the cable's direction, so that with a zero multiplier
+  // its augmented term, gradient and curvature are exactly zero. The planner (AlCost) evaluates at
+  // each state only the obstacles found within their radius through k-d trees of the ellipsoids'
+  // centres (one per class of radii) and those whose multipliers are nonzero; the others keep a
+  // positive stand-in value. The plan is the same as with every obstacle evaluated (tested).
+  /// Whether the planner built on this model culls per stage (default: more than
+  /// planner.stage_culling_from obstacles). Builds the index on first use. Set before a solve.
+  void set_stage_culling(bool on);
+  bool stage_culling() const { return cull_; }
+  /// Writes into `ids` (room for num obstacles) the obstacles whose relevance radius, times
+  /// `scale` (1; tests pass less to show that the check can fail), reaches the cable's midpoint of
+  /// x; returns their count. Unsorted. No allocation. Needs stage_culling().
+  int near_obstacles(const model::State& x, int* ids, double scale = 1.0) const;
+  /// state_constraints() of the obstacles ids[0..n) only (the same values and gradients as the
+  /// full call gives them, in c[3 i .. 3 i + 2]) and of the floor; other slots are not written.
+  void state_constraints_of(const int* ids, int n, const model::State& x, const model::Input* u, double* c,
+                            model::State* grad, model::Input* grad_u, const double* lambda, double skip_above) const;
+  /// certified_clear_thrust() evaluating only the obstacles that the motion bound can bring within
+  /// reach (the others pass its test whatever their geometry): the same answer; c_lower is a
+  /// positive lower bound too (of fewer pairs). `ids`: scratch for num obstacles. Needs
+  /// stage_culling(). `scale` as for near_obstacles().
+  bool certified_clear_near(const model::State& x, double thrust_bound, double horizon, double& c_lower, int* ids,
+                            double scale = 1.0) const;
+
  private:
   std::vector<ObstacleEllipsoid> obstacles_;
   MinkowskiMethod method_;
@@ -219,6 +258,27 @@ class SafetyModel {
   /// The same at p itself (reach 0), squared: a lower bound of p' Qhat^-1 p (directional method).
   double far_field_sq(const ObstacleEllipsoid& ob, int b, const Vec3& pt) const;
   void set_global_bound(ObstacleEllipsoid& oe) const;
+  template <class Ids>
+  void constraints_over(const Ids& ids, const model::State& x, const model::Input* u, double* c, model::State* grad,
+                        model::Input* grad_u, const double* lambda, double skip_above) const;
+  /// The motion bounds of certified_clear_thrust: D per body, and the floor's lower bound.
+  void motion_bounds(const model::State& x, double f, double T, double D[3], double& floor_lb) const;
+  /// The test of certified_clear_thrust for one obstacle; lowers lo.
+  bool pair_clear(const ObstacleEllipsoid& ob, const model::State& x, const double D[3], double& lo) const;
+  void build_index();
+  // Culling per stage: per obstacle, the relevance distances (vehicle and load: from their
+  // centres, cable: from the midpoint), and the certification's radius terms A (largest sqrt of
+  // the global bound's denominators) and B (A / their smallest sqrt); per class of radii a tree.
+  struct CullClass {
+    double g_vl = 0.0, g_c = 0.0, a = 0.0, b = 0.0;  // largest of the class
+    std::vector<int> ids;
+    geometry::PointTree tree;
+  };
+  bool cull_ = false, indexed_ = false;
+  double near_active_ = 0.0;
+  std::vector<double> g_vl_, g_c_, cert_a_, cert_b_;
+  std::vector<CullClass> classes_;
+
   /// The directional rho range for ||p||_Qo / |p| in [t_lo, t_hi] (t_lo <= 0: unknown).
   void directional_range(const ObstacleEllipsoid& ob, int b, double t_lo, double t_hi, double& rho_min,
                          double& rho_max) const;

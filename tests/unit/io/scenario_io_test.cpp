@@ -142,6 +142,7 @@ struct PlannerMirror {
   double time_budget_s, constraint_tol, inner_tol, penalty_init, input_penalty_init, penalty_scale, penalty_max, near_active, margin,
       huber_radius, min_tension_ratio, constraint_substep;
   MinkowskiMethod minkowski;
+  int stage_culling_from;
   double goal_tolerance, goal_speed_tolerance, max_duration;
   std::array<double, 14> q_diag, l_diag;
   std::array<double, 3> r_diag;
@@ -414,7 +415,7 @@ TEST(ScenarioIo, JsonIsNormalizedAndParsesBackToTheSameScenario) {
                             "planner", "controller", "simulation", "team_planner"})
       EXPECT_TRUE(j.contains(key)) << key;
     EXPECT_TRUE(j["vehicle"].contains("thrust_range"));
-    EXPECT_EQ(j["planner"].size(), 28u);     // every PlannerSettings field
+    EXPECT_EQ(j["planner"].size(), 29u);     // every PlannerSettings field
     EXPECT_EQ(j["controller"].size(), 17u);  // every ControllerSettings field
     EXPECT_EQ(j["simulation"].size(), 21u);  // every SimulationSettings field
     EXPECT_EQ(j["team_planner"].size(), 7u);
