@@ -740,7 +740,8 @@ std::vector<Vec3> obstacle_surface_points(const std::vector<Obstacle>& obstacles
 }
 
 SectorObstacles relative_obstacles(const std::vector<Vec3>& points, const PiecewiseBernstein& load, double t0,
-                                   double t1, const TensionInput& in, const TensionSettings& st) {
+                                   double t1, const TensionInput& in, const TensionSettings& st, std::size_t first_ball,
+                                   double ball_radius) {
   SectorObstacles out;
   const double l = in.cable_length;
   const int steps = std::max(1, static_cast<int>(std::ceil((t1 - t0) / st.sector_time_step)));
@@ -752,27 +753,32 @@ SectorObstacles relative_obstacles(const std::vector<Vec3>& points, const Piecew
   }
   // Discretisation slack: half the surface spacing and half the load displacement between samples.
   const double slack = 0.5 * st.point_spacing * std::sqrt(2.0) + 0.5 * max_step;
-  const double rv = in.vehicle_radius + st.clearance_margin + slack;
-  const double rc = in.cable_radius + st.clearance_margin + slack;
-  const double reach = l + rv;
+  const double rv0 = in.vehicle_radius + st.clearance_margin + slack;
+  const double rc0 = in.cable_radius + st.clearance_margin + slack;
+  const double ball = std::max(0.0, ball_radius);
   Vec3 lo = xs[0], hi = xs[0];
   for (const auto& x : xs) {
     lo = lo.cwiseMin(x);
     hi = hi.cwiseMax(x);
   }
-  lo.array() -= reach;
-  hi.array() += reach;
+  lo.array() -= l + rv0 + ball;
+  hi.array() += l + rv0 + ball;
   std::unordered_set<std::int64_t> seen;
   const double q = st.point_spacing;
-  for (const auto& p : points) {
+  for (std::size_t ip = 0; ip < points.size(); ++ip) {
+    const Vec3& p = points[ip];
     if ((p.array() < lo.array()).any() || (p.array() > hi.array()).any()) continue;
+    // A ball keeps its radius more from the vehicle sphere and the cable than a point.
+    const double grow = ip >= first_ball ? ball : 0.0;
+    const double rv = rv0 + grow, rc = rc0 + grow, reach = l + rv;
     for (const auto& x : xs) {
       const Vec3 r = p - x;
       const double rho = r.norm();
       if (rho > reach || rho < in.load_radius) continue;
-      const std::int64_t key = (static_cast<std::int64_t>(std::floor(r.x() / q)) * 1000003 +
-                                static_cast<std::int64_t>(std::floor(r.y() / q))) * 1000003 +
-                               static_cast<std::int64_t>(std::floor(r.z() / q));
+      std::int64_t key = (static_cast<std::int64_t>(std::floor(r.x() / q)) * 1000003 +
+                          static_cast<std::int64_t>(std::floor(r.y() / q))) * 1000003 +
+                         static_cast<std::int64_t>(std::floor(r.z() / q));
+      if (grow > 0.0) key ^= std::int64_t{1} << 62;  // a ball is not shadowed by a point of its cell
       if (!seen.insert(key).second) continue;
       // Angular radius phi*: vehicle sphere |p - l u| < rv, or cable segment within rc.
       double phi = 0.0;
@@ -1703,9 +1709,6 @@ TensionResult plan_tensions(const TensionInput& in, const TensionSettings& st) {
   const double reach = l + in.vehicle_radius + 2.0;
   auto surface = obstacle_surface_points(in.obstacles, st.point_spacing, zmin - 0.5, zmax + l + 0.5,
                                          path_lo.array() - reach, path_hi.array() + reach);
-  if (in.map)  // the map's own points in that region (map_points.cpp)
-    append_map_points(*in.map, st.point_spacing, Vec3(path_lo.x() - reach, path_lo.y() - reach, zmin - 0.5),
-                      Vec3(path_hi.x() + reach, path_hi.y() + reach, zmax + l + 0.5), surface);
   if (in.world.has_bounds) {  // the world's side walls and ceiling near the load path
     Vec3 lo = in.load.evaluate3(0.0), hi = lo;
     for (int s = 0; s <= 200; ++s) {
@@ -1733,6 +1736,13 @@ TensionResult plan_tensions(const TensionInput& in, const TensionSettings& st) {
           }
       }
   }
+  // The map's own points in that region (map_points.cpp), last: they are balls of the map's
+  // radius (relative_obstacles adds it to their clearances).
+  const std::size_t first_ball = surface.size();
+  if (in.map)
+    append_map_points(*in.map, st.point_spacing, Vec3(path_lo.x() - reach, path_lo.y() - reach, zmin - 0.5),
+                      Vec3(path_hi.x() + reach, path_hi.y() + reach, zmax + l + 0.5), surface);
+  const double ball_radius = in.map ? in.map->radius() : 0.0;
   const int P = std::max(1, st.sector_pieces);
   res.sectors.resize(static_cast<std::size_t>(nB * P));
   std::vector<char> sector_ok(res.sectors.size(), 1);
@@ -1743,7 +1753,7 @@ TensionResult plan_tensions(const TensionInput& in, const TensionSettings& st) {
     s.t0 = (s.segment + static_cast<double>(q % P) / P) * Tseg;
     s.t1 = (s.segment + static_cast<double>(q % P + 1) / P) * Tseg;
     auto& ob = part_obstacles[q];
-    ob = relative_obstacles(surface, in.load, s.t0, s.t1, in, st);
+    ob = relative_obstacles(surface, in.load, s.t0, s.t1, in, st, first_ball, ball_radius);
     s.free_space = ob.direction.empty();
     sector_ok[q] = build_safe_flight_sector(ob, st.sector_vertices, in.bounds.beta_min, st.sector_dbeta, s) ? 1 : 0;
   };

@@ -297,8 +297,11 @@ inline constexpr std::size_t kMaxSurfacePoints = 4'000'000;
 std::vector<Vec3> obstacle_surface_points(const std::vector<Obstacle>& obstacles, double spacing, double z_lo,
                                           double z_hi, const Eigen::Vector2d& xy_lo = Eigen::Vector2d::Constant(-1e9),
                                           const Eigen::Vector2d& xy_hi = Eigen::Vector2d::Constant(1e9));
+/// The points from index `first_ball` on are balls of radius `ball_radius` (the map's, docs/maps.md):
+/// their clearances (vehicle sphere and cable) grow by it. The others are points.
 SectorObstacles relative_obstacles(const std::vector<Vec3>& points, const bernstein::PiecewiseBernstein& load,
-                                   double t0, double t1, const TensionInput& input, const TensionSettings& settings);
+                                   double t0, double t1, const TensionInput& input, const TensionSettings& settings,
+                                   std::size_t first_ball = static_cast<std::size_t>(-1), double ball_radius = 0.0);
 /// Vertex expansion (3.23) + Algorithm 6 (corrected). Returns false when even the narrowest
 /// cone around e3 collides.
 bool build_safe_flight_sector(const SectorObstacles& obstacles, int vertices, double beta_min, double dbeta,

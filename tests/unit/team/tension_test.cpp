@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "slung/core/error.hpp"
+#include "slung/map/point_map.hpp"
 #include "slung/sim/disturbance.hpp"
 #include "slung/team/tension.hpp"
 
@@ -251,6 +252,47 @@ TEST(Tension, Algorithm6RemovesReflexVertices) {
   EXPECT_GT(s.beta[1], 0.8);
   EXPECT_GT(s.beta[3], 0.8);
   for (int g : {0, 4, 5, 6, 7}) EXPECT_GE(s.beta[g], 0.8 - 1e-12);
+}
+
+// The safe flight sectors keep a map's balls clear, not only their centres (docs/maps.md): a beam
+// of map points (balls of 0.15 m, more than the sectors' margins) above and beside the load path,
+// which limits the sectors there; every direction inside every sector keeps the vehicle sphere and
+// the cable off every ball at the sector's times (with the balls taken as points, directions
+// inside reach 0.04 m into them).
+TEST(Tension, SectorsKeepTheMapsBallsClear) {
+  TensionInput in = make_input(3, Vec3(0, 0, 1), Vec3(4, 0, 1));
+  std::vector<Vec3> beam;
+  for (double x = 1.5; x <= 2.5; x += 0.05) beam.emplace_back(x, 0.5, 1.9);  // 61 deg up, to the side
+  const double rb = 0.15;
+  in.map = std::make_shared<map::PointMap>(beam, rb, "beam", "point_cloud");
+  TensionSettings st = fast_settings();
+  const auto r = plan_tensions(in, st);
+  ASSERT_FALSE(r.sectors.empty()) << r.message;
+  int checked = 0, capped = 0;
+  double worst = 1e9;
+  for (const auto& sec : r.sectors) {
+    if (sec.free_space) continue;
+    ++capped;
+    for (int ts = 0; ts <= 4; ++ts) {
+      const Vec3 xL = in.load.evaluate3(sec.t0 + (sec.t1 - sec.t0) * ts / 4);
+      for (int a = 0; a < 72; ++a)
+        for (int e = 0; e <= 30; ++e) {
+          const double az = 2 * M_PI * a / 72, el = M_PI / 6 + (M_PI / 3) * e / 30;
+          const Vec3 u(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
+          if (!sec.contains(u)) continue;
+          ++checked;
+          const Vec3 xv = xL + in.cable_length * u;
+          for (const Vec3& p : beam) {
+            worst = std::min(worst, (xv - p).norm() - in.vehicle_radius - rb);
+            const double s = std::clamp((p - xL).dot(u) / in.cable_length, 0.0, 1.0);
+            worst = std::min(worst, (xL + s * in.cable_length * u - p).norm() - in.cable_radius - rb);
+          }
+        }
+    }
+  }
+  EXPECT_GT(capped, 0) << "the beam is within reach of the team";
+  EXPECT_GT(checked, 1000);
+  EXPECT_GE(worst, 0.0) << "a direction inside a sector reaches into a ball";
 }
 
 TEST(Tension, SolvesWithObstaclesForThreeFourFiveVehicles) {
