@@ -97,10 +97,10 @@ Clearance ClearanceChecker::trajectory(const std::vector<Vec3>& load, const std:
     }
     chunks.push_back(ch);
   }
-  // Which obstacles come within kReportRange of some body at some sample: through an index of
-  // their bounding balls, queried at each chunk's cable anchor. Only those are evaluated (and
-  // reported per obstacle), unless none comes that close: then every obstacle is, so that the
-  // minima stay exact.
+  // Which obstacles are evaluated exactly (reported per obstacle, reported()): all of them on a
+  // scene of at most kReportAllUpTo; else the named ones and those that come within kReportRange
+  // of some body at some sample, found through an index of their bounding balls, queried at each
+  // chunk's cable anchor; the rest only when none comes that close, so that the minima stay exact.
   std::vector<int> cand;
   {
     double z_lo = 1e300, z_hi = -1e300, reach_max = 0.0;
@@ -114,9 +114,16 @@ Clearance ClearanceChecker::trajectory(const std::vector<Vec3>& load, const std:
     std::vector<Vec3> centres(n_obs);
     std::vector<double> radii(n_obs);
     for (std::size_t j = 0; j < n_obs; ++j) bounding_ball(sc_.obstacles[j], z_lo, z_hi, centres[j], radii[j]);
-    const BallIndex index(centres, radii);
     std::vector<char> mark(n_obs, 0);
-    for (const Chunk& ch : chunks) index.within(ch.anchor[1], ch.reach[1] + body_reach_ + rL + kReportRange, cand, mark);
+    if (n_obs <= kReportAllUpTo) {  // every obstacle is reported
+      for (std::size_t j = 0; j < n_obs; ++j) cand.push_back(static_cast<int>(j));
+    } else {
+      const BallIndex index(centres, radii);
+      for (const Chunk& ch : chunks)
+        index.within(ch.anchor[1], ch.reach[1] + body_reach_ + rL + kReportRange, cand, mark);
+      for (std::size_t j = 0; j < n_obs; ++j)  // and the named ones wherever they are
+        if (!sc_.obstacles[j].name.empty() && !mark[j]) cand.push_back(static_cast<int>(j)), mark[j] = 1;
+    }
     std::sort(cand.begin(), cand.end());
   }
   std::vector<std::array<double, 3>> lb(chunks.size());

@@ -105,7 +105,9 @@ void push_model_sample(Trajectory& tr, const M& m, double t, const State& x, con
 std::optional<double> opt_num(bool present, double v) { return present ? std::optional<double>(v) : std::nullopt; }
 
 /// min_clearance of the single-vehicle metrics: null without obstacles; per obstacle the worst of
-/// vehicle, cable and load (`worst` holds three values per obstacle).
+/// vehicle, cable and load (`worst` holds three values per obstacle) of those reported
+/// (geometry::reported: all on a scene of at most 256 primitives, else the named ones and those
+/// within 2 m).
 SingleClearances single_clearances(const Scenario& sc, const geometry::Clearance& minc, const std::vector<double>& worst) {
   const bool has_obs = !sc.obstacles.empty() || sc.point_map != nullptr;
   SingleClearances c;
@@ -113,7 +115,7 @@ SingleClearances single_clearances(const Scenario& sc, const geometry::Clearance
   c.cable = opt_num(has_obs, minc.cable);
   c.load = opt_num(has_obs, minc.load);
   for (std::size_t j = 0; j < sc.obstacles.size(); ++j)
-    if (std::min({worst[3 * j], worst[3 * j + 1], worst[3 * j + 2]}) < 1e9)  // farther: not evaluated
+    if (geometry::reported(sc, j, std::min({worst[3 * j], worst[3 * j + 1], worst[3 * j + 2]})))
       c.per_obstacle.push_back({j, sc.obstacles[j].name, worst[3 * j], worst[3 * j + 1], worst[3 * j + 2]});
   return c;
 }
