@@ -66,12 +66,21 @@ Clearance ClearanceChecker::trajectory(const std::vector<Vec3>& load, const std:
   worst.assign(3 * n_obs, 1e9);
   Clearance c;
   std::vector<Mat3> R(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    R[i] = attitude[i].toRotationMatrix();
-    const Clearance cm = map(load[i], vehicle[i], attitude[i]);
-    c.vehicle = std::min(c.vehicle, cm.vehicle);
-    c.cable = std::min(c.cable, cm.cable);
-    c.load = std::min(c.load, cm.load);
+  for (std::size_t i = 0; i < n; ++i) R[i] = attitude[i].toRotationMatrix();
+  if (sc_.point_map) {
+    // The map's minima, exact, with map()'s values where they can be the minimum: a distance is
+    // 1-Lipschitz, so the body's points lie no closer than the distance of its centre less its
+    // reach (the cable: of its midpoint less half its length); a sample whose bound is not below
+    // the minimum so far cannot lower it and is skipped.
+    const map::PointMap& m = *sc_.point_map;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (m.distance(vehicle[i]) - body_reach_ < c.vehicle)
+        for (const Vec3& p : body_points_) c.vehicle = std::min(c.vehicle, m.distance(vehicle[i] + R[i] * p));
+      const double half = 0.5 * (vehicle[i] - load[i]).norm();
+      if (m.distance(0.5 * (load[i] + vehicle[i])) - half < c.cable)
+        c.cable = std::min(c.cable, m.segment_distance(load[i], vehicle[i]));
+      c.load = std::min(c.load, m.distance(load[i]) - sc_.load.radius);
+    }
   }
   if (n == 0 || n_obs == 0) return c;
   // Chunks of samples; per chunk and body an anchor (the body's centre at the chunk's first
@@ -97,10 +106,10 @@ Clearance ClearanceChecker::trajectory(const std::vector<Vec3>& load, const std:
     }
     chunks.push_back(ch);
   }
-  // Which obstacles are evaluated exactly (reported per obstacle, reported()): all of them on a
-  // scene of at most kReportAllUpTo; else the named ones and those that come within kReportRange
-  // of some body at some sample, found through an index of their bounding balls, queried at each
-  // chunk's cable anchor; the rest only when none comes that close, so that the minima stay exact.
+  // Which obstacles are evaluated exactly (reported per obstacle, reported()): the named ones and
+  // those that come within kReportRange of some body at some sample, found through an index of
+  // their bounding balls, queried at each chunk's cable anchor; the rest only when none comes
+  // that close, so that the minima stay exact.
   std::vector<int> cand;
   {
     double z_lo = 1e300, z_hi = -1e300, reach_max = 0.0;
@@ -115,15 +124,10 @@ Clearance ClearanceChecker::trajectory(const std::vector<Vec3>& load, const std:
     std::vector<double> radii(n_obs);
     for (std::size_t j = 0; j < n_obs; ++j) bounding_ball(sc_.obstacles[j], z_lo, z_hi, centres[j], radii[j]);
     std::vector<char> mark(n_obs, 0);
-    if (n_obs <= kReportAllUpTo) {  // every obstacle is reported
-      for (std::size_t j = 0; j < n_obs; ++j) cand.push_back(static_cast<int>(j));
-    } else {
-      const BallIndex index(centres, radii);
-      for (const Chunk& ch : chunks)
-        index.within(ch.anchor[1], ch.reach[1] + body_reach_ + rL + kReportRange, cand, mark);
-      for (std::size_t j = 0; j < n_obs; ++j)  // and the named ones wherever they are
-        if (!sc_.obstacles[j].name.empty() && !mark[j]) cand.push_back(static_cast<int>(j)), mark[j] = 1;
-    }
+    const BallIndex index(centres, radii);
+    for (const Chunk& ch : chunks) index.within(ch.anchor[1], ch.reach[1] + body_reach_ + rL + kReportRange, cand, mark);
+    for (std::size_t j = 0; j < n_obs; ++j)  // and the named ones wherever they are
+      if (!sc_.obstacles[j].name.empty() && !mark[j]) cand.push_back(static_cast<int>(j)), mark[j] = 1;
     std::sort(cand.begin(), cand.end());
   }
   std::vector<std::array<double, 3>> lb(chunks.size());

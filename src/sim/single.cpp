@@ -106,8 +106,7 @@ std::optional<double> opt_num(bool present, double v) { return present ? std::op
 
 /// min_clearance of the single-vehicle metrics: null without obstacles; per obstacle the worst of
 /// vehicle, cable and load (`worst` holds three values per obstacle) of those reported
-/// (geometry::reported: all on a scene of at most 256 primitives, else the named ones and those
-/// within 2 m).
+/// (geometry::reported: the named ones and those within 2 m).
 SingleClearances single_clearances(const Scenario& sc, const geometry::Clearance& minc, const std::vector<double>& worst) {
   const bool has_obs = !sc.obstacles.empty() || sc.point_map != nullptr;
   SingleClearances c;

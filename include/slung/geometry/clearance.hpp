@@ -19,14 +19,14 @@ struct Clearance {
 };
 
 /// Which obstacles a result reports per obstacle (metrics.min_clearance.per_obstacle,
-/// docs/formats.md): every one on a scene of at most kReportAllUpTo primitives; on larger scenes
-/// the named ones and those that come within kReportRange of the system (the others are farther
-/// than that: ClearanceChecker::trajectory does not evaluate them).
+/// docs/formats.md): the named ones, wherever they are, and those that come within kReportRange of
+/// the system (ClearanceChecker::trajectory does not evaluate the others: farther than that).
+/// Every obstacle would cost a plan of the gap example with 100 small unnamed spheres 5-60 m away
+/// 0.56 s instead of 0.02 s (exact body-point distances to each at its closest samples).
 inline constexpr double kReportRange = 2.0;  // [m]
-inline constexpr std::size_t kReportAllUpTo = 256;
 /// Whether obstacle j of sc, whose smallest clearance over a trajectory is `clearance`, is reported.
 inline bool reported(const Scenario& sc, std::size_t j, double clearance) {
-  return sc.obstacles.size() <= kReportAllUpTo || !sc.obstacles[j].name.empty() || clearance < kReportRange;
+  return !sc.obstacles[j].name.empty() || clearance < kReportRange;
 }
 
 class ClearanceChecker {
@@ -38,9 +38,9 @@ class ClearanceChecker {
                       double* per_obstacle = nullptr) const;
   /// The same over a trajectory (n samples): the minimum clearance of each body to every obstacle
   /// and, with a map, to the map; `worst` (size 3 * n_obstacles) receives per obstacle the
-  /// minimum over the samples of [vehicle, cable, load] for the obstacles it evaluates: every one
-  /// (at most kReportAllUpTo), else the named ones and those within kReportRange of the system
-  /// (1e9 for the others: farther than that). The minima are exact
+  /// minimum over the samples of [vehicle, cable, load] for the obstacles it evaluates: the named
+  /// ones and those within kReportRange of the system (1e9 for the others: farther than that).
+  /// The minima are exact
   /// (the values obstacles() gives at the samples): the obstacles are found through an index of
   /// their bounding balls, and evaluated in full only at the samples where a 1-Lipschitz lower
   /// bound could beat their current minimum.

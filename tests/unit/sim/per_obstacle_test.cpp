@@ -1,7 +1,7 @@
-// metrics.min_clearance.per_obstacle (docs/formats.md): on a scene of at most
-// geometry::kReportAllUpTo primitives every obstacle is reported, however far; on larger scenes the
-// named ones and those within geometry::kReportRange. The values are the exact minima over the
-// samples (ClearanceChecker::obstacles at every sample, brute force).
+// metrics.min_clearance.per_obstacle (docs/formats.md): the named obstacles, however far, and
+// those within geometry::kReportRange, on small and large scenes, in plan (check_single) and with
+// the values of the exact minima over the samples (ClearanceChecker::obstacles at every sample,
+// brute force).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -64,14 +64,14 @@ void expect_reported(const Scenario& sc, const std::vector<std::size_t>& expecte
   }
 }
 
-TEST(PerObstacle, ASmallSceneReportsEveryObstacleHoweverFar) {
+TEST(PerObstacle, ASmallSceneReportsTheNamedOnesHoweverFarAndTheNearOnes) {
   Scenario sc;
-  sc.obstacles = {sphere(Vec3(0, 1.0, 1.0), 0.3), sphere(Vec3(0, 6.0, 1.0), 0.3, "far"),
-                  sphere(Vec3(40, 0, 1.0), 0.5)};
-  expect_reported(sc, {0, 1, 2});
+  sc.obstacles = {sphere(Vec3(0, 1.0, 1.0), 0.3), sphere(Vec3(0, 6.0, 1.0), 0.3), sphere(Vec3(40, 0, 1.0), 0.5, "far")};
+  expect_reported(sc, {0, 2});
   // The far sphere's load clearance is its distance from the nearest load position.
   const auto chk = sim::check_single(sc, pass(sc));
-  EXPECT_NEAR(chk.metrics.min_clearance.per_obstacle[2].load, 39.0 - 0.5 - sc.load.radius, 1e-6);
+  ASSERT_EQ(chk.metrics.min_clearance.per_obstacle.size(), 2u);
+  EXPECT_NEAR(chk.metrics.min_clearance.per_obstacle[1].load, 39.0 - 0.5 - sc.load.radius, 1e-6);
 }
 
 TEST(PerObstacle, ALargeSceneReportsTheNamedOnesAndTheNearOnes) {
@@ -79,7 +79,7 @@ TEST(PerObstacle, ALargeSceneReportsTheNamedOnesAndTheNearOnes) {
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   Scenario sc;
   std::vector<std::size_t> expected;
-  for (std::size_t j = 0; j < geometry::kReportAllUpTo + 50; ++j) {
+  for (std::size_t j = 0; j < 300; ++j) {
     const bool near = j % 37 == 0, named = j % 53 == 7;
     // Near: 0.5-1.8 m beside the pass; far: 10-30 m away.
     const double d = near ? 1.0 + 0.5 * u(rng) : 20.0 + 10.0 * u(rng);
