@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -85,14 +86,14 @@ void write_cloud(const std::string& path, std::size_t n, double x0, double x1, d
 
 struct Row {
   std::string what;
-  double read_ms = 0, index_ms = 0, plan_ms = 0, planner_ms = 0, write_ms = 0;
+  double read_ms = 0, index_ms = 0, plan_ms = 0, plan_cpu_ms = 0, planner_ms = 0, write_ms = 0;
   std::string status;
 };
 
 void print(const Row& r) {
   const std::string planner = r.planner_ms > 0.0 ? fmt::format("{:.0f}", r.planner_ms) : "-";  // team: no such timing
-  std::printf("| %s | %.0f | %.0f | %.0f | %s | %.0f | %s |\n", r.what.c_str(), r.read_ms, r.index_ms, r.plan_ms,
-              planner.c_str(), r.write_ms, r.status.c_str());
+  std::printf("| %s | %.0f | %.0f | %.0f | %.0f | %s | %.0f | %s |\n", r.what.c_str(), r.read_ms, r.index_ms, r.plan_ms,
+              r.plan_cpu_ms, planner.c_str(), r.write_ms, r.status.c_str());
   std::fflush(stdout);
 }
 
@@ -113,16 +114,19 @@ Row run(const std::string& what, const std::string& yaml_path, F plan) {
     row.index_ms = ms_since(t0);
   }
   // The minimum of five plans (the development machine is shared: single runs vary by 2-3x).
-  std::vector<double> plan_ms, planner_ms;
+  std::vector<double> plan_ms, plan_cpu_ms, planner_ms;
   Result r;
   for (int rep = 0; rep < 5; ++rep) {
     t0 = Clock::now();
+    const std::clock_t c0 = std::clock();
     r = plan(sc);
+    plan_cpu_ms.push_back(1e3 * static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC);
     plan_ms.push_back(ms_since(t0));
     if (const auto* t = r.timing_as<SinglePlanTiming>()) planner_ms.push_back(t->planner_ms);
   }
   auto minimum = [](const std::vector<double>& v) { return v.empty() ? 0.0 : *std::min_element(v.begin(), v.end()); };
   row.plan_ms = minimum(plan_ms);
+  row.plan_cpu_ms = minimum(plan_cpu_ms);
   row.planner_ms = minimum(planner_ms);
   r.scenario = sc;
   t0 = Clock::now();
@@ -247,8 +251,8 @@ int main(int argc, char** argv) {
   const auto dir = std::filesystem::temp_directory_path() / "slung_map_scaling";
   std::filesystem::create_directories(dir);
   if (!conservatism_only) {
-    std::printf("| scene | read [ms] | index [ms] | plan (job) [ms] | planner [ms] | result JSON [ms] | status |\n"
-                "|---|---|---|---|---|---|---|\n");
+    std::printf("| scene | read [ms] | index [ms] | plan (job) [ms] | plan, process CPU [ms] | planner [ms] | result JSON [ms] | status |\n"
+                "|---|---|---|---|---|---|---|---|\n");
     const std::string gap = slurp(src + "/examples/gap.yaml");
     std::vector<int> counts = {0, 1, 10, 100, 1000, 10000};
     if (quick) counts = {0, 100};

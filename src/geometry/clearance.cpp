@@ -67,19 +67,35 @@ Clearance ClearanceChecker::trajectory(const std::vector<Vec3>& load, const std:
   Clearance c;
   std::vector<Mat3> R(n);
   for (std::size_t i = 0; i < n; ++i) R[i] = attitude[i].toRotationMatrix();
-  if (sc_.point_map) {
+  if (sc_.point_map && n > 0) {
     // The map's minima, exact, with map()'s values where they can be the minimum: a distance is
-    // 1-Lipschitz, so the body's points lie no closer than the distance of its centre less its
-    // reach (the cable: of its midpoint less half its length); a sample whose bound is not below
-    // the minimum so far cannot lower it and is skipped.
+    // 1-Lipschitz, so the vehicle's points lie no closer than its centre's distance less its reach,
+    // and every point of the cable lies within 1/8 of its length of one of its five quarter points.
+    // The samples are visited by increasing bound, up to the first that cannot lower the minimum.
     const map::PointMap& m = *sc_.point_map;
+    std::vector<double> bv(n), bc(n);
     for (std::size_t i = 0; i < n; ++i) {
-      if (m.distance(vehicle[i]) - body_reach_ < c.vehicle)
-        for (const Vec3& p : body_points_) c.vehicle = std::min(c.vehicle, m.distance(vehicle[i] + R[i] * p));
-      const double half = 0.5 * (vehicle[i] - load[i]).norm();
-      if (m.distance(0.5 * (load[i] + vehicle[i])) - half < c.cable)
-        c.cable = std::min(c.cable, m.segment_distance(load[i], vehicle[i]));
-      c.load = std::min(c.load, m.distance(load[i]) - sc_.load.radius);
+      const Vec3 d = vehicle[i] - load[i];
+      const double dl = m.distance(load[i]), dv = m.distance(vehicle[i]);
+      c.load = std::min(c.load, dl - sc_.load.radius);
+      bv[i] = dv - body_reach_;
+      bc[i] = std::min({dl, dv, m.distance(load[i] + 0.25 * d), m.distance(load[i] + 0.5 * d),
+                        m.distance(load[i] + 0.75 * d)}) - 0.125 * d.norm();
+    }
+    std::vector<std::size_t> order(n);
+    auto by = [&](const std::vector<double>& bound) {
+      for (std::size_t i = 0; i < n; ++i) order[i] = i;
+      std::sort(order.begin(), order.end(), [&](std::size_t u, std::size_t v) { return bound[u] < bound[v]; });
+    };
+    by(bv);
+    for (std::size_t i : order) {
+      if (!(bv[i] < c.vehicle)) break;
+      for (const Vec3& p : body_points_) c.vehicle = std::min(c.vehicle, m.distance(vehicle[i] + R[i] * p));
+    }
+    by(bc);
+    for (std::size_t i : order) {
+      if (!(bc[i] < c.cable)) break;
+      c.cable = std::min(c.cable, m.segment_distance(load[i], vehicle[i]));
     }
   }
   if (n == 0 || n_obs == 0) return c;

@@ -8,6 +8,7 @@
 #include <random>
 
 #include "slung/geometry/clearance.hpp"
+#include "slung/map/point_map.hpp"
 #include "slung/model/first_order.hpp"
 #include "slung/sim/single.hpp"
 
@@ -95,6 +96,35 @@ TEST(PerObstacle, ALargeSceneReportsTheNamedOnesAndTheNearOnes) {
       want.push_back(j);
   EXPECT_GT(want.size(), 8u);
   expect_reported(sc, want);
+}
+
+// The trajectory's map minima (samples skipped by 1-Lipschitz bounds) equal the minima of
+// ClearanceChecker::map at every sample, bit for bit, on random clouds near and far.
+TEST(PerObstacle, TrajectoryMapMinimaEqualEverySamplesMinimum) {
+  std::mt19937_64 rng(8);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int cloud = 0; cloud < 6; ++cloud) {
+    Scenario sc;
+    std::vector<Vec3> pts;
+    const double spread = 0.5 + cloud;
+    for (int i = 0; i < 3000; ++i) pts.emplace_back(spread * u(rng), 1.2 + spread * u(rng), 1.5 + spread * u(rng));
+    sc.point_map = std::make_shared<map::PointMap>(pts, 0.05, "random", "point_cloud");
+    const Trajectory tr = pass(sc);
+    const geometry::ClearanceChecker cc(sc);
+    std::vector<double> worst;
+    const geometry::Clearance got =
+        cc.trajectory(tr.load_position, tr.vehicles[0].position, tr.vehicles[0].attitude, worst);
+    geometry::Clearance want;
+    for (std::size_t i = 0; i < tr.t.size(); ++i) {
+      const auto c = cc.map(tr.load_position[i], tr.vehicles[0].position[i], tr.vehicles[0].attitude[i]);
+      want.vehicle = std::min(want.vehicle, c.vehicle);
+      want.cable = std::min(want.cable, c.cable);
+      want.load = std::min(want.load, c.load);
+    }
+    EXPECT_EQ(got.vehicle, want.vehicle) << cloud;
+    EXPECT_EQ(got.cable, want.cable) << cloud;
+    EXPECT_EQ(got.load, want.load) << cloud;
+  }
 }
 
 }  // namespace
