@@ -90,6 +90,43 @@ TYPED_TEST(MpcOfEveryModel, StepAllocatesNoHeapMemory) {
   EXPECT_GE(g_allocations.load() - before, 1);
 }
 
+// The planner's cost with culling per stage (docs/maps.md) evaluates and expands its stages
+// without heap allocations: the candidate lists are reserved once per planner. On the gap example
+// with 200 small spheres around its path, at states moved off the plan (each a refresh of the
+// stage's lists), after a solve.
+TEST(StageCulling, StagesAllocateNoHeapMemory) {
+  Scenario sc = example("gap.yaml");
+  std::srand(3);
+  auto r = [] { return std::rand() / double(RAND_MAX) - 0.5; };
+  for (int i = 0; i < 200; ++i) {
+    Obstacle ob;
+    ob.shape = Obstacle::Shape::Ellipsoid;
+    ob.center = Vec3(3.0 + 10.0 * r(), (r() < 0 ? -1.0 : 1.0) * (2.8 + 6.0 * std::abs(r())), 1.5 + 2.0 * r());
+    ob.semi_axes = Vec3::Constant(0.1);
+    sc.obstacles.push_back(ob);
+  }
+  plan::Planner planner(sc);
+  ASSERT_TRUE(planner.safety().stage_culling());
+  const plan::Plan p = planner.plan(planner.model().rest_state(sc.start_load), sc.goal_load);
+  const auto& cost = planner.trajectory_cost();
+  solver::StageExpansion<model::SlungFirstOrder> e;
+  std::vector<int> ids(sc.obstacles.size());
+  long worst = 0;
+  double sum = 0.0;
+  for (int i = 0; i < 300; ++i) {
+    const int k = 1 + i % (static_cast<int>(p.u.size()) - 1);
+    model::State x = p.x[static_cast<std::size_t>(k)];
+    x.segment<3>(Idx::xL) += Vec3(0.3 * r(), 2.0 * r(), 0.3 * r());
+    const long before = g_allocations.load();
+    sum += cost.stage(k, x, p.u[static_cast<std::size_t>(k)]);
+    cost.stage_expansion(k, x, p.u[static_cast<std::size_t>(k)], e);
+    sum += planner.safety().near_obstacles(x, ids.data());
+    worst = std::max(worst, g_allocations.load() - before);
+  }
+  EXPECT_TRUE(std::isfinite(sum));
+  EXPECT_EQ(worst, 0) << "heap allocations in the culled stages";
+}
+
 // The time-delay model's limits: the force's tilt cone and |u| <= f_max with u_z in the thrust
 // range, and the tension floor (the delivered force's tension, affine in u_z).
 TEST(Mpc, TimeDelayLimitsKeepTheConeTheRangeAndTheTension) {
