@@ -66,12 +66,37 @@ Clearance ClearanceChecker::trajectory(const std::vector<Vec3>& load, const std:
   worst.assign(3 * n_obs, 1e9);
   Clearance c;
   std::vector<Mat3> R(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    R[i] = attitude[i].toRotationMatrix();
-    const Clearance cm = map(load[i], vehicle[i], attitude[i]);
-    c.vehicle = std::min(c.vehicle, cm.vehicle);
-    c.cable = std::min(c.cable, cm.cable);
-    c.load = std::min(c.load, cm.load);
+  for (std::size_t i = 0; i < n; ++i) R[i] = attitude[i].toRotationMatrix();
+  if (sc_.point_map && n > 0) {
+    // The map's minima, exact, with map()'s values where they can be the minimum: a distance is
+    // 1-Lipschitz, so the vehicle's points lie no closer than its centre's distance less its reach,
+    // and every point of the cable lies within 1/8 of its length of one of its five quarter points.
+    // The samples are visited by increasing bound, up to the first that cannot lower the minimum.
+    const map::PointMap& m = *sc_.point_map;
+    std::vector<double> bv(n), bc(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const Vec3 d = vehicle[i] - load[i];
+      const double dl = m.distance(load[i]), dv = m.distance(vehicle[i]);
+      c.load = std::min(c.load, dl - sc_.load.radius);
+      bv[i] = dv - body_reach_;
+      bc[i] = std::min({dl, dv, m.distance(load[i] + 0.25 * d), m.distance(load[i] + 0.5 * d),
+                        m.distance(load[i] + 0.75 * d)}) - 0.125 * d.norm();
+    }
+    std::vector<std::size_t> order(n);
+    auto by = [&](const std::vector<double>& bound) {
+      for (std::size_t i = 0; i < n; ++i) order[i] = i;
+      std::sort(order.begin(), order.end(), [&](std::size_t u, std::size_t v) { return bound[u] < bound[v]; });
+    };
+    by(bv);
+    for (std::size_t i : order) {
+      if (!(bv[i] < c.vehicle)) break;
+      for (const Vec3& p : body_points_) c.vehicle = std::min(c.vehicle, m.distance(vehicle[i] + R[i] * p));
+    }
+    by(bc);
+    for (std::size_t i : order) {
+      if (!(bc[i] < c.cable)) break;
+      c.cable = std::min(c.cable, m.segment_distance(load[i], vehicle[i]));
+    }
   }
   if (n == 0 || n_obs == 0) return c;
   // Chunks of samples; per chunk and body an anchor (the body's centre at the chunk's first
@@ -97,10 +122,10 @@ Clearance ClearanceChecker::trajectory(const std::vector<Vec3>& load, const std:
     }
     chunks.push_back(ch);
   }
-  // Which obstacles come within kReportRange of some body at some sample: through an index of
-  // their bounding balls, queried at each chunk's cable anchor. Only those are evaluated (and
-  // reported per obstacle), unless none comes that close: then every obstacle is, so that the
-  // minima stay exact.
+  // Which obstacles are evaluated exactly (reported per obstacle, reported()): the named ones and
+  // those that come within kReportRange of some body at some sample, found through an index of
+  // their bounding balls, queried at each chunk's cable anchor; the rest only when none comes
+  // that close, so that the minima stay exact.
   std::vector<int> cand;
   {
     double z_lo = 1e300, z_hi = -1e300, reach_max = 0.0;
@@ -114,9 +139,11 @@ Clearance ClearanceChecker::trajectory(const std::vector<Vec3>& load, const std:
     std::vector<Vec3> centres(n_obs);
     std::vector<double> radii(n_obs);
     for (std::size_t j = 0; j < n_obs; ++j) bounding_ball(sc_.obstacles[j], z_lo, z_hi, centres[j], radii[j]);
-    const BallIndex index(centres, radii);
     std::vector<char> mark(n_obs, 0);
+    const BallIndex index(centres, radii);
     for (const Chunk& ch : chunks) index.within(ch.anchor[1], ch.reach[1] + body_reach_ + rL + kReportRange, cand, mark);
+    for (std::size_t j = 0; j < n_obs; ++j)  // and the named ones wherever they are
+      if (!sc_.obstacles[j].name.empty() && !mark[j]) cand.push_back(static_cast<int>(j)), mark[j] = 1;
     std::sort(cand.begin(), cand.end());
   }
   std::vector<std::array<double, 3>> lb(chunks.size());
