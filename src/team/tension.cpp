@@ -1571,9 +1571,11 @@ Problem3Solve solve_problem3(const TensionInput& in, const TensionSettings& st, 
   // the elastic copy's slack groups per row family (build_socp's group order)
   std::vector<int> g_lower(static_cast<std::size_t>(b.n * b.nB), -1), g_upper(g_lower), g_sector(g_lower), g_rel;
   int slack0 = -1;
-  // A reduced problem gets about the iterations a full solve needs (measured: 13-30); an infeasible
-  // reduced problem can take Clarabel its whole budget to certify (200 iterations, "almost"),
-  // which costs more than the full problem's answer: such an outcome is left to the full one.
+  // A reduced problem gets about the iterations a full solve needs (measured: 13-30): an
+  // infeasible reduced problem can take Clarabel its whole budget (200 iterations) to certify.
+  // Its certificate, also at reduced accuracy ("almost primal infeasible" at the cap), is taken
+  // as the answer (a wrong one can only cost an attempt: a solution is always checked against
+  // every row and the dense checker); anything else is left to the full problem.
   constexpr int kReducedMaxIter = 35;
   ConvexSettings reduced = st.socp;
   reduced.max_iter = std::min(st.socp.max_iter, kReducedMaxIter);
@@ -1601,7 +1603,7 @@ Problem3Solve solve_problem3(const TensionInput& in, const TensionSettings& st, 
     if (round >= st.lazy_max_rounds) keep_all();
     out.kept = count(mask.sector) + count(mask.lower) + count(mask.upper) + count(mask.relative);
     solve();
-    if (out.kept == out.rows || (out.sol.status == Status::Infeasible && !out.sol.almost)) return out;
+    if (out.kept == out.rows || out.sol.status == Status::Infeasible) return out;
     if (!out.sol.ok()) {  // no clear answer from the reduced problem: the full one decides
       keep_all();
       out.kept = out.rows;
