@@ -247,22 +247,31 @@ TeamPlanResult plan_team_stages(const Scenario& sc, const TeamPlanSettings& sett
     // the problem a stage built from the scenario, not about a key the user gave: the stage ends
     // as numerical_error, with the check's message.
     auto convex_failure = [](const InvalidInput& ex) { return ex.field().rfind("convex", 0) == 0; };
-    try {
-      if (e > 0.0) {
-        t0 = Clock::now();
-        const OccupancyGrid room = team_room_map(sc, base_map, e);
-        map_ms += ms_since(t0);
-        if (room.occupied(sc.start_load) || room.occupied(sc.goal_load)) continue;
-        out.load = plan_load_trajectory(sc, room, ls);
-      } else {
-        out.load = plan_load_trajectory(sc, base_map, ls);
+    auto plan_load = [&](const Scenario& s, const OccupancyGrid& m) {
+      LoadTrajectoryResult r;
+      try {
+        r = plan_load_trajectory(s, m, ls);
+      } catch (const InvalidInput& ex) {
+        if (!convex_failure(ex)) throw;
+        r = LoadTrajectoryResult{};
+        r.status = Status::NumericalError;
+        r.failed_stage = LoadStage::LoadQpInfeasible;
+        r.message = fmt::format("load QP (Problem 2): the problem built is not valid ({})", ex.what());
       }
-    } catch (const InvalidInput& ex) {
-      if (!convex_failure(ex)) throw;
-      out.load = LoadTrajectoryResult{};
-      out.load.status = Status::NumericalError;
-      out.load.failed_stage = LoadStage::LoadQpInfeasible;
-      out.load.message = fmt::format("load QP (Problem 2): the problem built is not valid ({})", ex.what());
+      lsum.astar_ms += r.timing.astar_ms;
+      lsum.sampling_ms += r.timing.sampling_ms;
+      lsum.corridor_ms += r.timing.corridor_ms;
+      lsum.qp_ms += r.timing.qp_ms;
+      return r;
+    };
+    if (e > 0.0) {
+      t0 = Clock::now();
+      const OccupancyGrid room = team_room_map(sc, base_map, e);
+      map_ms += ms_since(t0);
+      if (room.occupied(sc.start_load) || room.occupied(sc.goal_load)) continue;
+      out.load = plan_load(sc, room);
+    } else {
+      out.load = plan_load(sc, base_map);
     }
     if (last && !out.load.ok() && out.load.failed_stage == LoadStage::LoadQpInfeasible &&
         sc.team_planner.segments <= 0 && settings.fallback_segment_factor > 1.0 && out.load.segments > 0 &&
@@ -271,31 +280,15 @@ TeamPlanResult plan_team_stages(const Scenario& sc, const TeamPlanSettings& sett
       Scenario finer = sc;
       finer.team_planner.segments =
           static_cast<int>(std::ceil(settings.fallback_segment_factor * out.load.segments - 1e-9));
-      lsum.astar_ms += out.load.timing.astar_ms;
-      lsum.sampling_ms += out.load.timing.sampling_ms;
-      lsum.corridor_ms += out.load.timing.corridor_ms;
-      lsum.qp_ms += out.load.timing.qp_ms;
       const std::string first = out.load.message;
       const int first_segments = out.load.segments;
-      try {
-        out.load = plan_load_trajectory(finer, base_map, ls);
-      } catch (const InvalidInput& ex) {
-        if (!convex_failure(ex)) throw;
-        out.load = LoadTrajectoryResult{};
-        out.load.status = Status::NumericalError;
-        out.load.failed_stage = LoadStage::LoadQpInfeasible;
-        out.load.message = fmt::format("load QP (Problem 2): the problem built is not valid ({})", ex.what());
-      }
+      out.load = plan_load(finer, base_map);
       if (!out.load.ok())
         out.load.message = fmt::format("{} with {} segments; with {}: {}", first, first_segments,
                                        finer.team_planner.segments, out.load.message);
     }
     out.load.team_clearance = e;
     ++room_attempts;
-    lsum.astar_ms += out.load.timing.astar_ms;
-    lsum.sampling_ms += out.load.timing.sampling_ms;
-    lsum.corridor_ms += out.load.timing.corridor_ms;
-    lsum.qp_ms += out.load.timing.qp_ms;
     if (!out.load.ok()) {
       if (last) break;
       room_messages += fmt::format("{}room {:.2f} m: load trajectory: {}", room_messages.empty() ? "" : "; ", e,
@@ -312,33 +305,27 @@ TeamPlanResult plan_team_stages(const Scenario& sc, const TeamPlanSettings& sett
       tq.retry_seed_relative_sectors = false;
       tq.sequential_passes = settings.room_level_passes;  // 0: the next level follows
     }
-    try {
-      out.tension = plan_tensions(tin, tq);
-    } catch (const InvalidInput& ex) {
-      if (!convex_failure(ex)) throw;
-      out.tension = TensionResult{};
-      out.tension.status = Status::NumericalError;
-      out.tension.failed_stage = TensionStage::Socp;
-      out.tension.message = fmt::format("tension SOCP (Problem 3): the problem built is not valid ({})", ex.what());
-    }
-    tsum.sampling_ms += out.tension.timing.sampling_ms;
-    tsum.sectors_ms += out.tension.timing.sectors_ms;
-    tsum.socp_ms += out.tension.timing.socp_ms;
+    auto tensions = [&]() {
+      TensionResult r;
+      try {
+        r = plan_tensions(tin, tq);
+      } catch (const InvalidInput& ex) {
+        if (!convex_failure(ex)) throw;
+        r = TensionResult{};
+        r.status = Status::NumericalError;
+        r.failed_stage = TensionStage::Socp;
+        r.message = fmt::format("tension SOCP (Problem 3): the problem built is not valid ({})", ex.what());
+      }
+      tsum.sampling_ms += r.timing.sampling_ms;
+      tsum.sectors_ms += r.timing.sectors_ms;
+      tsum.socp_ms += r.timing.socp_ms;
+      return r;
+    };
+    out.tension = tensions();
     if (last && out.tension.failed_stage == TensionStage::Socp && settings.fallback_sector_pieces > tq.sector_pieces &&
         !command_deadline_passed()) {
       tq.sector_pieces = settings.fallback_sector_pieces;
-      TensionResult again;
-      try {
-        again = plan_tensions(tin, tq);
-      } catch (const InvalidInput& ex) {
-        if (!convex_failure(ex)) throw;
-        again.status = Status::NumericalError;
-        again.failed_stage = TensionStage::Socp;
-        again.message = fmt::format("the problem built is not valid ({})", ex.what());
-      }
-      tsum.sampling_ms += again.timing.sampling_ms;
-      tsum.sectors_ms += again.timing.sectors_ms;
-      tsum.socp_ms += again.timing.socp_ms;
+      TensionResult again = tensions();
       if (again.ok()) {
         out.tension = std::move(again);
       } else {  // both failed: say both, keep the first (its diagnosis names the blocking sector)
