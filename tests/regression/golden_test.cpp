@@ -3,7 +3,8 @@
 // (issues: single-vehicle plan-to-goal, architecture). The planners run without wall-time budget
 // (iteration budgets only), so the numbers do not depend on the machine's load.
 // Tolerances: iteration counts within max(2, 5 %), costs within 1e-4 relative (rounding differs
-// between -march=native and portable builds; a changed algorithm moves them much further).
+// between -march=native and portable builds; a changed algorithm moves them much further), the
+// team's tension costs within 2 % (see PlansKeepTheirCosts).
 // Re-record with  SLUNG_GOLDEN_PRINT=1 ./build/tests/test_regression --gtest_filter='Golden*'
 #include <gtest/gtest.h>
 
@@ -33,8 +34,8 @@ void expect_iterations(int got, int golden, const std::string& what) {
   const int tol = std::max(2, static_cast<int>(std::ceil(0.05 * golden)));
   EXPECT_NEAR(got, golden, tol) << what;
 }
-void expect_cost(double got, double golden, const std::string& what) {
-  EXPECT_NEAR(got, golden, 1e-4 * std::abs(golden)) << what;
+void expect_cost(double got, double golden, const std::string& what, double rel = 1e-4) {
+  EXPECT_NEAR(got, golden, rel * std::abs(golden)) << what;
 }
 
 struct SingleGolden {
@@ -105,7 +106,11 @@ TEST_P(GoldenTeam, PlansKeepTheirCosts) {
     std::printf("GOLDEN {\"%s\", %.6f, %.6f, %.4f, %d},\n", g.name, r.load.cost, r.tension.cost, r.load.team_clearance,
                 r.tension.socp_passes);
   expect_cost(r.load.cost, g.load_cost, "load cost");
-  expect_cost(r.tension.cost, g.tension_cost, "tension cost");
+  // Problem 3 is linearized around Algorithm 5's best sample: rounding that differs between CPUs
+  // (an AMD AVX2/FMA build against the recording machine's) can pick another sample of almost the
+  // same cost and move the tension optimum by about 1 % (team_narrow 1.1 %, team_cluttered
+  // 0.02 %); a changed algorithm moves it much further.
+  expect_cost(r.tension.cost, g.tension_cost, "tension cost", 0.02);
   EXPECT_NEAR(r.load.team_clearance, g.room, 1e-4);
   EXPECT_EQ(r.tension.socp_passes, g.socp_passes);
 }

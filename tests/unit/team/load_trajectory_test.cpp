@@ -72,11 +72,15 @@ void check_solution(const Scenario& sc, const LoadTrajectoryResult& r, const Loa
     EXPECT_LT(p.evaluate3(0.0, eta).norm(), 1e-5 * std::pow(10.0, eta)) << eta;
     EXPECT_LT(p.evaluate3(p.duration(), eta).norm(), 1e-5 * std::pow(10.0, eta)) << eta;
   }
-  // Continuity (3.14) at the joints up to order 5 (left and right limits).
+  // Continuity (3.14) at the joints up to order 5 (left and right limits). The equality rows hold
+  // to the QP's tolerance on the control points; the derivative's factor d!/(d - eta)! carries that
+  // into orders 4 and 5 ten times larger (measured 1.4e-4 relative at order 5 on an AMD AVX2 build,
+  // under 1e-4 on the recording machine); a missing continuity row would leave O(1) jumps.
   for (int k = 1; k < p.segments(); ++k)
     for (int eta = 0; eta <= 5; ++eta) {
       const Vec3 left = p.evaluate3(k * T - 1e-9, eta), right = p.evaluate3(k * T + 1e-9, eta);
-      EXPECT_LT((left - right).norm(), 1e-4 * (1.0 + left.norm())) << "joint " << k << " eta " << eta;
+      const double tol = (eta >= 4 ? 1e-3 : 1e-4) * (1.0 + left.norm());
+      EXPECT_LT((left - right).norm(), tol) << "joint " << k << " eta " << eta;
     }
   // Dense evaluation against the TRUE geometry: load sphere clear of every obstacle and floor.
   for (double t = 0.0; t <= p.duration(); t += 0.01) {
