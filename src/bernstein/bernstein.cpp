@@ -2,6 +2,7 @@
 #include "slung/bernstein/bernstein.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 #include <fmt/format.h>
@@ -42,6 +43,16 @@ double falling(int d, int r) {
 
 double binomial(int n, int k) {
   if (k < 0 || k > n || n < 0) return 0.0;
+  constexpr int kTable = 56;  // Pascal's triangle is exact in doubles up to here (< 2^53)
+  static const auto table = [] {
+    std::array<std::array<double, kTable + 1>, kTable + 1> c{};
+    for (int i = 0; i <= kTable; ++i) {
+      c[i][0] = c[i][i] = 1.0;
+      for (int j = 1; j < i; ++j) c[i][j] = c[i - 1][j - 1] + c[i - 1][j];
+    }
+    return c;
+  }();
+  if (n <= kTable) return table[static_cast<std::size_t>(n)][static_cast<std::size_t>(k)];
   k = std::min(k, n - k);
   double r = 1.0;
   for (int i = 1; i <= k; ++i) r = r * (n - k + i) / i;
