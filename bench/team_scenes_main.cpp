@@ -1,10 +1,10 @@
 // Success rates of the team planner on the seeded scene families (docs/team_benchmark.md):
-//   slung_team_scenes [--family NAME|all] [--count N] [--first SEED] [--vehicles N]
+//   slung_team_scenes [--family NAME|all] [--count N] [--first SEED | --seeds A,B,..] [--vehicles N] [--max-vehicles N]
 //                     [--failures DIR] [--jsonl FILE]
 //                     [--no-room] [--seed-bounds] [--passes N] [--pieces N] [--tension-degree N]
 //                     [--no-rigid] [--no-fixed-direction] [--tension-min-share S] [--refine N] [--large-team N] [--cruise V] [--boxes] [--shared-sector]
-//                     [--sector-vertices N] [--relative-pieces N] [--no-lazy] [--lazy-margin S] [--fallback-pieces N]
-//                     [--sector-pieces N] [--no-free-cones] [--no-file] [--room-fractions a,b,..]
+//                     [--sector-vertices N] [--relative-pieces N] [--no-lazy] [--lazy-margin S] [--fallback-pieces N] [--fallback-cruise F]
+//                     [--sector-pieces N] [--no-free-cones] [--no-file] [--file-margin RAD] [--room-fractions a,b,..]
 //                     (ablations)
 //   slung_team_scenes --scenario FILE [--count N] [--extra-obstacles K] [ablations]
 //                     (one scenario file planned N times: status, per-stage and total medians;
@@ -48,8 +48,9 @@ struct Row {
 int main(int argc, char** argv) {
   using namespace slung;
   std::string family = "all", failures, jsonl, scenario_file;
-  int count = 100, vehicles = 0;
+  int count = 100, vehicles = 0, max_vehicles = 0;
   std::uint64_t first = 1;
+  std::vector<std::uint64_t> seeds;  // --seeds: these instead of first .. first + count - 1
   int sector_vertices = 0;  // 0: the scene's (team_planner.sector_vertices)
   int extra_obstacles = 0;
   team::TeamPlanSettings settings;  // ablations: --no-room, --seed-bounds, --passes N, --pieces N
@@ -67,7 +68,16 @@ int main(int argc, char** argv) {
     else if (a == "--extra-obstacles") extra_obstacles = std::stoi(next());
     else if (a == "--count") count = std::stoi(next());
     else if (a == "--first") first = std::stoull(next());
+    else if (a == "--seeds") {  // comma-separated: exactly these seeds (instead of --first/--count)
+      const std::string list = next();
+      for (std::size_t p = 0; p < list.size();) {
+        const std::size_t q = std::min(list.find(',', p), list.size());
+        seeds.push_back(std::stoull(list.substr(p, q - p)));
+        p = q + 1;
+      }
+    }
     else if (a == "--vehicles") vehicles = std::stoi(next());
+    else if (a == "--max-vehicles") max_vehicles = std::stoi(next());  // skip larger teams (same scenes)
     else if (a == "--failures") failures = next();
     else if (a == "--jsonl") jsonl = next();
     else if (a == "--no-room") settings.team_room = false;
@@ -111,10 +121,12 @@ int main(int argc, char** argv) {
     else if (a == "--refine") settings.tension.socp.refine_max_iter = settings.load.qp.refine_max_iter = std::stoi(next());
     else if (a == "--large-team") settings.large_team = std::stoi(next());
     else if (a == "--fallback-pieces") settings.fallback_sector_pieces = std::stoi(next());
+    else if (a == "--fallback-cruise") settings.fallback_cruise_factor = std::stod(next());
     else if (a == "--boxes") settings.load.polytope_corridors = false;
     else if (a == "--shared-sector") settings.tension.per_vehicle_sectors = false;
     else if (a == "--no-free-cones") settings.tension.free_cones = false;
     else if (a == "--no-file") settings.tension.file_reference = false;
+    else if (a == "--file-margin") settings.tension.file_angle_margin = std::stod(next());
     else if (a == "--no-lazy") settings.tension.lazy_sector_rows = false;
     else if (a == "--lazy-margin") settings.tension.lazy_sector_margin = std::stod(next());
     else if (a == "--sector-vertices") sector_vertices = std::stoi(next());
@@ -196,10 +208,12 @@ int main(int argc, char** argv) {
   if (!jsonl.empty()) log.open(jsonl);
   std::map<std::pair<std::string, int>, Row> rows;
   std::vector<std::string> failed;
+  if (!seeds.empty()) count = static_cast<int>(seeds.size());
   for (auto f : fams) {
     for (int s = 0; s < count; ++s) {
-      const std::uint64_t seed = first + static_cast<std::uint64_t>(s);
+      const std::uint64_t seed = seeds.empty() ? first + static_cast<std::uint64_t>(s) : seeds[static_cast<std::size_t>(s)];
       auto g = scenes::generate_team_scene(f, seed, vehicles);
+      if (max_vehicles > 0 && g.vehicles > max_vehicles) continue;
       if (sector_vertices > 0) g.scenario.team_planner.sector_vertices = sector_vertices;
       const team::TeamPlanResult r = team::plan_team(g.scenario, settings);
       const auto* timing = r.result.timing_as<TeamPlanTiming>();

@@ -3,6 +3,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <optional>
 
 #include <fmt/format.h>
 
@@ -247,10 +248,10 @@ TeamPlanResult plan_team_stages(const Scenario& sc, const TeamPlanSettings& sett
     // the problem a stage built from the scenario, not about a key the user gave: the stage ends
     // as numerical_error, with the check's message.
     auto convex_failure = [](const InvalidInput& ex) { return ex.field().rfind("convex", 0) == 0; };
-    auto plan_load = [&](const Scenario& s, const OccupancyGrid& m) {
+    auto plan_load = [&](const Scenario& s, const OccupancyGrid& m, const LoadPlannerSettings& lps) {
       LoadTrajectoryResult r;
       try {
-        r = plan_load_trajectory(s, m, ls);
+        r = plan_load_trajectory(s, m, lps);
       } catch (const InvalidInput& ex) {
         if (!convex_failure(ex)) throw;
         r = LoadTrajectoryResult{};
@@ -264,15 +265,15 @@ TeamPlanResult plan_team_stages(const Scenario& sc, const TeamPlanSettings& sett
       lsum.qp_ms += r.timing.qp_ms;
       return r;
     };
+    std::optional<OccupancyGrid> room;
     if (e > 0.0) {
       t0 = Clock::now();
-      const OccupancyGrid room = team_room_map(sc, base_map, e);
+      room = team_room_map(sc, base_map, e);
       map_ms += ms_since(t0);
-      if (room.occupied(sc.start_load) || room.occupied(sc.goal_load)) continue;
-      out.load = plan_load(sc, room);
-    } else {
-      out.load = plan_load(sc, base_map);
+      if (room->occupied(sc.start_load) || room->occupied(sc.goal_load)) continue;
     }
+    const OccupancyGrid& level_map = room ? *room : base_map;
+    out.load = plan_load(sc, level_map, ls);
     if (last && !out.load.ok() && out.load.failed_stage == LoadStage::LoadQpInfeasible &&
         sc.team_planner.segments <= 0 && settings.fallback_segment_factor > 1.0 && out.load.segments > 0 &&
         !command_deadline_passed()) {
@@ -282,7 +283,7 @@ TeamPlanResult plan_team_stages(const Scenario& sc, const TeamPlanSettings& sett
           static_cast<int>(std::ceil(settings.fallback_segment_factor * out.load.segments - 1e-9));
       const std::string first = out.load.message;
       const int first_segments = out.load.segments;
-      out.load = plan_load(finer, base_map);
+      out.load = plan_load(finer, base_map, ls);
       if (!out.load.ok())
         out.load.message = fmt::format("{} with {} segments; with {}: {}", first, first_segments,
                                        finer.team_planner.segments, out.load.message);
@@ -331,6 +332,35 @@ TeamPlanResult plan_team_stages(const Scenario& sc, const TeamPlanSettings& sett
       } else {  // both failed: say both, keep the first (its diagnosis names the blocking sector)
         out.tension.message = fmt::format("{}; with {} sectors per segment: {}", out.tension.message, tq.sector_pieces,
                                           again.message);
+      }
+    }
+    if (!out.tension.ok() && out.tension.failed_stage == TensionStage::Socp && sc.team_planner.segments <= 0 &&
+        settings.fallback_cruise_factor > 0.0 && settings.fallback_cruise_factor < 1.0 && !command_deadline_passed()) {
+      // the load slower on the same map (more segments, and each sector sees less of its motion),
+      // with the level's sectors per segment (the finer ones of the try above on twice the
+      // segments made failing forests take 100 s)
+      LoadPlannerSettings slow = ls;
+      slow.cruise_speed *= settings.fallback_cruise_factor;
+      LoadTrajectoryResult slow_load = plan_load(sc, level_map, slow);
+      if (slow_load.ok()) {
+        const TensionInput fast = tin;
+        tin.load = slow_load.trajectory;
+        tin.obstacles = near_load_path_obstacles(sc, tin.load);
+        tq.sector_pieces = ts.sector_pieces;
+        tq.sequential_passes = ts.sequential_passes;  // also before the last level: this is its last try
+        TensionResult again = tensions();
+        if (again.ok()) {
+          slow_load.team_clearance = e;
+          out.load = std::move(slow_load);
+          out.tension = std::move(again);
+        } else {
+          out.tension.message =
+              fmt::format("{}; at {:.2g} m/s: {}", out.tension.message, slow.cruise_speed, again.message);
+          tin = fast;
+        }
+      } else {
+        out.tension.message =
+            fmt::format("{}; at {:.2g} m/s: load trajectory: {}", out.tension.message, slow.cruise_speed, slow_load.message);
       }
     }
     if (out.tension.ok()) {

@@ -148,6 +148,7 @@ TEST(TeamScenes, RigidFormationReferenceWhenNoSampleIsFeasible) {
   ASSERT_EQ(g.vehicles, 5);
   TeamPlanSettings off;
   off.tension.rigid_reference = false;
+  off.fallback_cruise_factor = 0.0;  // the slower load would rescue it too: this cause alone
   const auto a = plan_team(g.scenario, off);
   EXPECT_EQ(a.failed_stage, "tension_socp") << a.result.message;
   const auto b = plan_team(g.scenario);
@@ -213,6 +214,7 @@ TEST(TeamScenes, FixedDirectionReferenceSharesTheInertia) {
   ASSERT_EQ(g.vehicles, 6);
   TeamPlanSettings off;
   off.tension.fixed_direction_reference = false;
+  off.fallback_cruise_factor = 0.0;  // the slower load would rescue it too: this cause alone
   const auto a = plan_team(g.scenario, off);
   EXPECT_FALSE(a.ok());
   EXPECT_EQ(a.failed_stage, "tension_socp") << a.result.message;
@@ -373,6 +375,7 @@ TEST(TeamScenes, FinerSectorsWhenProblem3IsInfeasible) {
   ASSERT_EQ(g.scenario.team.count, 3);
   TeamPlanSettings one;
   one.room_levels = {0.0};  // the last level only: the one the fallback applies to
+  one.fallback_cruise_factor = 0.0;  // this try alone
   one.fallback_sector_pieces = 0;
   const auto a = plan_team(g.scenario, one);
   EXPECT_FALSE(a.ok());
@@ -392,6 +395,7 @@ TEST(TeamScenes, MoreSegmentsWhenTheLoadQpIsInfeasible) {
   const auto g = scenes::generate_team_scene(TeamFamily::Forest, 58);
   ASSERT_EQ(g.scenario.team.count, 3);
   TeamPlanSettings s;
+  s.fallback_cruise_factor = 0.0;  // this try alone
   s.fallback_segment_factor = 1.0;
   const auto a = plan_team(g.scenario, s);
   EXPECT_FALSE(a.ok());
@@ -401,4 +405,29 @@ TEST(TeamScenes, MoreSegmentsWhenTheLoadQpIsInfeasible) {
   ASSERT_TRUE(b.ok()) << b.result.message;
   EXPECT_TRUE(b.check.ok());
   EXPECT_EQ(b.load.segments, static_cast<int>(std::ceil(1.5 * a.load.segments - 1e-9)));
+}
+
+// Forests: Problem 3 infeasible on a room level is planned once more on the same level with the
+// load at half the cruise speed (fallback_cruise_factor): each sector of a part of a segment then
+// covers half the load's motion, and there are more segments. Forest seed 39 (four vehicles)
+// fails on every level without the slower try and solves (dense check included) with it.
+TEST(TeamScenes, SlowerLoadWhenProblem3IsInfeasible) {
+#ifdef SLUNG_TEST_UNDER_ASAN
+  GTEST_SKIP() << "a 10-25 s plan in Release: too slow for the sanitizer build (the Release suite runs it)";
+#endif
+  const auto g = scenes::generate_team_scene(TeamFamily::Forest, 39);
+  ASSERT_EQ(g.scenario.team.count, 4);
+  TeamPlanSettings s;
+  s.fallback_cruise_factor = 0.0;
+  const auto a = plan_team(g.scenario, s);
+  EXPECT_FALSE(a.ok());
+  EXPECT_EQ(a.failed_stage, "tension_socp") << a.result.message;
+  s.fallback_cruise_factor = 0.5;
+  const auto b = plan_team(g.scenario, s);
+  ASSERT_TRUE(b.ok()) << b.result.message;
+  EXPECT_TRUE(b.check.ok());
+  // the load at half speed: at least the straight distance / 0.5 m/s + the 2 s ramp, less a
+  // segment of rounding (the fast tries take the A* path's length / 1 m/s + 2 s)
+  const double straight = (g.scenario.goal_load - g.scenario.start_load).norm();
+  EXPECT_GE(b.load.trajectory.duration(), straight / 0.5 + 2.0 - 1.0) << b.load.trajectory.duration();
 }
