@@ -64,11 +64,12 @@ struct TeamPlanSettings {
   // corridors follow the sample more closely; measured on forests, docs/team_benchmark.md).
   // <= 1: no second try.
   double fallback_segment_factor = 1.5;
-  // On any room level, when Problem 3 stays infeasible (after the try above on the last level)
-  // with `segments: auto`, the load is planned once more on that level's map at this factor times
-  // load.cruise_speed, and Problem 3 once more on it (the sector of each part of a segment then
-  // covers half the load's motion, and there are more segments; measured on forests,
-  // docs/team_benchmark.md). Outside (0, 1): no slower try.
+  // On any room level, when Problem 3 stays infeasible (on the last level also after the
+  // finer-sector try) with `segments: auto`, the load is planned once more on that level's map at
+  // this factor times load.cruise_speed, and Problem 3 once more on it with tension.sector_pieces
+  // and tension.sequential_passes (also on levels before the last: this is the level's last
+  // try). The sector of each part of a segment then covers half the load's motion, and there are
+  // more segments (measured on forests, docs/team_benchmark.md). Outside (0, 1): no slower try.
   double fallback_cruise_factor = 0.5;
   double sample_dt = 0.01;          // [s] output sampling
   bool run_checker = true;
