@@ -342,8 +342,7 @@ TeamPlanResult plan_team_stages(const Scenario& sc, const TeamPlanSettings& sett
       LoadPlannerSettings slow = ls;
       slow.cruise_speed *= settings.fallback_cruise_factor;
       LoadTrajectoryResult slow_load = plan_load(sc, level_map, slow);
-      if (slow_load.ok()) {
-        const TensionInput fast = tin;
+      if (slow_load.ok()) {  // tin is set anew on every level: no need to restore it
         tin.load = slow_load.trajectory;
         tin.obstacles = near_load_path_obstacles(sc, tin.load);
         tq.sector_pieces = ts.sector_pieces;
@@ -356,7 +355,6 @@ TeamPlanResult plan_team_stages(const Scenario& sc, const TeamPlanSettings& sett
         } else {
           out.tension.message =
               fmt::format("{}; at {:.2g} m/s: {}", out.tension.message, slow.cruise_speed, again.message);
-          tin = fast;
         }
       } else {
         out.tension.message =
