@@ -2,6 +2,7 @@ cmake_minimum_required(VERSION 3.25)
 project(slung VERSION 0.1.0 LANGUAGES CXX)
 
 option(SLUNG_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(SLUNG_BUILD_REGRESSION_TESTS "With SLUNG_BUILD_TESTS: also the regression suite tests/regression/ (label regression)" ON)
 option(SLUNG_BUILD_BENCH "Build Google Benchmark benchmarks" OFF)
 option(SLUNG_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
 option(SLUNG_BUILD_FUZZ "Build the libFuzzer targets in fuzz/ (clang; implies the sanitizers)" OFF)

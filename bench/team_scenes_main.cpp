@@ -101,6 +101,9 @@ int main(int argc, char** argv) {
     }
     else if (a == "--level-passes") settings.room_level_passes = std::stoi(next());
     else if (a == "--passes") settings.tension.sequential_passes = std::stoi(next());
+    else if (a == "--sector-dbeta") settings.tension.sector_dbeta = std::stod(next());
+    else if (a == "--sector-time-step") settings.tension.sector_time_step = std::stod(next());
+    else if (a == "--clearance-margin") settings.tension.clearance_margin = std::stod(next());
     else if (a == "--pieces") settings.tension.first_tension_pieces = std::stoi(next());
     else if (a == "--tension-degree") settings.tension.degree = std::stoi(next()), settings.large_team_tension_degree = 0;
     else if (a == "--no-rigid") settings.tension.rigid_reference = false;

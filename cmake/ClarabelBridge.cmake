@@ -10,7 +10,10 @@ if(NOT SLUNG_CARGO OR NOT EXISTS "${SLUNG_CARGO}")
 endif()
 
 set(_slung_crate_dir ${PROJECT_SOURCE_DIR}/rust/slung_clarabel)
-set(_slung_cargo_target ${CMAKE_BINARY_DIR}/cargo)
+# Another build tree's cargo directory may be shared (scripts/test.sh: the sanitizer build links
+# the Release build's archive; the Rust crate is not instrumented either way).
+set(SLUNG_CARGO_TARGET_DIR "${CMAKE_BINARY_DIR}/cargo" CACHE PATH "cargo's target directory for the Clarabel bridge")
+set(_slung_cargo_target ${SLUNG_CARGO_TARGET_DIR})
 set(_slung_clarabel_lib ${_slung_cargo_target}/release/${CMAKE_STATIC_LIBRARY_PREFIX}slung_clarabel${CMAKE_STATIC_LIBRARY_SUFFIX})
 file(GLOB _slung_crate_srcs CONFIGURE_DEPENDS ${_slung_crate_dir}/src/*.rs)
 
@@ -40,6 +43,10 @@ slung_module(team EXTRA_LIBS
   $<INSTALL_INTERFACE:$<INSTALL_PREFIX>/${CMAKE_INSTALL_LIBDIR}/${_slung_clarabel_name}>
   Threads::Threads ${CMAKE_DL_LIBS} m)
 add_dependencies(slung_team slung_clarabel_build)
+# Unity builds (scripts/test.sh's sanitizer build): the two largest translation units compile on
+# their own, beside the rest (together with the others they would be one long serial job).
+set_source_files_properties(${PROJECT_SOURCE_DIR}/src/team/tension.cpp ${PROJECT_SOURCE_DIR}/src/team/load_trajectory.cpp
+  PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 target_compile_definitions(slung_team PUBLIC SLUNG_HAVE_TEAM=1)
 set(SLUNG_TEAM_AVAILABLE ON)
 message(STATUS "slung: team planner enabled (cargo: ${SLUNG_CARGO})")

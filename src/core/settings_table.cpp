@@ -1,4 +1,5 @@
 #include "slung/core/settings_table.hpp"
+#include "slung/core/types.hpp"
 
 #include <cmath>
 #include <fmt/format.h>
@@ -10,7 +11,6 @@ namespace slung::settings {
 
 namespace {
 
-constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // Range shorthands.
 constexpr Range positive() { return {0.0, kInf, true, false}; }

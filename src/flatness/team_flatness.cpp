@@ -82,11 +82,6 @@ VJet normalize(const VJet& v, int ord, SJet* norm_out = nullptr) {
 
 Vec3 vee(const Mat3& m) { return Vec3(m(2, 1) - m(1, 2), m(0, 2) - m(2, 0), m(1, 0) - m(0, 1)) * 0.5; }
 
-Mat3 hat(const Vec3& w) {
-  Mat3 m;
-  m << 0, -w.z(), w.y(), w.z(), 0, -w.x(), -w.y(), w.x(), 0;
-  return m;
-}
 
 }  // namespace
 
@@ -160,10 +155,10 @@ void vehicle_from_tension(const std::array<Vec3, kTensionDerivatives>& tension,
   Rdd << xb[2], yb[2], zb[2];
   out.rotation = R;
   out.attitude = Quat(R).normalized();
-  // hat(Omega) = R^T dR;  d/dt hat(Omega) = R^T ddR + hat(Omega)^2   (dR^T dR = -hat(Omega)^2).
+  // skew(Omega) = R^T dR;  d/dt skew(Omega) = R^T ddR + skew(Omega)^2   (dR^T dR = -skew(Omega)^2).
   const Mat3 W = R.transpose() * Rd;
   out.omega = vee(W);
-  const Mat3 Wh = hat(out.omega);
+  const Mat3 Wh = skew(out.omega);
   out.omega_dot = vee(R.transpose() * Rdd + Wh * Wh);
   out.moment = inertia * out.omega_dot + out.omega.cross(inertia * out.omega);
 }

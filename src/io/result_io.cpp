@@ -32,7 +32,7 @@ namespace {
 
 using nlohmann::json;
 
-constexpr std::string_view kFormat = "slung-result/1";
+constexpr std::string_view kResultFormat = "slung-result/1";
 constexpr int kSignificantDigits = 9;
 
 // The temporary file of the write in progress, for the signal handler (one write at a time).
@@ -458,7 +458,7 @@ json trajectory_to_json(const Trajectory& tr) {
 
 json result_to_json(const Result& r) {
   json j;
-  j["format"] = kFormat;
+  j["format"] = kResultFormat;
   j["system"] = r.system;
   j["command"] = r.command;
   j["status"] = std::string(to_string(r.status));

@@ -29,7 +29,7 @@
 namespace slung::io {
 namespace {
 
-constexpr std::string_view kFormat = "slung-scenario/1";
+constexpr std::string_view kScenarioFormat = "slung-scenario/1";
 constexpr double kDeg = std::numbers::pi / 180.0;
 
 using ScenarioError = InvalidFileInput;
@@ -537,8 +537,8 @@ Scenario parse_root(const Ctx& ctx, const YAML::Node& root) {
 
   // Format first: a file of another kind should be reported as such, not by its first odd key.
   const std::string format = ctx.string(s.require("format"), "format");
-  if (format != kFormat) {
-    ctx.fail("format", fmt::format("unsupported format '{}' (this reader accepts '{}')", format, kFormat));
+  if (format != kScenarioFormat) {
+    ctx.fail("format", fmt::format("unsupported format '{}' (this reader accepts '{}')", format, kScenarioFormat));
   }
   s.allow({"format", "name", "system", "gravity", "vehicle", "load", "cable", "start", "goal", "obstacles", "world",
            "vehicles", settings::section_of<PlannerSettings>().name, settings::section_of<ControllerSettings>().name,
@@ -781,7 +781,7 @@ nlohmann::json scenario_to_json(const Scenario& sc) {
   using nlohmann::json;
   const bool team = sc.system == SystemKind::Team;
   json j;
-  j["format"] = kFormat;
+  j["format"] = kScenarioFormat;
   j["name"] = sc.name;
   j["system"] = team ? "team" : "single";
   j["gravity"] = sc.gravity;

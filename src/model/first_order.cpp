@@ -8,15 +8,6 @@
 #include <cmath>
 
 namespace slung::model {
-namespace {
-
-inline Mat3 skew(const Vec3& v) {
-  Mat3 s;
-  s << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
-  return s;
-}
-
-}  // namespace
 
 FirstOrderParams FirstOrderParams::from(const Scenario& sc) {
   FirstOrderParams p;

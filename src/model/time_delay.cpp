@@ -12,12 +12,6 @@
 namespace slung::model {
 namespace {
 
-inline Mat3 skew(const Vec3& v) {
-  Mat3 s;
-  s << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
-  return s;
-}
-
 void require_positive(double v, const char* name) {
   if (!(v > 0.0) || !std::isfinite(v)) {
     throw InvalidInput(name, "must be positive and finite, got " + std::to_string(v));

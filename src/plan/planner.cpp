@@ -1,4 +1,5 @@
 #include "slung/plan/planner.hpp"
+#include "slung/core/timing.hpp"
 
 #include "slung/core/settings_table.hpp"
 #include "slung/solver/augmented_lagrangian.hpp"
@@ -28,9 +29,6 @@ using model::Idx;
 
 namespace {
 using Clock = std::chrono::steady_clock;
-double ms_since(Clock::time_point t) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
-}
 }  // namespace
 
 // Augmented Lagrangian (2.24) for constraints c >= 0 in the Powell-Hestenes-Rockafellar form

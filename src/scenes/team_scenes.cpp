@@ -38,7 +38,7 @@ std::uint64_t family_stream(TeamFamily f) { return 0x5C3E0000ull + static_cast<s
 double cyl_gap(const Cyl& a, const Cyl& b) { return std::hypot(a.x - b.x, a.y - b.y) - a.r - b.r; }
 double point_cyl(const Vec3& p, const Cyl& c) { return std::hypot(p.x() - c.x, p.y() - c.y) - c.r; }
 
-struct Draft {
+struct TeamDraft {
   std::string name;
   int vehicles = 3;
   Vec3 start, goal, lo, hi;
@@ -47,7 +47,7 @@ struct Draft {
   double min_gap = 0.0;
 };
 
-GeneratedScene finish(const Draft& d) {
+GeneratedScene finish(const TeamDraft& d) {
   std::string y = fmt::format(kTeamHeader, d.name, d.vehicles, d.start.x(), d.start.y(), d.start.z(), d.goal.x(),
                               d.goal.y(), d.goal.z(), d.lo.x(), d.lo.y(), d.lo.z(), d.hi.x(), d.hi.y(), d.hi.z());
   if (d.cyl.empty() && d.box.empty()) {
@@ -71,8 +71,8 @@ GeneratedScene finish(const Draft& d) {
 }
 
 // Families (a)-(c): cylinders between start (0, 0, 1) and goal (12, 0, 1), world 15 x 9 x 3.5 m.
-Draft cylinders(Random& rng, double gap, int vehicles) {
-  Draft d;
+TeamDraft cylinders(Random& rng, double gap, int vehicles) {
+  TeamDraft d;
   d.vehicles = vehicles;
   d.start = Vec3(0, 0, 1);
   d.goal = Vec3(12, 0, 1);
@@ -92,8 +92,8 @@ Draft cylinders(Random& rng, double gap, int vehicles) {
 
 // (d): a wall across the whole world (two boxes, floor to ceiling) with a passage; the straight
 // path crosses the wall at up to 30 deg, aimed near (not at) the passage.
-Draft passage(Random& rng, int vehicles) {
-  Draft d;
+TeamDraft passage(Random& rng, int vehicles) {
+  TeamDraft d;
   d.vehicles = vehicles;
   const double xw = rng.uniform(5.0, 7.0), t = rng.uniform(0.3, 1.0), w = rng.uniform(1.5, 2.5);
   const double yc = rng.uniform(-2.0, 2.0);
@@ -113,8 +113,8 @@ Draft passage(Random& rng, int vehicles) {
 }
 
 // (e): free space, 2-30 m in any horizontal direction, heights 0.8-2 m; bounds 3 m around.
-Draft free_space(Random& rng, int vehicles) {
-  Draft d;
+TeamDraft free_space(Random& rng, int vehicles) {
+  TeamDraft d;
   d.vehicles = vehicles;
   const double D = rng.uniform(2.0, 30.0), az = rng.uniform(-M_PI, M_PI);
   d.start = Vec3(0, 0, rng.uniform(0.8, 2.0));
@@ -131,8 +131,8 @@ Draft free_space(Random& rng, int vehicles) {
 
 // (f) window: two boxes across the world's width and height, a 1.0-1.5 m window between them;
 // start and goal 2-3 m either side. World 6 m wide, 3 m high.
-Draft window(Random& rng, int vehicles) {
-  Draft d;
+TeamDraft window(Random& rng, int vehicles) {
+  TeamDraft d;
   d.vehicles = vehicles;
   const double t = rng.uniform(0.2, 0.5), w = rng.uniform(1.0, 1.5), yc = rng.uniform(-0.5, 0.5);
   const double ds = rng.uniform(2.0, 3.0), dg = rng.uniform(2.0, 3.0);
@@ -148,8 +148,8 @@ Draft window(Random& rng, int vehicles) {
 
 // (f) forest: pillars r 0.1-0.25 m in a 3-5 m deep band across the 6 m wide world, every gap
 // (pillar-pillar and pillar-wall) >= 0.9 m; start and goal 2-3 m either side of the band.
-Draft forest(Random& rng, int vehicles) {
-  Draft d;
+TeamDraft forest(Random& rng, int vehicles) {
+  TeamDraft d;
   d.vehicles = vehicles;
   const double depth = rng.uniform(3.0, 5.0), ds = rng.uniform(2.0, 3.0), dg = rng.uniform(2.0, 3.0);
   const double gap = 0.9;
@@ -195,7 +195,7 @@ std::optional<TeamFamily> team_family_from_string(std::string_view name) {
 GeneratedScene generate_team_scene(TeamFamily family, std::uint64_t seed, int vehicles) {
   Random rng(seed, family_stream(family));
   auto count = [&](int lo, int hi) { return vehicles > 0 ? vehicles : static_cast<int>(rng.integer(lo, hi)); };
-  Draft d;
+  TeamDraft d;
   switch (family) {
     case TeamFamily::Cylinders: d = cylinders(rng, 2.0, count(3, 5)); break;
     case TeamFamily::CylindersTight: d = cylinders(rng, 1.6, count(3, 3)); break;

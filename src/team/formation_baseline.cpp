@@ -1,6 +1,7 @@
 // Formation-control baseline (seed 4.2.4, after its ref. [45]); see
 // include/slung/team/formation_baseline.hpp and docs/team_control.md.
 #include "slung/team/formation_baseline.hpp"
+#include "slung/core/timing.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -20,11 +21,7 @@ using Clock = std::chrono::steady_clock;
 using Vec2 = Eigen::Vector2d;
 using SpMat = Eigen::SparseMatrix<double>;
 using Trip = Eigen::Triplet<double>;
-constexpr double kInf = std::numeric_limits<double>::infinity();
 
-double ms_since(Clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
 
 // Candidate unit directions on the circle.
 std::vector<Vec2> directions(int m) {

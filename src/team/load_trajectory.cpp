@@ -1,6 +1,7 @@
 // Load trajectory of the team planner, seed Section 3.2 / Problem 2. Conventions and
 // derivations: docs/team_load.md; API: include/slung/team/load_trajectory.hpp.
 #include "slung/team/load_trajectory.hpp"
+#include "slung/core/timing.hpp"
 #include "slung/core/settings_table.hpp"
 
 #include <Eigen/Dense>
@@ -23,9 +24,6 @@ using Trip = Eigen::Triplet<double>;
 using Clock = std::chrono::steady_clock;
 using RowMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
-double ms_since(Clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
 
 void validate(const Scenario& sc, const LoadPlannerSettings& s) {
   const auto& tp = sc.team_planner;

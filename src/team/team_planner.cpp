@@ -1,5 +1,6 @@
 // Team planner pipeline, see include/slung/team/team_planner.hpp.
 #include "slung/team/team_planner.hpp"
+#include "slung/core/timing.hpp"
 
 #include <chrono>
 #include <cmath>
@@ -16,7 +17,6 @@ namespace slung::team {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
 const char* load_stage_name(LoadStage s) {
   switch (s) {
@@ -298,13 +298,14 @@ TeamPlanResult plan_team_stages(const Scenario& sc, const TeamPlanSettings& sett
     }
     tin.load = out.load.trajectory;
     tin.obstacles = near_load_path_obstacles(sc, tin.load);  // large scenes: the ones in reach (map_points.cpp)
-    // Levels before the last get one tension attempt without sequential passes: when the
-    // roomy path does not admit a tension history quickly, the next level is tried.
+    // Levels before the last get one tension attempt with room_level_passes sequential passes
+    // (and no restarts): when the roomy path does not admit a tension history, the next level
+    // is tried.
     TensionSettings tq = ts;
     if (!last) {
       tq.centre_fit = ts.centre_fit == CentreFit::Never ? CentreFit::Never : CentreFit::Always;
       tq.retry_seed_relative_sectors = false;
-      tq.sequential_passes = settings.room_level_passes;  // 0: the next level follows
+      tq.sequential_passes = settings.room_level_passes;
     }
     auto tensions = [&]() {
       TensionResult r;

@@ -1,5 +1,6 @@
 // Tension histories, seed Section 3.3. See include/slung/team/tension.hpp and docs/team_tension.md.
 #include "slung/team/tension.hpp"
+#include "slung/core/timing.hpp"
 #include "slung/core/settings_table.hpp"
 
 #include <algorithm>
@@ -29,12 +30,6 @@ using Clock = std::chrono::steady_clock;
 using bernstein::PiecewiseBernstein;
 using bernstein::PiecewiseLayout;
 using SpMat = Eigen::SparseMatrix<double>;
-
-double ms_since(Clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
-
-constexpr double kInf = std::numeric_limits<double>::infinity();
 
 
 Vec3 unit_dir(double azimuth, double elevation) {

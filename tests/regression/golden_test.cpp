@@ -19,14 +19,13 @@
 #ifdef SLUNG_HAVE_TEAM
 #include "slung/team/team_planner.hpp"
 #endif
+#include "support/test_support.hpp"
 
 using namespace slung;
 
 namespace {
 
-Scenario example(const std::string& name) {
-  return io::load_scenario(std::string(SLUNG_SOURCE_DIR) + "/examples/" + name + ".yaml");
-}
+using slung::test_support::example;
 
 bool printing() { return std::getenv("SLUNG_GOLDEN_PRINT") != nullptr; }
 

@@ -8,14 +8,13 @@
 #include "slung/control/geometric.hpp"
 #include "slung/control/mpc.hpp"
 #include "slung/io/scenario_io.hpp"
+#include "support/test_support.hpp"
 
 using namespace slung;
 using model::Idx;
 
 namespace {
-Scenario example(const char* name) {
-  return io::load_scenario(std::string(SLUNG_SOURCE_DIR) + "/examples/" + name);
-}
+using slung::test_support::example;
 }  // namespace
 
 TEST(GeometricController, ReturnsHoverAtTheReference) {

@@ -13,6 +13,7 @@
 #include "slung/sim/attitude_controller.hpp"
 #include "slung/sim/disturbance.hpp"
 #include "slung/sim/truth_model.hpp"
+#include "support/test_support.hpp"
 
 // Counting global allocator: every heap allocation in this process goes through here (malloc and
 // free underneath, which GCC's new/delete pairing check cannot see through).
@@ -46,8 +47,8 @@ using namespace slung;
 using model::Idx;
 
 namespace {
-Scenario example(const char* name) {
-  Scenario sc = io::load_scenario(std::string(SLUNG_SOURCE_DIR) + "/examples/" + name);
+Scenario budgeted_example(const char* name) {
+  Scenario sc = test_support::example(name);
   sc.planner.time_budget_s = 10.0;
   return sc;
 }
@@ -61,7 +62,7 @@ TYPED_TEST_SUITE(MpcOfEveryModel, Models);
 
 TYPED_TEST(MpcOfEveryModel, StepAllocatesNoHeapMemory) {
   using M = TypeParam;
-  Scenario sc = example("gap.yaml");
+  Scenario sc = budgeted_example("gap.yaml");
   if (std::is_same_v<M, model::SlungTimeDelay>) sc.vehicle.attitude_model = AttitudeModel::TimeDelay;
   plan::BasicPlanner<M> planner(sc);
   const plan::Plan p = planner.plan(planner.model().rest_state(sc.start_load), sc.goal_load);
@@ -95,7 +96,7 @@ TYPED_TEST(MpcOfEveryModel, StepAllocatesNoHeapMemory) {
 // with 200 small spheres around its path, at states moved off the plan (each a refresh of the
 // stage's lists), after a solve.
 TEST(StageCulling, StagesAllocateNoHeapMemory) {
-  Scenario sc = example("gap.yaml");
+  Scenario sc = budgeted_example("gap.yaml");
   std::srand(3);
   auto r = [] { return std::rand() / double(RAND_MAX) - 0.5; };
   for (int i = 0; i < 200; ++i) {
@@ -130,7 +131,7 @@ TEST(StageCulling, StagesAllocateNoHeapMemory) {
 // The time-delay model's limits: the force's tilt cone and |u| <= f_max with u_z in the thrust
 // range, and the tension floor (the delivered force's tension, affine in u_z).
 TEST(Mpc, TimeDelayLimitsKeepTheConeTheRangeAndTheTension) {
-  Scenario sc = example("free.yaml");
+  Scenario sc = budgeted_example("free.yaml");
   sc.vehicle.attitude_model = AttitudeModel::TimeDelay;
   control::TimeDelayMpc mpc(sc);
   mpc.set_goal(sc.goal_load);
@@ -154,7 +155,7 @@ TEST(Mpc, TimeDelayLimitsKeepTheConeTheRangeAndTheTension) {
 // Closed loop against the truth model (no noise): hover at a point, a 0.3 s push of 15 N on the
 // vehicle displaces the load; the MPC brings it back within 5 cm and damps the swing.
 TEST(Mpc, RejectsAPushInTheTruthModel) {
-  Scenario sc = example("free.yaml");
+  Scenario sc = budgeted_example("free.yaml");
   sc.goal_load = sc.start_load;
   auto& ss = sc.simulation;
   ss.noise_position = ss.noise_velocity = ss.noise_attitude = ss.noise_cable_angle = ss.noise_cable_rate = 0.0;
@@ -185,7 +186,7 @@ TEST(Mpc, RejectsAPushInTheTruthModel) {
 }
 
 TEST(Mpc, AdaptiveHorizonWithinLimits) {
-  Scenario sc = example("free.yaml");
+  Scenario sc = budgeted_example("free.yaml");
   control::Mpc mpc(sc);
   mpc.set_goal(sc.goal_load);
   control::MpcStepInfo info;
@@ -200,7 +201,7 @@ TEST(Mpc, AdaptiveHorizonWithinLimits) {
 // The MPC's limits are the planner's: the tilt cone r^2 + p^2 <= t^2 with t of
 // plan::tilt_setpoint_limit (a far goal saturates it), and the tension floor.
 TEST(Mpc, SaturatesOnThePlannersTiltConeAndTheTensionFloor) {
-  Scenario sc = example("free.yaml");
+  Scenario sc = budgeted_example("free.yaml");
   control::Mpc mpc(sc);
   mpc.set_goal(sc.goal_load);
   control::MpcStepInfo info;
@@ -222,7 +223,7 @@ TEST(Mpc, SaturatesOnThePlannersTiltConeAndTheTensionFloor) {
 }
 
 TEST(Mpc, ThrustForTensionGivesThatTension) {
-  Scenario sc = example("free.yaml");
+  Scenario sc = budgeted_example("free.yaml");
   model::SlungFirstOrder m{model::FirstOrderParams::from(sc)};
   const plan::SafetyModel safety(sc, sc.planner);
   model::State x = m.rest_state(Vec3(0, 0, 1));

@@ -14,9 +14,8 @@ using namespace slung::model;
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
-TimeDelayState random_state(std::mt19937& rng, double l) {
+TimeDelayState random_td_state(std::mt19937& rng, double l) {
   std::normal_distribution<double> n(0.0, 1.0);
   TimeDelayState x;
   for (int i = 0; i < kTdNx; ++i) x(i) = n(rng);
@@ -31,7 +30,7 @@ TimeDelayState random_state(std::mt19937& rng, double l) {
   return x;
 }
 
-TimeDelayInput random_input(std::mt19937& rng) {
+TimeDelayInput random_td_input(std::mt19937& rng) {
   std::normal_distribution<double> n(0.0, 1.0);
   return TimeDelayInput(4.0 * n(rng), 4.0 * n(rng), 25.0 + 3.0 * n(rng));
 }
@@ -87,8 +86,8 @@ TEST(TimeDelayModel, TranslationalPartEqualsFirstOrderModel) {
   SlungFirstOrder fo{FirstOrderParams{}};
   std::mt19937 rng(23);
   for (int trial = 0; trial < 10; ++trial) {
-    const TimeDelayState x = random_state(rng, 1.2);
-    const TimeDelayInput u = random_input(rng);
+    const TimeDelayState x = random_td_state(rng, 1.2);
+    const TimeDelayInput u = random_td_input(rng);
     const Vec3 F = SlungTimeDelay::force(x, u);
     State xf;
     xf.head<12>() = x.head<12>();
@@ -108,8 +107,8 @@ TEST(TimeDelayModel, ContinuousJacobiansMatchFiniteDifferences) {
   SlungTimeDelay m{TimeDelayParams{}};
   std::mt19937 rng(7);
   for (int trial = 0; trial < 20; ++trial) {
-    const TimeDelayState x = random_state(rng, 1.2);
-    const TimeDelayInput u = random_input(rng);
+    const TimeDelayState x = random_td_state(rng, 1.2);
+    const TimeDelayInput u = random_td_input(rng);
     TimeDelayState f0, f1, fp, fm;
     TimeDelayStateMatrix A;
     TimeDelayInputMatrix B;
@@ -144,8 +143,8 @@ TEST(TimeDelayModel, DiscreteJacobiansMatchFiniteDifferences) {
     p.delay = delay;
     SlungTimeDelay m{p};
     for (int trial = 0; trial < 8; ++trial) {
-      const TimeDelayState x = random_state(rng, 1.2);
-      const TimeDelayInput u = random_input(rng);
+      const TimeDelayState x = random_td_state(rng, 1.2);
+      const TimeDelayInput u = random_td_input(rng);
       const double dt = 0.05;  // the planner's step; 2 dt / gamma_h up to 2 (RK4 stable below 2.78)
       TimeDelayState nx, ns, np, nm;
       TimeDelayStateMatrix Ad;
@@ -246,7 +245,7 @@ TEST(TimeDelayModel, SlowSinusoidIsDelayedByGamma) {
 TEST(TimeDelayModel, CableConstraintPreservedByRK4) {
   SlungTimeDelay m{TimeDelayParams{}};
   std::mt19937 rng(3);
-  TimeDelayState x = random_state(rng, 1.2);
+  TimeDelayState x = random_td_state(rng, 1.2);
   x.segment<3>(TdIdx::w) *= 0.5;
   const double h = 0.01;
   for (int k = 0; k < 500; ++k) {

@@ -12,6 +12,7 @@
 #include "slung/scenes/single_scenes.hpp"
 #include "slung/jobs/single.hpp"
 #include "slung/sim/single.hpp"
+#include "support/test_support.hpp"
 
 using namespace slung;
 using namespace slung::plan;
@@ -19,9 +20,7 @@ using model::Idx;
 
 namespace {
 
-Scenario example(const std::string& name) {
-  return io::load_scenario(std::string(SLUNG_SOURCE_DIR) + "/examples/" + name + ".yaml");
-}
+using slung::test_support::example;
 
 }  // namespace
 

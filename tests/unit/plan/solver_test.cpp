@@ -9,6 +9,7 @@
 #include "slung/io/scenario_io.hpp"
 #include "slung/plan/ilqr.hpp"
 #include "slung/plan/planner.hpp"
+#include "support/test_support.hpp"
 
 using namespace slung;
 using namespace slung::plan;
@@ -16,9 +17,7 @@ using model::Idx;
 
 namespace {
 
-Scenario example(const std::string& name) {
-  return io::load_scenario(std::string(SLUNG_SOURCE_DIR) + "/examples/" + name + ".yaml");
-}
+using slung::test_support::example;
 
 using StageHessian = Eigen::Matrix<double, model::kNx + model::kNu, model::kNx + model::kNu>;
 

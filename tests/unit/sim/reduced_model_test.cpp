@@ -12,7 +12,6 @@
 namespace slung::sim {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 TEST(ReducedModel, TranslationalDynamicsAgreeWithFirstOrderModel) {
   // Same state, same thrust vector: the cable/load part of the 18-state truth derivative equals the

@@ -23,7 +23,6 @@
 namespace slung::sim {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kRad2Deg = 180.0 / kPi;
 constexpr double kDt = 0.01;        // [s] command / model step
 constexpr double kDuration = 20.0;  // [s] per period

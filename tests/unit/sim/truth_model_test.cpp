@@ -15,7 +15,6 @@
 namespace slung::sim {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 TruthState swinging_state(double l) {
   TruthState x;

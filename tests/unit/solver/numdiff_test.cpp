@@ -13,13 +13,12 @@
 #include "slung/solver/ilqr_impl.hpp"
 #include "slung/solver/numdiff.hpp"
 #include "slung/solver/rk4.hpp"
+#include "support/test_support.hpp"
 
 namespace slung {
 namespace {
 
-Scenario example(const std::string& name) {
-  return io::load_scenario(std::string(SLUNG_SOURCE_DIR) + "/examples/" + name + ".yaml");
-}
+using slung::test_support::example;
 
 model::SlungFirstOrder make_model(const Scenario& sc, model::SlungFirstOrder*) {
   return model::SlungFirstOrder(model::FirstOrderParams::from(sc));

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "slung/team/checker.hpp"
+#include "support/test_support.hpp"
 
 using namespace slung;
 using namespace slung::team;
@@ -56,13 +57,7 @@ Fixture hover() {
   return f;
 }
 
-Obstacle cylinder(double x, double y, double r) {
-  Obstacle o;
-  o.shape = Obstacle::Shape::Cylinder;
-  o.center = Vec3(x, y, 0);
-  o.radius = r;
-  return o;
-}
+using slung::test_support::cylinder;
 
 }  // namespace
 

@@ -11,15 +11,14 @@
 #include "slung/core/error.hpp"
 #include "slung/io/scenario_io.hpp"
 #include "slung/team/team_planner.hpp"
+#include "support/test_support.hpp"
 
 using namespace slung;
 using namespace slung::team;
 
 namespace {
 
-Scenario example(const std::string& name) {
-  return io::load_scenario(std::string(SLUNG_SOURCE_DIR) + "/examples/" + name + ".yaml");
-}
+using slung::test_support::example;
 
 void expect_solved(const std::string& name) {
   const Scenario sc = example(name);

@@ -18,20 +18,18 @@
 #include "slung/io/scenario_io.hpp"
 #include "slung/team/formation_baseline.hpp"
 #include "slung/team/team_sim.hpp"
+#include "support/test_support.hpp"
 
 using namespace slung;
 using namespace slung::team;
 
 namespace {
-/// The flight's metrics (throws std::bad_variant_access when the result holds a failed plan's).
-const TeamSimMetrics& flown(const Result& r) { return std::get<TeamSimMetrics>(r.metrics); }
+using slung::test_support::flown;
 }  // namespace
 
 namespace {
 
-Scenario example(const std::string& name) {
-  return io::load_scenario(std::string(SLUNG_SOURCE_DIR) + "/examples/" + name + ".yaml");
-}
+using slung::test_support::example;
 
 const TeamPlanResult& plan_of(const std::string& name) {
   static std::map<std::string, TeamPlanResult> cache;

@@ -15,6 +15,7 @@
 #include "slung/io/scenario_io.hpp"
 #include "slung/team/dob.hpp"
 #include "slung/team/team_sim.hpp"
+#include "support/test_support.hpp"
 
 using namespace slung;
 using namespace slung::team;
@@ -22,12 +23,9 @@ using nlohmann::json;
 
 namespace {
 
-Scenario example(const std::string& name) {
-  return io::load_scenario(std::string(SLUNG_SOURCE_DIR) + "/examples/" + name + ".yaml");
-}
+using slung::test_support::example;
 
-/// The flight's metrics (throws std::bad_variant_access when the result holds a failed plan's).
-const TeamSimMetrics& flown(const Result& r) { return std::get<TeamSimMetrics>(r.metrics); }
+using slung::test_support::flown;
 
 std::string or_null(const std::optional<double>& v) { return v ? fmt::format("{:.3f}", *v) : "null"; }
 

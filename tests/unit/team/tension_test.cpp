@@ -9,6 +9,7 @@
 #include "slung/map/point_map.hpp"
 #include "slung/sim/disturbance.hpp"
 #include "slung/team/tension.hpp"
+#include "support/test_support.hpp"
 
 using namespace slung;
 using namespace slung::team;
@@ -74,13 +75,7 @@ TensionInput make_input(int n, const Vec3& a, const Vec3& b, std::vector<Obstacl
   return in;
 }
 
-Obstacle cylinder(double x, double y, double r) {
-  Obstacle o;
-  o.shape = Obstacle::Shape::Cylinder;
-  o.center = Vec3(x, y, 0);
-  o.radius = r;
-  return o;
-}
+using slung::test_support::cylinder;
 
 TensionSettings fast_settings() {
   TensionSettings st;
