@@ -22,10 +22,13 @@ ctest --test-dir build --output-on-failure -j"$jobs" --timeout 900
 # The unit tests again in a build with assertions on, AddressSanitizer and UBSan (-O1, NDEBUG
 # undefined: SLUNG_ASSERT and Eigen's bounds checks active; any sanitizer report fails the test).
 # The long regression and headless-browser tests run in the Release build above only (label
-# `regression`; no viewer bundle here).
+# `regression`: not built here, nor the CLI; no viewer bundle). A unity build (each target's
+# sources compiled together, the two largest on their own) and the Release build's Rust archive
+# keep this build short.
 cmake -S . -B build-check -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g0" \
-  -DSLUNG_SANITIZE=ON -DSLUNG_BUILD_TESTS=ON -DSLUNG_BUILD_VIEWER=OFF -DSLUNG_BUILD_PYTHON=OFF >/dev/null
-cmake --build build-check -j"$jobs"
+  -DSLUNG_SANITIZE=ON -DSLUNG_BUILD_TESTS=ON -DSLUNG_BUILD_REGRESSION_TESTS=OFF -DSLUNG_BUILD_VIEWER=OFF \
+  -DSLUNG_BUILD_PYTHON=OFF -DCMAKE_UNITY_BUILD=ON -DSLUNG_CARGO_TARGET_DIR="$PWD/build/cargo" >/dev/null
+cmake --build build-check -j"$jobs" --target slung_unit_tests
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --test-dir build-check --output-on-failure -j"$jobs" --timeout 900 -LE regression
 # The fuzzers (libFuzzer, clang): the scenario reader and the result reader, 30 s each on the

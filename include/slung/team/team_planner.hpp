@@ -36,7 +36,10 @@ struct TeamPlanSettings {
                                     // levels (a quarter centres the load in windows a file just
                                     // passes; three quarters: cylinder fields where the full room
                                     // closes a gap for the load and half leaves the team too little)
-  int room_level_passes = 0;        // sequential elastic passes of Problem 3 on levels before the last
+  int room_level_passes = 8;        // sequential elastic passes of Problem 3 on levels before the last
+                                    // (0 before 2026-12-18, session 14: four-vehicle forests 44, 64
+                                    // and 80 solve on a room level only with them; they run only
+                                    // where that level's first solve is infeasible)
   std::vector<double> room_levels;  // [m] explicit levels, tried in this order (0 = the plain load
                                     // map; not added unless listed); empty = the default above
   // Tension range (docs/team_tension.md): physical limits (taut cables, thrust to spare) instead

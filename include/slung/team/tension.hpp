@@ -116,9 +116,11 @@ struct TensionSettings {
   // around the curve: its constraints are imposed on the control points of this many equal
   // sub-intervals of every segment (de Casteljau subdivision; still sufficient for the curve).
   int first_tension_pieces = 1;
-  int sequential_passes = 4;        // with the free cones and the file reference, re-linearizing
+  int sequential_passes = 8;        // with the free cones and the file reference, re-linearizing
                                     // around the elastic solution solves windows (measured:
-                                    // docs/team_benchmark.md); 1 = diagnosis only
+                                    // docs/team_benchmark.md; 8 since session 14, 4 before: a pass
+                                    // runs only after the previous one left slack, so more passes
+                                    // only add solutions); 1 = diagnosis only
   double elastic_weight = 100.0;    // [1/N] slack penalty, relative to the cost normalized by the
                                     // initialization's cost
   double elastic_tolerance = 1e-4;  // [N] total slack counted as none

@@ -149,6 +149,7 @@ TEST(TeamScenes, RigidFormationReferenceWhenNoSampleIsFeasible) {
   TeamPlanSettings off;
   off.tension.rigid_reference = false;
   off.fallback_cruise_factor = 0.0;  // the slower load would rescue it too: this cause alone
+  off.room_level_passes = 0;         // so would sequential passes on the room levels
   const auto a = plan_team(g.scenario, off);
   EXPECT_EQ(a.failed_stage, "tension_socp") << a.result.message;
   const auto b = plan_team(g.scenario);
@@ -215,6 +216,7 @@ TEST(TeamScenes, FixedDirectionReferenceSharesTheInertia) {
   TeamPlanSettings off;
   off.tension.fixed_direction_reference = false;
   off.fallback_cruise_factor = 0.0;  // the slower load would rescue it too: this cause alone
+  off.room_level_passes = 0;         // so would sequential passes on the room levels
   const auto a = plan_team(g.scenario, off);
   EXPECT_FALSE(a.ok());
   EXPECT_EQ(a.failed_stage, "tension_socp") << a.result.message;
@@ -237,6 +239,7 @@ TEST(TeamScenes, StretchedFormationReferencePassesANarrowWindow) {
   off.tension.free_cones = false;
   off.tension.file_reference = false;
   off.tension.sequential_passes = 1;
+  off.room_level_passes = 0;
   const auto a = plan_team(g.scenario, off);
   EXPECT_FALSE(a.ok());
   EXPECT_EQ(a.failed_stage, "tension_socp") << a.result.message;
@@ -419,6 +422,7 @@ TEST(TeamScenes, SlowerLoadWhenProblem3IsInfeasible) {
   ASSERT_EQ(g.scenario.team.count, 4);
   TeamPlanSettings s;
   s.fallback_cruise_factor = 0.0;
+  s.room_level_passes = 0;  // they rescue this scene too (SequentialPassesOnRoomLevels)
   const auto a = plan_team(g.scenario, s);
   EXPECT_FALSE(a.ok());
   EXPECT_EQ(a.failed_stage, "tension_socp") << a.result.message;
@@ -430,4 +434,27 @@ TEST(TeamScenes, SlowerLoadWhenProblem3IsInfeasible) {
   // segment of rounding (the fast tries take the A* path's length / 1 m/s + 2 s)
   const double straight = (g.scenario.goal_load - g.scenario.start_load).norm();
   EXPECT_GE(b.load.trajectory.duration(), straight / 0.5 + 2.0 - 1.0) << b.load.trajectory.duration();
+}
+
+// Forest seed 64, four vehicles: on the room levels before the last, Problem 3 is infeasible
+// around Algorithm 5's initialization; without sequential passes there (and without the slower
+// try) no level solves. With the default passes it solves on a room level, not on the plain
+// map, after re-linearizing around the elastic solutions (docs/team_benchmark.md).
+TEST(TeamScenes, SequentialPassesOnRoomLevels) {
+#ifdef SLUNG_TEST_UNDER_ASAN
+  GTEST_SKIP() << "a 20-40 s plan in Release: too slow for the sanitizer build (the Release suite runs it)";
+#endif
+  const auto g = scenes::generate_team_scene(TeamFamily::Forest, 64);
+  ASSERT_EQ(g.scenario.team.count, 4);
+  TeamPlanSettings s;
+  s.room_level_passes = 0;
+  s.fallback_cruise_factor = 0.0;
+  const auto a = plan_team(g.scenario, s);
+  EXPECT_FALSE(a.ok());
+  EXPECT_EQ(a.failed_stage, "tension_socp") << a.result.message;
+  const auto b = plan_team(g.scenario);
+  ASSERT_TRUE(b.ok()) << b.result.message;
+  EXPECT_TRUE(b.check.ok());
+  EXPECT_GT(b.load.team_clearance, 0.0);
+  EXPECT_GT(b.tension.socp_passes, 2);  // the first solve, an elastic pass, the real solve
 }
