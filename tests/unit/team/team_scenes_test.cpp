@@ -349,6 +349,8 @@ TEST(TeamScenes, LargeTeamsPlanTensionsAtDegreeNine) {
   nine.room_fractions = {1.0, 0.5, 0.25};
   TeamPlanSettings seven = nine;
   seven.large_team_tension_degree = 0;
+  seven.room_level_passes = 0;       // the later tries fail too, in minutes: the degree alone
+  seven.fallback_cruise_factor = 0.0;
   const auto a = plan_team(g.scenario, seven);
   EXPECT_FALSE(a.ok());
   EXPECT_NE(a.result.message.find("tilt"), std::string::npos) << a.result.message;
