@@ -21,6 +21,7 @@
 #include <Eigen/Eigenvalues>
 #include <fmt/format.h>
 
+#include "slung/core/timing.hpp"
 #include "slung/geometry/shapes.hpp"
 #include "slung/io/result_io.hpp"
 #include "slung/io/scenario_io.hpp"
@@ -40,8 +41,6 @@ using namespace slung;
 using Clock = std::chrono::steady_clock;
 
 namespace {
-
-double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
 std::string slurp(const std::string& p) {
   std::ifstream in(p);

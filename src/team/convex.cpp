@@ -1,6 +1,7 @@
 // Clarabel front end: see include/slung/team/convex.hpp. The solver lives in the Rust crate
 // rust/slung_clarabel (C ABI declared below, must match src/lib.rs there).
 #include "slung/team/convex.hpp"
+#include "slung/core/timing.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -276,7 +277,7 @@ ConvexResult solve_conic(const SpMat& P_upper, const Eigen::VectorXd& q, const S
   const int rc = slung_clarabel_solve(n, m, pc.colptr.data(), pc.rowval.data(), pc.nzval.data(), q.data(),
                                       ac.colptr.data(), ac.rowval.data(), ac.nzval.data(), b.data(), types.size(),
                                       types.data(), dims.data(), &s, r.x.data(), r.z.data(), r.s.data(), &info);
-  r.solve_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  r.solve_ms = ms_since(t0);
   if (rc != 0) {
     r.status = Status::NumericalError;
     r.solver_code = rc;

@@ -31,7 +31,6 @@ using bernstein::PiecewiseBernstein;
 using bernstein::PiecewiseLayout;
 using SpMat = Eigen::SparseMatrix<double>;
 
-
 Vec3 unit_dir(double azimuth, double elevation) {
   return Vec3(std::cos(elevation) * std::cos(azimuth), std::cos(elevation) * std::sin(azimuth), std::sin(elevation));
 }
