@@ -15,8 +15,11 @@ namespace {
 using SpMat = Eigen::SparseMatrix<double>;
 using Trip = Eigen::Triplet<double>;
 
+constexpr int kMaxDegree = 40;
+
 void check_degree(int d, const char* field) {
-  if (d < 0 || d > 40) throw InvalidInput(field, fmt::format("degree must be in [0, 40], got {}", d));
+  if (d < 0 || d > kMaxDegree)
+    throw InvalidInput(field, fmt::format("degree must be in [0, {}], got {}", kMaxDegree, d));
 }
 
 void check_layout(const PiecewiseLayout& l) {
@@ -59,31 +62,46 @@ double binomial(int n, int k) {
   return std::round(r);
 }
 
+namespace {
+/// The r-th derivative (per unit time, segment duration T) of the degree-d basis at tau into
+/// out[0..d]; no allocation (evaluate3 runs in the samplers' inner loops). d, r checked by the caller.
+void basis_derivative_into(int d, int r, double tau, double T, double* out) {
+  for (int j = 0; j <= d; ++j) out[j] = 0.0;
+  if (r > d) return;
+  const int dl = d - r;
+  std::array<double, kMaxDegree + 1> low;
+  const double s = 1.0 - tau;
+  for (int j = 0; j <= dl; ++j) low[static_cast<std::size_t>(j)] = binomial(dl, j) * ipow(tau, j) * ipow(s, dl - j);
+  if (r == 0) {
+    for (int j = 0; j <= d; ++j) out[j] = low[static_cast<std::size_t>(j)];
+    return;
+  }
+  // d^r/dtau^r B_{d,j} = d!/(d-r)! sum_i (-1)^(r-i) C(r,i) B_{d-r, j-i}
+  const double scale = falling(d, r) / ipow(T, r);
+  for (int j = 0; j <= d; ++j) {
+    double acc = 0.0;
+    for (int i = 0; i <= r; ++i) {
+      const int m = j - i;
+      if (m < 0 || m > dl) continue;
+      acc += (((r - i) % 2) ? -1.0 : 1.0) * binomial(r, i) * low[static_cast<std::size_t>(m)];
+    }
+    out[j] = scale * acc;
+  }
+}
+}  // namespace
+
 Eigen::VectorXd basis(int d, double tau) {
   check_degree(d, "bernstein.degree");
   Eigen::VectorXd b(d + 1);
-  const double s = 1.0 - tau;
-  for (int j = 0; j <= d; ++j) b(j) = binomial(d, j) * ipow(tau, j) * ipow(s, d - j);
+  basis_derivative_into(d, 0, tau, 1.0, b.data());
   return b;
 }
 
 Eigen::VectorXd basis_derivative(int d, int r, double tau, double T) {
   check_degree(d, "bernstein.degree");
   if (r < 0) throw InvalidInput("bernstein.order", "derivative order must be >= 0");
-  Eigen::VectorXd out = Eigen::VectorXd::Zero(d + 1);
-  if (r > d) return out;
-  // d^r/dtau^r B_{d,j} = d!/(d-r)! sum_i (-1)^(r-i) C(r,i) B_{d-r, j-i}
-  const Eigen::VectorXd low = basis(d - r, tau);
-  const double scale = falling(d, r) / ipow(T, r);
-  for (int j = 0; j <= d; ++j) {
-    double acc = 0.0;
-    for (int i = 0; i <= r; ++i) {
-      const int m = j - i;
-      if (m < 0 || m > d - r) continue;
-      acc += (((r - i) % 2) ? -1.0 : 1.0) * binomial(r, i) * low(m);
-    }
-    out(j) = scale * acc;
-  }
+  Eigen::VectorXd out(d + 1);
+  basis_derivative_into(d, r, tau, T, out.data());
   return out;
 }
 
@@ -316,7 +334,16 @@ Eigen::VectorXd PiecewiseBernstein::evaluate(double t, int r) const {
 
 Vec3 PiecewiseBernstein::evaluate3(double t, int r) const {
   SLUNG_ASSERT(dim() == 3);
-  return evaluate(t, r);
+  if (r < 0) throw InvalidInput("bernstein.order", "derivative order must be >= 0");
+  double tau = 0.0;
+  const int k = layout_.locate(std::clamp(t, 0.0, duration()), &tau);
+  const int d = layout_.degree;
+  std::array<double, kMaxDegree + 1> b;
+  basis_derivative_into(d, r, tau, layout_.segment_duration, b.data());
+  const Eigen::Index row0 = layout_.index(k, 0);
+  Vec3 v = Vec3::Zero();
+  for (int j = 0; j <= d; ++j) v += b[static_cast<std::size_t>(j)] * cp_.row(row0 + j).transpose();
+  return v;
 }
 
 PiecewiseBernstein PiecewiseBernstein::derivative(int r) const {

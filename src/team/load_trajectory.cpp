@@ -6,6 +6,8 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
+#include <array>
+#include <exception>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -224,14 +226,16 @@ bool polytope_corridor(const OccupancyGrid& map, const Vec3& p0, const Vec3& p1,
   return true;
 }
 
-OccupancyGrid load_map(const Scenario& sc, const LoadPlannerSettings& s) {
+OccupancyGrid load_map(const Scenario& sc, const LoadPlannerSettings& s, bool fields) {
   MapSettings ms;
   ms.resolution = sc.team_planner.grid_resolution;
   ms.inflation = sc.load.radius + s.inflation_margin;
   ms.column_height = s.column_height < 0.0 ? sc.cable.length : s.column_height;
   OccupancyGrid g = OccupancyGrid::from_scenario(sc, ms);
-  g.compute_distance_field(sc.team_planner.threads);
-  g.compute_integral();
+  if (fields) {
+    g.compute_distance_field(sc.team_planner.threads);
+    g.compute_integral();
+  }
   return g;
 }
 
@@ -247,10 +251,18 @@ LoadTrajectoryResult plan_load_trajectory(const Scenario& sc, const LoadPlannerS
 }
 
 OccupancyGrid team_room_map(const Scenario& sc, const OccupancyGrid& load_map, double extra) {
+  return team_room_map(sc, load_map, load_map.horizontal_sq_distance(sc.world.has_bounds, sc.team_planner.threads),
+                       extra);
+}
+
+OccupancyGrid team_room_map(const Scenario& sc, const OccupancyGrid& load_map, const std::vector<float>& horizontal_sq,
+                            double extra, bool fields) {
   OccupancyGrid g = load_map;
-  g.inflate_horizontally(extra, sc.world.has_bounds, sc.team_planner.threads);
-  g.compute_distance_field(sc.team_planner.threads);
-  g.compute_integral();
+  g.inflate_horizontally(horizontal_sq, extra);
+  if (fields) {
+    g.compute_distance_field(sc.team_planner.threads);
+    g.compute_integral();
+  }
   return g;
 }
 
@@ -548,72 +560,123 @@ LoadTrajectoryResult plan_load_trajectory(const Scenario& sc, const OccupancyGri
   const double sy = std::sqrt(jref);
   const Eigen::MatrixXd Gd = bernstein::segment_cost_hessian(d - s.cost_order, 0, 1.0);  // Gram
   const Eigen::MatrixXd Dr = bernstein::derivative_matrix(d, s.cost_order, T);
-  ConvexProblem qp(3 * N + ny);
-  for (int blk = 0; blk < 3 * nB; ++blk) qp.add_hessian(Eigen::MatrixXd(2.0 * T * Gd), 3 * N + blk * nd);
-  {
-    std::vector<Trip> ty;
-    int row = 0;
-    for (int a = 0; a < 3; ++a)
-      for (int k = 0; k < nB; ++k)
-        for (int m = 0; m < nd; ++m, ++row) {
-          const double rs = 1.0 / std::max(sy, Dr.row(m).cwiseAbs().maxCoeff());
-          ty.emplace_back(row, 3 * N + (a * nB + k) * nd + m, rs * sy);
-          for (int j = 0; j <= d; ++j)
-            if (Dr(m, j) != 0.0) ty.emplace_back(row, a * N + L.index(k, j), -rs * Dr(m, j));
-        }
-    SpMat Ay(row, 3 * N + ny);
-    Ay.setFromTriplets(ty.begin(), ty.end());
-    qp.add_equalities(Ay, Eigen::VectorXd::Zero(row));
-  }
   const auto cc = bernstein::continuity_constraints(L, s.continuity_order);
-  for (int a = 0; a < 3; ++a) {
-    Eigen::VectorXd st = Eigen::VectorXd::Zero(s.boundary_order + 1), en = st;
-    st(0) = sc.start_load(a);
-    en(0) = sc.goal_load(a);
-    auto eq = bernstein::stack(bernstein::boundary_constraints(L, st, en), cc);
-    // row scaling for conditioning
-    Eigen::VectorXd rs = Eigen::VectorXd::Zero(eq.A.rows());
-    for (int kk = 0; kk < eq.A.outerSize(); ++kk)
-      for (SpMat::InnerIterator it(eq.A, kk); it; ++it) rs(it.row()) = std::max(rs(it.row()), std::abs(it.value()));
-    rs = rs.cwiseInverse();
-    SpMat A = rs.asDiagonal() * eq.A;
-    qp.add_equalities(A, rs.cwiseProduct(eq.b), a * N);
-  }
-  IneqBuilder ib;
   constexpr double kShrink = 1e-4;  // [m] keeps solver-tolerance excursions inside the cells
   const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(d + 1, d + 1);
   const Eigen::MatrixXd D2 = bernstein::derivative_matrix(d, 2, T);                 // (3.18)
   const Eigen::MatrixXd Cl = I + (tb.delta_max / tb.accel_max) * bernstein::elevation_matrix(d - 2, 2) * D2;  // (3.19)
-  auto a_col = [&](int a, int k) { return a * N + L.index(k, 0); };
-  for (int k = 0; k < nB; ++k) {
-    const Corridor& cor = res.corridors[static_cast<std::size_t>(k)];
-    // half-spaces n . c_j <= b on every control point, and on the clearance points (3.19)
-    // (horizontal components offset, vertical as is)
-    for (std::size_t r = 0; r < cor.normals.size(); ++r) {
-      const Vec3& nr = cor.normals[r];
-      const Eigen::VectorXd hi = Eigen::VectorXd::Constant(d + 1, cor.offsets[r] - kShrink);
-      const Eigen::VectorXd lo = Eigen::VectorXd::Constant(d + 1, -std::numeric_limits<double>::infinity());
-      for (int pass = 0; pass < (s.clearance_constraints ? 2 : 1); ++pass) {
-        Eigen::MatrixXd M(d + 1, 3 * (d + 1));
-        for (int a = 0; a < 3; ++a) M.middleCols(a * (d + 1), d + 1) = nr(a) * (pass == 1 && a < 2 ? Cl : I);
-        ib.add_split(M, d + 1, {a_col(0, k), a_col(1, k), a_col(2, k)}, lo, hi);
+  // The QP over the axes in `axes` (variables: their control points, then their derivative
+  // variables, in that order). Only the corridors' half-spaces couple the axes: with box
+  // corridors the problem is three independent QPs, solved side by side (a third of the size
+  // each, and the factorization's cost grows faster than the size).
+  auto axis_qp = [&](const std::vector<int>& axes) {
+    const int na = static_cast<int>(axes.size());
+    std::array<int, 3> pos{-1, -1, -1};  // axis -> its place in this problem
+    for (int q = 0; q < na; ++q) pos[static_cast<std::size_t>(axes[static_cast<std::size_t>(q)])] = q;
+    auto cp_col = [&](int a, int k, int j) { return pos[static_cast<std::size_t>(a)] * N + L.index(k, j); };
+    const int y0 = na * N;
+    auto y_col = [&](int a, int k, int m) { return y0 + (pos[static_cast<std::size_t>(a)] * nB + k) * nd + m; };
+    const int nv = na * N + na * nB * nd;
+    ConvexProblem qp(nv);
+    for (int blk = 0; blk < na * nB; ++blk) qp.add_hessian(Eigen::MatrixXd(2.0 * T * Gd), y0 + blk * nd);
+    {
+      std::vector<Trip> ty;
+      int row = 0;
+      for (int a : axes)
+        for (int k = 0; k < nB; ++k)
+          for (int m = 0; m < nd; ++m, ++row) {
+            const double rs = 1.0 / std::max(sy, Dr.row(m).cwiseAbs().maxCoeff());
+            ty.emplace_back(row, y_col(a, k, m), rs * sy);
+            for (int j = 0; j <= d; ++j)
+              if (Dr(m, j) != 0.0) ty.emplace_back(row, cp_col(a, k, j), -rs * Dr(m, j));
+          }
+      SpMat Ay(row, nv);
+      Ay.setFromTriplets(ty.begin(), ty.end());
+      qp.add_equalities(Ay, Eigen::VectorXd::Zero(row));
+    }
+    for (int a : axes) {
+      Eigen::VectorXd st = Eigen::VectorXd::Zero(s.boundary_order + 1), en = st;
+      st(0) = sc.start_load(a);
+      en(0) = sc.goal_load(a);
+      auto eq = bernstein::stack(bernstein::boundary_constraints(L, st, en), cc);
+      // row scaling for conditioning
+      Eigen::VectorXd rs = Eigen::VectorXd::Zero(eq.A.rows());
+      for (int kk = 0; kk < eq.A.outerSize(); ++kk)
+        for (SpMat::InnerIterator it(eq.A, kk); it; ++it) rs(it.row()) = std::max(rs(it.row()), std::abs(it.value()));
+      rs = rs.cwiseInverse();
+      SpMat A = rs.asDiagonal() * eq.A;
+      qp.add_equalities(A, rs.cwiseProduct(eq.b), cp_col(a, 0, 0));
+    }
+    IneqBuilder ib;
+    for (int k = 0; k < nB; ++k) {
+      const Corridor& cor = res.corridors[static_cast<std::size_t>(k)];
+      // half-spaces n . c_j <= b on every control point, and on the clearance points (3.19)
+      // (horizontal components offset, vertical as is); only in the problem of all three axes
+      if (na == 3)
+        for (std::size_t r = 0; r < cor.normals.size(); ++r) {
+          const Vec3& nr = cor.normals[r];
+          const Eigen::VectorXd hi = Eigen::VectorXd::Constant(d + 1, cor.offsets[r] - kShrink);
+          const Eigen::VectorXd lo = Eigen::VectorXd::Constant(d + 1, -std::numeric_limits<double>::infinity());
+          for (int pass = 0; pass < (s.clearance_constraints ? 2 : 1); ++pass) {
+            Eigen::MatrixXd M(d + 1, 3 * (d + 1));
+            for (int a = 0; a < 3; ++a) M.middleCols(a * (d + 1), d + 1) = nr(a) * (pass == 1 && a < 2 ? Cl : I);
+            ib.add_split(M, d + 1, {cp_col(0, k, 0), cp_col(1, k, 0), cp_col(2, k, 0)}, lo, hi);
+          }
+        }
+      for (int a : axes) {
+        const int col0 = cp_col(a, k, 0);
+        const Eigen::VectorXd lo = Eigen::VectorXd::Constant(d + 1, cor.lower(a) + kShrink);
+        const Eigen::VectorXd hi = Eigen::VectorXd::Constant(d + 1, cor.upper(a) - kShrink);
+        ib.add(I, col0, lo, hi);
+        if (a < 2 && s.acceleration_constraints)
+          ib.add(D2, col0, Eigen::VectorXd::Constant(d - 1, -tb.accel_max), Eigen::VectorXd::Constant(d - 1, tb.accel_max));
+        if (a < 2 && s.clearance_constraints) ib.add(Cl, col0, lo, hi);
       }
     }
+    SpMat Ain(ib.rows, nv);
+    Ain.setFromTriplets(ib.t.begin(), ib.t.end());
+    qp.add_inequalities(Ain, Eigen::Map<const Eigen::VectorXd>(ib.b.data(), static_cast<Eigen::Index>(ib.b.size())));
+    return qp.solve(s.qp);
+  };
+  const bool coupled = std::any_of(res.corridors.begin(), res.corridors.end(),
+                                   [](const Corridor& c) { return !c.normals.empty(); });
+  if (coupled) {
+    res.qp = axis_qp({0, 1, 2});
+  } else {
+    std::array<ConvexResult, 3> part;
+    std::array<std::exception_ptr, 3> error;
+    parallel_for(3, sc.team_planner.threads, [&](int a) {
+      try {
+        part[static_cast<std::size_t>(a)] = axis_qp({a});
+      } catch (...) {
+        error[static_cast<std::size_t>(a)] = std::current_exception();
+      }
+    });
+    for (const auto& e : error)
+      if (e) std::rethrow_exception(e);
+    ConvexResult& r = res.qp;
+    r = ConvexResult{};
+    r.status = Status::Solved;
+    r.x = Eigen::VectorXd::Zero(3 * N + ny);
     for (int a = 0; a < 3; ++a) {
-      const int col0 = a * N + L.index(k, 0);
-      const Eigen::VectorXd lo = Eigen::VectorXd::Constant(d + 1, cor.lower(a) + kShrink);
-      const Eigen::VectorXd hi = Eigen::VectorXd::Constant(d + 1, cor.upper(a) - kShrink);
-      ib.add(I, col0, lo, hi);
-      if (a < 2 && s.acceleration_constraints)
-        ib.add(D2, col0, Eigen::VectorXd::Constant(d - 1, -tb.accel_max), Eigen::VectorXd::Constant(d - 1, tb.accel_max));
-      if (a < 2 && s.clearance_constraints) ib.add(Cl, col0, lo, hi);
+      const ConvexResult& p = part[static_cast<std::size_t>(a)];
+      if (p.ok()) {
+        r.x.segment(a * N, N) = p.x.head(N);
+        r.x.segment(3 * N + a * nB * nd, nB * nd) = p.x.tail(nB * nd);
+      } else if (r.ok()) {  // the first axis that failed decides
+        r.status = p.status;
+        r.message = fmt::format("{} (the {} axis)", p.message, "xyz"[a]);
+        r.solver_code = p.solver_code;
+      }
+      r.objective += p.objective;
+      r.iterations = std::max(r.iterations, p.iterations);
+      r.solve_ms += p.solve_ms;
+      r.primal_residual = std::max(r.primal_residual, p.primal_residual);
+      r.dual_residual = std::max(r.dual_residual, p.dual_residual);
+      r.almost = r.almost || p.almost;
     }
+    if (r.ok()) r.message = part[0].message;
   }
-  SpMat Ain(ib.rows, 3 * N + ny);
-  Ain.setFromTriplets(ib.t.begin(), ib.t.end());
-  qp.add_inequalities(Ain, Eigen::Map<const Eigen::VectorXd>(ib.b.data(), static_cast<Eigen::Index>(ib.b.size())));
-  ConvexSettings qs = s.qp;
-  res.qp = qp.solve(qs);
   res.timing.qp_ms += ms_since(t);
   if (res.qp.ok()) break;
   }  // corridor attempts

@@ -252,8 +252,7 @@ void OccupancyGrid::inflate(double radius) {
   integral_.clear();
 }
 
-void OccupancyGrid::inflate_horizontally(double radius, bool border_occupied, int threads) {
-  if (radius <= 0.0) return;
+std::vector<float> OccupancyGrid::horizontal_sq_distance(bool border_occupied, int threads) const {
   const int nx = dims_.x(), ny = dims_.y(), nz = dims_.z();
   const float big = 1e12f;
   // Squared EDT over x and y only (per layer); with border_occupied, one occupied cell beyond
@@ -265,11 +264,22 @@ void OccupancyGrid::inflate_horizontally(double radius, bool border_occupied, in
   edt_pass(g, ny * nz, nx, pad, threads, [&](int L, int q) { return linear(Index3(q, L % ny, L / ny)); });
   throw_if_deadline_passed("map");
   edt_pass(g, nx * nz, ny, pad, threads, [&](int L, int q) { return linear(Index3(L % nx, q, L / nx)); });
+  return g;
+}
+
+void OccupancyGrid::inflate_horizontally(const std::vector<float>& horizontal_sq, double radius) {
+  SLUNG_ASSERT(horizontal_sq.size() == occ_.size());
+  if (radius <= 0.0) return;
   const float r2 = static_cast<float>((radius / h_) * (radius / h_));
   for (std::size_t i = 0; i < occ_.size(); ++i)
-    if (g[i] <= r2) occ_[i] = 1;
+    if (horizontal_sq[i] <= r2) occ_[i] = 1;
   dist_.clear();
   integral_.clear();
+}
+
+void OccupancyGrid::inflate_horizontally(double radius, bool border_occupied, int threads) {
+  if (radius <= 0.0) return;
+  inflate_horizontally(horizontal_sq_distance(border_occupied, threads), radius);
 }
 
 void OccupancyGrid::compute_distance_field(int threads) {

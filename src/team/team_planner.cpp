@@ -11,6 +11,7 @@
 #include "slung/core/deadline.hpp"
 #include "slung/core/error.hpp"
 #include "slung/flatness/team_flatness.hpp"
+#include "slung/team/astar.hpp"
 #include "slung/team/map.hpp"
 
 namespace slung::team {
@@ -122,8 +123,17 @@ TeamPlanResult plan_team_stages(const Scenario& sc, const TeamPlanSettings& sett
   if (ls.column_height < 0.0)
     ls.column_height = sc.cable.length + sc.vehicle.radius + settings.tension.clearance_margin;
   auto t0 = Clock::now();
-  const OccupancyGrid base_map = load_map(sc, ls);
+  // The plain load map's distance field and integral wait until a level plans on it (a room
+  // level that solves never does).
+  OccupancyGrid base_map = load_map(sc, ls, false);
   double map_ms = ms_since(t0);
+  auto base_fields = [&] {
+    if (base_map.has_distance_field()) return;
+    const auto tb = Clock::now();
+    base_map.compute_distance_field(sc.team_planner.threads);
+    base_map.compute_integral();
+    map_ms += ms_since(tb);
+  };
   std::vector<double> levels;
   if (!settings.room_levels.empty()) {
     for (double e : settings.room_levels) levels.push_back(std::max(0.0, e));
@@ -139,6 +149,7 @@ TeamPlanResult plan_team_stages(const Scenario& sc, const TeamPlanSettings& sett
     levels.push_back(0.0);
   }
 
+  std::optional<std::vector<float>> base_horizontal;  // the room levels' one horizontal transform
   TensionInput tin;
   tin.vehicles = n;
   tin.load_mass = sc.load.mass;
@@ -266,14 +277,34 @@ TeamPlanResult plan_team_stages(const Scenario& sc, const TeamPlanSettings& sett
       return r;
     };
     std::optional<OccupancyGrid> room;
+    bool connected = true;
     if (e > 0.0) {
       t0 = Clock::now();
-      room = team_room_map(sc, base_map, e);
+      if (!base_horizontal) base_horizontal = base_map.horizontal_sq_distance(sc.world.has_bounds, sc.team_planner.threads);
+      room = team_room_map(sc, base_map, *base_horizontal, e, false);
+      if (room->occupied(sc.start_load) || room->occupied(sc.goal_load)) {
+        map_ms += ms_since(t0);
+        continue;
+      }
+      // A level whose start does not reach its goal (A*'s own flood fill, which decides its
+      // no_path) needs no distance field and no integral.
+      connected = reachable(*room, room->cell_of(sc.start_load), room->cell_of(sc.goal_load));
+      if (connected) {
+        room->compute_distance_field(sc.team_planner.threads);
+        room->compute_integral();
+      }
       map_ms += ms_since(t0);
-      if (room->occupied(sc.start_load) || room->occupied(sc.goal_load)) continue;
     }
+    if (!room) base_fields();
     const OccupancyGrid& level_map = room ? *room : base_map;
-    out.load = plan_load(sc, level_map, ls);
+    if (connected) {
+      out.load = plan_load(sc, level_map, ls);
+    } else {
+      out.load = LoadTrajectoryResult{};
+      out.load.status = Status::Infeasible;
+      out.load.failed_stage = LoadStage::AStarNoPath;
+      out.load.message = fmt::format("A* on the inflated grid: {}", to_string(AStarStatus::NoPath));
+    }
     if (last && !out.load.ok() && out.load.failed_stage == LoadStage::LoadQpInfeasible &&
         sc.team_planner.segments <= 0 && settings.fallback_segment_factor > 1.0 && out.load.segments > 0 &&
         !command_deadline_passed()) {

@@ -412,56 +412,83 @@ SamplingOutcome sample_tensions(const TensionInput& in, const TensionSettings& s
   // and axis) in one matrix, Q times it as one product (J = sum over columns of w' Q w + r' w + k0).
   constexpr int kBlock = 64;
   const int cols = (n - 1) * 3;
+  // A chunk's answer is its cheapest feasible sample, provided one of its first kMaxBlindChecks
+  // samples is feasible (before that every sample is checked, in order). Checked that way: the
+  // blind samples in order until the first feasible one (cost J0), then the samples cheaper than
+  // J0 in increasing cost until the first feasible one. The same answer as checking every sample
+  // that improves on the best so far, in far fewer checks (team_cluttered: 179 instead of 620),
+  // since a feasible sample that a cheaper one supersedes is never checked.
   parallel_for(chunks, st.threads, [&](int ch) {
     std::vector<Eigen::MatrixXd> W(n, Eigen::MatrixXd::Zero(nw, 3));
     Eigen::MatrixXd Wb(nw, kBlock * cols), QW(nw, kBlock * cols);
     std::vector<double> Jb(kBlock);
-    {
-      Random rng(st.seed, static_cast<std::uint64_t>(ch));  // one stream per chunk
-      auto& out = outcome[ch];
-      const int count = std::min(per_chunk, st.samples - ch * per_chunk);
-      for (int s0 = 0; s0 < count; s0 += kBlock) {
-        // Once the blind checks are used up without a feasible sample nothing later in this chunk
-        // is checked, so its outcome is final.
-        if (!out.feasible && out.improving >= kMaxBlindChecks) break;
-        const int bs = std::min(kBlock, count - s0);
-        for (int b = 0; b < bs; ++b)
-          for (int i = 1; i < n; ++i)
-            for (int k = 0; k < nw; ++k) {
-              const double e = eps[i][k];
-              Vec3 p = centre[i][k] + Vec3(rng.uniform(-e, e), rng.uniform(-e, e),
-                                           rng.uniform(-st.z_sampling_radius, st.z_sampling_radius));
-              Vec3 d = p - joint_load[k];
-              if (d.z() < 0.2 * l) d.z() = 0.2 * l;
-              const double f = Tz / d.z();  // xyz_to_T
-              for (int a = 0; a < 3; ++a) Wb(k, b * cols + (i - 1) * 3 + a) = f * d[a];
-            }
-        QW.leftCols(bs * cols).noalias() = Q * Wb.leftCols(bs * cols);
-        for (int b = 0; b < bs; ++b) {
-          double J = 0.0;
-          for (int i = 1; i < n; ++i)
-            for (int a = 0; a < 3; ++a) {
-              const int c = b * cols + (i - 1) * 3 + a;
-              const auto& A = ax[i][a];
-              J += A.k0 + Wb.col(c).dot(QW.col(c)) + A.r.dot(Wb.col(c));
-            }
-          Jb[b] = J;
+    Random rng(st.seed, static_cast<std::uint64_t>(ch));  // one stream per chunk
+    auto& out = outcome[ch];
+    const int count = std::min(per_chunk, st.samples - ch * per_chunk);
+    auto check = [&](const Eigen::MatrixXd& Wcols, int c0) {  // the sample at columns c0.. of Wcols
+      ++out.improving;
+      for (int i = 1; i < n; ++i)
+        for (int a = 0; a < 3; ++a) W[i].col(a) = Wcols.col(c0 + (i - 1) * 3 + a);
+      auto T = build(W);
+      if (!candidate_feasible(ctx, T)) return false;
+      out.best = std::move(T);
+      out.feasible = true;
+      return true;
+    };
+    std::vector<double> cand_cost;  // samples cheaper than the first feasible one, after it
+    Eigen::MatrixXd cand;           // their waypoint columns (cols each)
+    int ncand = 0, blind = 0;
+    for (int s0 = 0; s0 < count; s0 += kBlock) {
+      if (!out.feasible && blind >= kMaxBlindChecks) break;  // nothing later is checked
+      const int bs = std::min(kBlock, count - s0);
+      for (int b = 0; b < bs; ++b)
+        for (int i = 1; i < n; ++i)
+          for (int k = 0; k < nw; ++k) {
+            const double e = eps[i][k];
+            Vec3 p = centre[i][k] + Vec3(rng.uniform(-e, e), rng.uniform(-e, e),
+                                         rng.uniform(-st.z_sampling_radius, st.z_sampling_radius));
+            Vec3 d = p - joint_load[k];
+            if (d.z() < 0.2 * l) d.z() = 0.2 * l;
+            const double f = Tz / d.z();  // xyz_to_T
+            for (int a = 0; a < 3; ++a) Wb(k, b * cols + (i - 1) * 3 + a) = f * d[a];
+          }
+      QW.leftCols(bs * cols).noalias() = Q * Wb.leftCols(bs * cols);
+      for (int b = 0; b < bs; ++b) {
+        double J = 0.0;
+        for (int i = 1; i < n; ++i)
+          for (int a = 0; a < 3; ++a) {
+            const int c = b * cols + (i - 1) * 3 + a;
+            const auto& A = ax[i][a];
+            J += A.k0 + Wb.col(c).dot(QW.col(c)) + A.r.dot(Wb.col(c));
+          }
+        Jb[b] = J;
+      }
+      for (int b = 0; b < bs; ++b) {
+        const double J = Jb[b];
+        if (!out.feasible) {  // blind phase
+          if (blind >= kMaxBlindChecks) break;
+          ++blind;
+          if (check(Wb, b * cols)) out.cost = J;
+          continue;
         }
-        for (int b = 0; b < bs; ++b) {
-          const double J = Jb[b];
-          if (J >= out.cost) continue;  // cost first: only improving samples are checked
-          if (!out.feasible && out.improving >= kMaxBlindChecks) break;
-          ++out.improving;
-          for (int i = 1; i < n; ++i)
-            for (int a = 0; a < 3; ++a) W[i].col(a) = Wb.col(b * cols + (i - 1) * 3 + a);
-          auto T = build(W);
-          if (!candidate_feasible(ctx, T)) continue;
-          out.cost = J;
-          out.best = std::move(T);
-          out.feasible = true;
-        }
+        if (J >= out.cost) continue;
+        if (ncand == cand.cols() / std::max(1, cols)) cand.conservativeResize(nw, std::max(64, 2 * ncand) * cols);
+        cand.middleCols(ncand * cols, cols) = Wb.middleCols(b * cols, cols);
+        cand_cost.push_back(J);
+        ++ncand;
       }
     }
+    if (!out.feasible || ncand == 0) return;
+    std::vector<int> order(static_cast<std::size_t>(ncand));
+    for (int q = 0; q < ncand; ++q) order[static_cast<std::size_t>(q)] = q;
+    std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+      return cand_cost[static_cast<std::size_t>(a)] < cand_cost[static_cast<std::size_t>(b)];
+    });
+    for (int q : order)
+      if (check(cand, q * cols)) {
+        out.cost = cand_cost[static_cast<std::size_t>(q)];
+        break;
+      }
   });
 
   SamplingOutcome best;
@@ -841,7 +868,10 @@ bool wedge_free(const SafeFlightSector& s, const SectorObstacles& ob, const Sect
   return true;
 }
 
-SectorWork make_work(const SafeFlightSector& s, const SectorObstacles& ob) {
+// beta_min > -pi/2: the sector never reaches below the elevation beta_min (its vertices stay at
+// or above it, and with at least three of them no face spans more than 180 degrees of azimuth,
+// so a face's arc lies above its lower end), so a cap whose top is below beta_min is left out.
+SectorWork make_work(const SafeFlightSector& s, const SectorObstacles& ob, double beta_min = -M_PI / 2) {
   SectorWork w;
   const int n = static_cast<int>(s.alpha.size());
   w.nv = n;
@@ -851,9 +881,11 @@ SectorWork make_work(const SafeFlightSector& s, const SectorObstacles& ob) {
     w.a_normal.emplace_back(-std::sin(a0), std::cos(a0), 0.0);  // inside: counter-clockwise of a0
     w.b_normal.emplace_back(std::sin(a1), -std::cos(a1), 0.0);  // inside: clockwise of a1
   }
+  const bool floor = n >= 3 && beta_min > -M_PI / 2;
   for (int p = 0; p < static_cast<int>(ob.direction.size()); ++p) {
     const double sp = std::sin(ob.angle[p]);
     w.sin_angle.push_back(sp);
+    if (floor && std::asin(std::clamp(ob.direction[p].z(), -1.0, 1.0)) + ob.angle[p] < beta_min - 1e-9) continue;
     for (int g = 0; g < n; ++g)  // superset of the wedges the point can reach
       if (ob.direction[p].dot(w.a_normal[g]) >= -sp && ob.direction[p].dot(w.b_normal[g]) >= -sp)
         w.wedge_points[g].push_back(p);
@@ -929,7 +961,7 @@ bool build_safe_flight_sector(const SectorObstacles& ob, int nv, double beta_min
   s.beta.assign(nv, M_PI / 2 - 0.02);
   for (int g = 0; g < nv; ++g) s.alpha[g] = 2.0 * M_PI * g / nv;  // (3.23), full circle
   update_vertices(s);
-  const SectorWork w = make_work(s, ob);
+  const SectorWork w = make_work(s, ob, beta_min);
   auto all_free = [&]() {
     for (int g = 0; g < nv; ++g)
       if (!wedge_free(s, ob, w, g)) return false;

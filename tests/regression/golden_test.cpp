@@ -119,9 +119,12 @@ INSTANTIATE_TEST_SUITE_P(Examples, GoldenTeam,
                                            // Problem 3 solved without iterative refinement, 2e-4 relative)
                                            // (team_cluttered now plans at half room, team_four at full room;
                                            // re-recorded with the free cones and with the project's one
-                                           // random generator in the load and tension sampling)
+                                           // random generator in the load and tension sampling;
+                                           // team_narrow's load cost again when Problem 2 on box
+                                           // corridors became one QP per axis: 4e-4 lower, its
+                                           // objective is 1e-7 of the sample's that scales it)
                                            TeamGolden{"team_cluttered", 34.455821, 5.230623, 0.2707, 1},
-                                           TeamGolden{"team_narrow", 0.167533, 0.495677, 0.2707, 1},
+                                           TeamGolden{"team_narrow", 0.167463, 0.495677, 0.2707, 1},
                                            TeamGolden{"team_four", 54.885000, 2.617194, 0.5578, 1}),
                          [](const auto& info) { return std::string(info.param.name); });
 #endif

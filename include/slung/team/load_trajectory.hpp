@@ -169,10 +169,16 @@ LoadTrajectoryResult plan_load_trajectory(const Scenario& scenario, const Occupa
                                           const LoadPlannerSettings& settings = {});
 /// The map plan_load_trajectory builds: inflation = load.radius + inflation_margin,
 /// column height (room for vehicles), with the distance field computed.
-OccupancyGrid load_map(const Scenario& scenario, const LoadPlannerSettings& settings = {});
+/// With fields = false, the occupancy only (compute_distance_field and compute_integral later).
+OccupancyGrid load_map(const Scenario& scenario, const LoadPlannerSettings& settings = {}, bool fields = true);
 /// Room for the team (docs/team_load.md): the load map inflated horizontally by `extra` more
 /// (the world's sides count as walls when bounded), with distance field and integral, so that a
 /// path on it keeps the team's footprint clear of obstacles.
 OccupancyGrid team_room_map(const Scenario& scenario, const OccupancyGrid& load_map, double extra);
+/// The same from the load map's horizontal_sq_distance (one transform for several levels).
+/// With fields = false the distance field and the integral are left out (plan_team computes
+/// them only once the level's start reaches its goal).
+OccupancyGrid team_room_map(const Scenario& scenario, const OccupancyGrid& load_map,
+                            const std::vector<float>& horizontal_sq, double extra, bool fields = true);
 
 }  // namespace slung::team

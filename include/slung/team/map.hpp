@@ -79,6 +79,12 @@ class OccupancyGrid {
   /// occupied cell as occupied; with border_occupied the grid's sides count as occupied too.
   /// Clears the distance field and the integral.
   void inflate_horizontally(double radius, bool border_occupied, int threads = 0);
+  /// The transform inflate_horizontally thresholds: per cell, the squared horizontal distance
+  /// (in cells^2, same layer) to the nearest occupied cell centre, so that several radii can be
+  /// applied from one transform (the team's room levels).
+  std::vector<float> horizontal_sq_distance(bool border_occupied, int threads = 0) const;
+  /// inflate_horizontally with a transform of this grid from horizontal_sq_distance.
+  void inflate_horizontally(const std::vector<float>& horizontal_sq, double radius);
   /// Blocks every cell that has an occupied cell within `height` above it in its column.
   void extrude_down(double height);
 
