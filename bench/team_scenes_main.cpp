@@ -3,7 +3,7 @@
 //                     [--failures DIR] [--jsonl FILE]
 //                     [--no-room] [--seed-bounds] [--passes N] [--pieces N] [--tension-degree N]
 //                     [--no-rigid] [--no-fixed-direction] [--tension-min-share S] [--refine N] [--large-team N] [--cruise V] [--boxes] [--shared-sector]
-//                     [--sector-vertices N] [--relative-pieces N] [--no-lazy] [--lazy-margin S] [--fallback-pieces N] [--fallback-cruise F]
+//                     [--sector-vertices N] [--relative-pieces N] [--no-lazy] [--lazy-margin S] [--lazy-relative-margin S] [--fallback-pieces N] [--fallback-cruise F]
 //                     [--sector-pieces N] [--no-free-cones] [--no-file] [--file-margin RAD] [--room-fractions a,b,..]
 //                     (ablations)
 //   slung_team_scenes --scenario FILE [--count N] [--extra-obstacles K] [ablations]
@@ -132,6 +132,7 @@ int main(int argc, char** argv) {
     else if (a == "--file-margin") settings.tension.file_angle_margin = std::stod(next());
     else if (a == "--no-lazy") settings.tension.lazy_sector_rows = false;
     else if (a == "--lazy-margin") settings.tension.lazy_sector_margin = std::stod(next());
+    else if (a == "--lazy-relative-margin") settings.tension.lazy_relative_margin = std::stod(next());
     else if (a == "--sector-vertices") sector_vertices = std::stoi(next());
     else {
       std::fprintf(stderr, "unknown argument %s\n", a.c_str());

@@ -9,7 +9,6 @@
 #include <optional>
 #include <cmath>
 #include <limits>
-#include <unordered_set>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Geometry>
@@ -785,8 +784,23 @@ SectorObstacles relative_obstacles(const std::vector<Vec3>& points, const Piecew
   }
   lo.array() -= l + rv0 + ball;
   hi.array() += l + rv0 + ball;
-  std::unordered_set<std::int64_t> seen;
+  // One direction per cell of side point_spacing of the relative position (the first one met),
+  // for points and balls apart: a bitmap over the cube of half-width reach around the load.
   const double q = st.point_spacing;
+  const double R = l + rv0 + ball;
+  const int c0 = static_cast<int>(std::floor(-R / q)) - 1;
+  const int nc = static_cast<int>(std::floor(R / q)) + 2 - c0;
+  std::vector<std::uint8_t> seen(static_cast<std::size_t>(nc) * nc * nc, 0);
+  auto first_in_cell = [&](const Vec3& r, bool is_ball) {
+    const int i = std::clamp(static_cast<int>(std::floor(r.x() / q)) - c0, 0, nc - 1);
+    const int j = std::clamp(static_cast<int>(std::floor(r.y() / q)) - c0, 0, nc - 1);
+    const int k = std::clamp(static_cast<int>(std::floor(r.z() / q)) - c0, 0, nc - 1);
+    std::uint8_t& cell = seen[(static_cast<std::size_t>(k) * nc + j) * nc + i];
+    const std::uint8_t bit = is_ball ? 2 : 1;  // a ball is not shadowed by a point of its cell
+    if (cell & bit) return false;
+    cell |= bit;
+    return true;
+  };
   for (std::size_t ip = 0; ip < points.size(); ++ip) {
     const Vec3& p = points[ip];
     if ((p.array() < lo.array()).any() || (p.array() > hi.array()).any()) continue;
@@ -797,11 +811,7 @@ SectorObstacles relative_obstacles(const std::vector<Vec3>& points, const Piecew
       const Vec3 r = p - x;
       const double rho = r.norm();
       if (rho > reach || rho < in.load_radius) continue;
-      std::int64_t key = (static_cast<std::int64_t>(std::floor(r.x() / q)) * 1000003 +
-                          static_cast<std::int64_t>(std::floor(r.y() / q))) * 1000003 +
-                         static_cast<std::int64_t>(std::floor(r.z() / q));
-      if (grow > 0.0) key ^= std::int64_t{1} << 62;  // a ball is not shadowed by a point of its cell
-      if (!seen.insert(key).second) continue;
+      if (!first_in_cell(r, grow > 0.0)) continue;
       // Angular radius phi*: vehicle sphere |p - l u| < rv, or cable segment within rc.
       double phi = 0.0;
       if (std::abs(rho - l) < rv) {
@@ -1578,7 +1588,7 @@ Problem3Solve solve_problem3(const TensionInput& in, const TensionSettings& st, 
     auto ref_cp = [&](int i, int k, int m) -> Vec3 { return ref[i].segment_control_points(k).row(m).transpose(); };
     for_each_relative_row(b, lin, [&](int row, std::size_t q, int side, int j, const Eigen::MatrixXd& W) {
       const auto [margin, size] = relative_row_margin(b, lin, Tmax, q, side, j, W, ref_cp);
-      mask.relative[static_cast<std::size_t>(row)] = !(size > 0.0) || margin < st.lazy_sector_margin * size ? 1 : 0;
+      mask.relative[static_cast<std::size_t>(row)] = !(size > 0.0) || margin < st.lazy_relative_margin * size ? 1 : 0;
     });
   }
   auto count = [](const std::vector<char>& v) { return static_cast<int>(std::count(v.begin(), v.end(), 1)); };
@@ -1607,7 +1617,12 @@ Problem3Solve solve_problem3(const TensionInput& in, const TensionSettings& st, 
   reduced.max_iter = std::min(st.socp.max_iter, kReducedMaxIter);
   auto solve = [&] {
     Socp p = build_socp(in, st, b, sectors, lin, elastic, cost_scale, &mask);
-    out.sol = p.prob.solve(out.kept == out.rows ? st.socp : reduced);
+    ConvexSettings cs = out.kept == out.rows ? st.socp : reduced;
+    // No inequality left (every row has room at the reference): the interior-point method stops
+    // at its first point, which is the equality-constrained optimum of one regularized KKT
+    // solve; without refinement (st.socp) that one is off by the regularization.
+    if (out.kept == 0 && !elastic) cs.refine_max_iter = std::max(cs.refine_max_iter, 10);
+    out.sol = p.prob.solve(cs);
     if (!elastic) return;
     slack0 = p.slack0;
     g_rel.clear();

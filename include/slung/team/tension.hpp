@@ -136,6 +136,10 @@ struct TensionSettings {
   // reduced problem that is infeasible proves the full one infeasible. false: all rows at once.
   bool lazy_sector_rows = true;
   double lazy_sector_margin = 0.25;
+  double lazy_relative_margin = 0.15;  // the relative-sector rows likewise (sine); at 0.25 they were
+                                       // all kept on the examples (a regular formation's margin is
+                                       // about 0.16), at 0.15 half are left out with no extra round:
+                                       // team_cluttered's Problem 3 solves in ~31 ms instead of ~41
   double lazy_bound_margin = 0.2;   // the tension bounds likewise, when a constraint point of the
                                     // reference keeps them by more than this share of the range
   int lazy_max_rounds = 4;          // re-solves that add violated rows; then all rows at once

@@ -375,6 +375,7 @@ TEST(Tension, LazyRowsGiveTheFullProblemsOptimum) {
       st.lazy_sector_rows = true;
       const auto lazy = plan_tensions(in, st);
       st.lazy_sector_margin = -2.0;   // every plane left out (margins are >= -1)
+      st.lazy_relative_margin = -2.0; // every relative-sector row too
       st.lazy_bound_margin = -1e6;    // every bound left out
       st.lazy_max_rounds = 100;
       const auto none = plan_tensions(in, st);
