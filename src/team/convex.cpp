@@ -4,6 +4,7 @@
 #include "slung/core/timing.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstddef>
@@ -14,6 +15,9 @@
 
 #include "slung/core/deadline.hpp"
 #include "slung/core/error.hpp"
+
+// The bridge reads ConvexSettings::cancel as a Rust AtomicI32 (same size and representation).
+static_assert(sizeof(std::atomic<int>) == sizeof(std::int32_t) && std::atomic<int>::is_always_lock_free);
 
 extern "C" {
 struct SlungClarabelSettings {
@@ -29,6 +33,7 @@ struct SlungClarabelSettings {
   int presolve;
   std::uint32_t refine_max_iter;
   double refine_reltol;
+  const std::atomic<int>* cancel;
 };
 struct SlungClarabelInfo {
   std::uint32_t status;
@@ -268,6 +273,7 @@ ConvexResult solve_conic(const SpMat& P_upper, const Eigen::VectorXd& q, const S
   s.presolve = settings.presolve ? 1 : 0;
   s.refine_max_iter = static_cast<std::uint32_t>(std::max(0, settings.refine_max_iter));
   s.refine_reltol = settings.refine_reltol;
+  s.cancel = settings.cancel;
 
   ConvexResult r;
   r.x = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(n));
@@ -303,6 +309,7 @@ ConvexResult solve_conic(const SpMat& P_upper, const Eigen::VectorXd& q, const S
     case 7: r.status = Status::MaxIterations; r.message = "iteration limit"; break;
     case 8: r.status = Status::TimeLimit; r.message = "time limit"; break;
     case 10: r.status = Status::NumericalError; r.message = "insufficient progress"; break;
+    case 11: r.status = Status::NumericalError; r.message = "cancelled (ConvexSettings::cancel)"; break;
     default: r.status = Status::NumericalError; r.message = fmt::format("numerical error (code {})", info.status); break;
   }
   if (r.status == Status::Solved && !r.x.allFinite()) {

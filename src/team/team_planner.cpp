@@ -170,6 +170,11 @@ TeamPlanResult plan_team_stages(const Scenario& sc, const TeamPlanSettings& sett
   tin.world = sc.world;
   TensionSettings ts = settings.tension;
   if (settings.large_team_tension_degree > 0 && n >= settings.large_team) ts.degree = settings.large_team_tension_degree;
+  // Measured on the six and cylinder families: Problem 3 around Algorithm 5's centres (no
+  // feasible sample) solved for 0 of 8 six-vehicle scenes and 5 of 24 five-vehicle attempts,
+  // the fixed-direction reference for 8 of 8 and 7 of 22 (three vehicles: 10 of 12 around the
+  // centres): large teams try the reference first.
+  if (n >= settings.large_team) ts.references_first = true;
   ts.samples = sc.team_planner.samples;
   ts.sector_vertices = sc.team_planner.sector_vertices;
   ts.threads = sc.team_planner.threads;

@@ -4,7 +4,9 @@
 #include "slung/core/settings_table.hpp"
 
 #include <algorithm>
+#include <exception>
 #include <array>
+#include <atomic>
 #include <chrono>
 #include <optional>
 #include <cmath>
@@ -1645,6 +1647,7 @@ Problem3Solve solve_problem3(const TensionInput& in, const TensionSettings& st, 
     out.kept = count(mask.sector) + count(mask.lower) + count(mask.upper) + count(mask.relative);
     solve();
     if (out.kept == out.rows || out.sol.status == Status::Infeasible) return out;
+    if (st.socp.cancel && st.socp.cancel->load() != 0) return out;  // no longer needed
     if (!out.sol.ok()) {  // no clear answer from the reduced problem: the full one decides
       keep_all();
       out.kept = out.rows;
@@ -2073,45 +2076,91 @@ TensionResult plan_tensions(const TensionInput& in, const TensionSettings& st) {
       r.sector_rows_kept = p.kept;
       return p.sol;
     };
-    r.socp_passes = 1;
-    ConvexResult sol = solve(init.best);
-    r.timing.socp_ms += ms_since(t);
-    if (sol.ok()) {
-      finish_solved(sol);
-      if (st.always_diagnose) {  // tests: the elastic copy of a feasible problem relaxes nothing
-        const Socp e = build_socp(in, st, base, r.sectors, lin, true, cost_scale);
-        r.diagnosis = diagnose(e, e.prob.solve(st.socp));
-      }
-      return r;
-    }
-    if (!init.feasible && st.rigid_reference) {
-      // formation references: fixed directions with shared magnitudes, then rigidly tilted
-      const double tlo = in.bounds.tension_min * (1.0 + st.tension_margin);
-      const double thi = in.bounds.tension_max * (1.0 - st.tension_margin);
-      const int nstretch = static_cast<int>(st.stretch_factors.size());
-      const int refs = 2 + nstretch + (st.file_reference ? 1 : 0);
-      const double sep = std::min(0.999 * 2 * l, in.min_separation + st.separation_margin);
-      const double file_angle = 2.0 * std::asin(sep / (2.0 * l)) + st.file_angle_margin;
-      for (int which = st.fixed_direction_reference ? 0 : 1; which < refs; ++which) {
-        t = Clock::now();
-        const std::vector<PiecewiseBernstein> ref =
-            which == 0   ? fixed_direction_formation(in, base, tlo, thi)
-            : which == 1 ? rigid_formation(in, base)
-            : which < 2 + nstretch
-                ? stretched_formation(in, base, st.stretch_factors[static_cast<std::size_t>(which - 2)], tlo, thi)
-                : file_formation(in, base, file_angle, tlo, thi);
-        if (ref.empty()) continue;  // no file fits between the separation and beta_min
-        lin = linearize(in, st, base, r.sectors, part_obstacles, ref, st.max_margin_linearization, sphere);
-        lin_ref = ref;
-        r.timing.sectors_ms += ms_since(t);
-        t = Clock::now();
-        ++r.socp_passes;
-        const ConvexResult rs = solve(ref);
-        r.timing.socp_ms += ms_since(t);
-        if (rs.ok()) {
-          finish_solved(rs);
-          return r;
+    // The linearization points, in order: Algorithm 5's result, then (when it has no feasible
+    // sample) the formation references: fixed directions with shared magnitudes, rigidly tilted,
+    // stretched, in single file. The first whose Problem 3 solves is taken. With two threads they
+    // are solved two at a time, side by side (Clarabel runs on one core): the same answer and
+    // counters as one after the other, in the time of the slower of the two (a large team's
+    // Problem 3 around the centres is almost always infeasible, and takes its 35 iterations to
+    // say so: six vehicles spent ~400 ms there before the fixed-direction reference solved).
+    const double tlo = in.bounds.tension_min * (1.0 + st.tension_margin);
+    const double thi = in.bounds.tension_max * (1.0 - st.tension_margin);
+    const int nstretch = static_cast<int>(st.stretch_factors.size());
+    const double sep = std::min(0.999 * 2 * l, in.min_separation + st.separation_margin);
+    const double file_angle = 2.0 * std::asin(sep / (2.0 * l)) + st.file_angle_margin;
+    std::vector<int> order{-1};  // -1: Algorithm 5's result; 0.. the references (which)
+    if (!init.feasible && st.rigid_reference)
+      for (int which = st.fixed_direction_reference ? 0 : 1; which < 2 + nstretch + (st.file_reference ? 1 : 0); ++which)
+        order.push_back(which);
+    if (st.references_first && order.size() > 1) std::swap(order[0], order[1]);
+    auto reference = [&](int which) -> std::vector<PiecewiseBernstein> {
+      return which == 0   ? fixed_direction_formation(in, base, tlo, thi)
+             : which == 1 ? rigid_formation(in, base)
+             : which < 2 + nstretch
+                 ? stretched_formation(in, base, st.stretch_factors[static_cast<std::size_t>(which - 2)], tlo, thi)
+                 : file_formation(in, base, file_angle, tlo, thi);
+    };
+    struct Candidate {
+      Linearization lin;
+      std::vector<PiecewiseBernstein> ref;
+      Problem3Solve p;
+      std::exception_ptr error;
+    };
+    const int batch = resolve_threads(st.threads) >= 2 ? 2 : 1;
+    ConvexResult sol;  // the first linearization point's solve: its message is reported
+    bool first = true;
+    r.socp_passes = 0;
+    for (std::size_t next = 0; next < order.size();) {
+      std::vector<Candidate> cands;
+      t = Clock::now();
+      while (next < order.size() && static_cast<int>(cands.size()) < batch) {
+        const int which = order[next++];
+        if (which < 0) {
+          cands.push_back({lin, init.best, {}, nullptr});
+          continue;
         }
+        auto ref = reference(which);
+        if (ref.empty()) continue;  // no file fits between the separation and beta_min
+        cands.push_back({linearize(in, st, base, r.sectors, part_obstacles, ref, st.max_margin_linearization, sphere),
+                         std::move(ref), {}, nullptr});
+      }
+      r.timing.sectors_ms += ms_since(t);  // the references and their linearizations
+      if (cands.empty()) break;
+      t = Clock::now();
+      // A candidate that solves makes the later ones of its batch moot: they are cancelled.
+      std::array<std::atomic<int>, 2> cancel{};
+      parallel_for(static_cast<int>(cands.size()), st.threads, [&](int c) {
+        Candidate& cd = cands[static_cast<std::size_t>(c)];
+        try {
+          TensionSettings sc = st;
+          if (cands.size() > 1) sc.socp.cancel = &cancel[static_cast<std::size_t>(c)];
+          cd.p = solve_problem3(in, sc, base, r.sectors, cd.lin, cd.ref, cost_scale);
+          if (cd.p.sol.ok())
+            for (std::size_t later = static_cast<std::size_t>(c) + 1; later < cancel.size(); ++later) cancel[later] = 1;
+        } catch (...) {
+          cd.error = std::current_exception();
+        }
+      });
+      r.timing.socp_ms += ms_since(t);
+      for (Candidate& cd : cands) {  // in order, as if solved one after the other
+        if (cd.error) std::rethrow_exception(cd.error);
+        ++r.socp_passes;
+        r.lazy_rounds += cd.p.rounds;
+        r.socp_passes += cd.p.rounds;
+        r.sector_rows = cd.p.rows;
+        r.sector_rows_kept = cd.p.kept;
+        lin = std::move(cd.lin);
+        lin_ref = std::move(cd.ref);
+        if (first) sol = cd.p.sol;
+        const bool was_first = first;
+        first = false;
+        if (!cd.p.sol.ok()) continue;
+        finish_solved(cd.p.sol);
+        if (was_first && st.always_diagnose) {  // tests: the elastic copy of a feasible problem relaxes nothing
+          const Socp e = build_socp(in, st, base, r.sectors, lin, true, cost_scale);
+          r.diagnosis = diagnose(e, e.prob.solve(st.socp));
+        }
+        return r;
       }
     }
     std::string first_message = sol.message;

@@ -11,6 +11,7 @@
 //
 // Failure tiers (STYLE.md): wrong sizes / out-of-range indices / NaN -> InvalidInput;
 // solver outcomes -> ConvexResult::status (never an exception).
+#include <atomic>
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
 #include <string>
@@ -41,6 +42,10 @@ struct ConvexSettings {
   int refine_max_iter = 10;         // Clarabel's iterative refinement per KKT solve (its defaults)
   double refine_reltol = 1e-13;
   bool verbose = false;
+  // Null, or a flag another thread sets (non-zero) to stop the solve at its next iteration
+  // (status NumericalError, message "cancelled"): a speculative solve whose answer is no longer
+  // needed. Not owned; must outlive the solve.
+  const std::atomic<int>* cancel = nullptr;
 };
 
 /// Solver outcome. status: Solved | Infeasible (primal or dual infeasible, also "almost") |

@@ -143,7 +143,12 @@ struct TensionSettings {
   double lazy_bound_margin = 0.2;   // the tension bounds likewise, when a constraint point of the
                                     // reference keeps them by more than this share of the range
   int lazy_max_rounds = 4;          // re-solves that add violated rows; then all rows at once
-  int threads = 0;                  // 0 = hardware concurrency (sampling)
+  int threads = 0;                  // 0 = hardware concurrency (sampling, Problem 3's
+                                    // linearization points two at a time)
+  // When Algorithm 5 has no feasible sample: its result is Problem 3's first linearization point
+  // (false), or the fixed-direction reference is, before it (true; plan_team sets it for large
+  // teams, whose Problem 3 around the sampling centres is almost never feasible).
+  bool references_first = false;
   std::uint64_t seed = 1;
   ConvexSettings socp = default_socp_settings();
   static ConvexSettings default_socp_settings() {

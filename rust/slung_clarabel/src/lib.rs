@@ -7,9 +7,10 @@
 //! caller must free.
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
-    DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+    DefaultInfo, DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
 use std::os::raw::c_int;
+use std::sync::atomic::{AtomicI32, Ordering};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 /// Cone kinds, matching `slung::team::ConeKind` in include/slung/team/convex.hpp.
@@ -31,6 +32,9 @@ pub struct SlungClarabelSettings {
     pub presolve: c_int,
     pub refine_max_iter: u32, // iterative refinement steps per KKT solve (Clarabel default 10)
     pub refine_reltol: f64,   // its relative stopping tolerance (default 1e-13)
+    /// Null, or a flag that another thread may set (non-zero) to stop the solve at its next
+    /// iteration (status 11, callback terminated).
+    pub cancel: *const AtomicI32,
 }
 
 #[repr(C)]
@@ -173,6 +177,12 @@ pub unsafe extern "C" fn slung_clarabel_solve(
             Ok(sv) => sv,
             Err(_) => return -6,
         };
+        if !st.cancel.is_null() {
+            let flag = st.cancel as usize; // a raw pointer is not Send: its address is
+            solver.set_termination_callback(move |_info: &DefaultInfo<f64>| {
+                unsafe { (*(flag as *const AtomicI32)).load(Ordering::Relaxed) != 0 }
+            });
+        }
         solver.solve();
         let sol = &solver.solution;
         if !x_out.is_null() {
