@@ -638,8 +638,8 @@ LoadTrajectoryResult plan_load_trajectory(const Scenario& sc, const OccupancyGri
     qp.add_inequalities(Ain, Eigen::Map<const Eigen::VectorXd>(ib.b.data(), static_cast<Eigen::Index>(ib.b.size())));
     return qp.solve(s.qp);
   };
-  const bool coupled = std::any_of(res.corridors.begin(), res.corridors.end(),
-                                   [](const Corridor& c) { return !c.normals.empty(); });
+  const bool coupled = !s.split_axes || std::any_of(res.corridors.begin(), res.corridors.end(),
+                                                     [](const Corridor& c) { return !c.normals.empty(); });
   if (coupled) {
     res.qp = axis_qp({0, 1, 2});
   } else {

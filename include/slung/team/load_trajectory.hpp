@@ -71,6 +71,8 @@ struct LoadPlannerSettings {
   // obstacles, which leaves the team more room (measured: team_cluttered fails on polytopes).
   bool polytope_corridors = true;
   double polytope_extent = 2.0;     // [m]
+  bool split_axes = true;           // box corridors: Problem 2 as one QP per axis (the same
+                                    // optimum; false: the three axes in one QP)
   bool clearance_constraints = true;  // (3.19)
   bool acceleration_constraints = true;  // (3.18)
   double boundary_speed_tol = 1e-6; // internal

@@ -185,6 +185,23 @@ TEST(LoadTrajectory, ReproducibleAcrossThreadCounts) {
   EXPECT_LT((a.trajectory.control_points() - b.trajectory.control_points()).norm(), 1e-9);
 }
 
+TEST(LoadTrajectory, OneQpPerAxisHasTheOptimumOfTheCoupledQp) {
+  // Box corridors do not couple the axes: three QPs (the default) and one give the same optimum.
+  for (int vehicles : {3, 4}) {
+    const Scenario sc = team_scenario(vehicles);
+    LoadPlannerSettings s;
+    const auto split = plan_load_trajectory(sc, s);
+    s.split_axes = false;
+    const auto joint = plan_load_trajectory(sc, s);
+    ASSERT_TRUE(split.ok() && joint.ok()) << split.message << " / " << joint.message;
+    ASSERT_FALSE(split.polytope_corridors);
+    check_solution(sc, split, LoadPlannerSettings{});
+    EXPECT_NEAR(split.cost, joint.cost, 1e-3 * joint.cost) << vehicles;
+    EXPECT_LT((split.trajectory.control_points() - joint.trajectory.control_points()).cwiseAbs().maxCoeff(), 1e-3)
+        << vehicles;
+  }
+}
+
 TEST(LoadTrajectory, GoalWalledOffGivesAStarNoPath) {
   Scenario sc = team_scenario();
   Obstacle wall;

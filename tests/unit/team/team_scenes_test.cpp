@@ -360,6 +360,26 @@ TEST(TeamScenes, LargeTeamsPlanTensionsAtDegreeNine) {
   EXPECT_TRUE(b.check.ok());
 }
 
+// Problem 3's linearization points are solved two at a time on two threads, the first that
+// solves (in order) is taken and the other cancelled; one thread solves them one after the other.
+// Six vehicles (seed 4): Algorithm 5 has no feasible sample, the fixed-direction reference comes
+// first (references_first) and solves. The answer and its counters do not depend on the threads.
+TEST(TeamScenes, LinearizationPointsSideBySideGiveTheSequentialAnswer) {
+  auto g = scenes::generate_team_scene(TeamFamily::Six, 4);
+  g.scenario.team_planner.threads = 1;
+  const auto one = plan_team(g.scenario);
+  g.scenario.team_planner.threads = 2;
+  const auto two = plan_team(g.scenario);
+  ASSERT_TRUE(one.ok()) << one.result.message;
+  ASSERT_TRUE(two.ok()) << two.result.message;
+  EXPECT_FALSE(two.tension.initial_feasible);
+  EXPECT_EQ(one.tension.socp_passes, two.tension.socp_passes);
+  EXPECT_EQ(one.tension.lazy_rounds, two.tension.lazy_rounds);
+  EXPECT_NEAR(one.tension.cost, two.tension.cost, 1e-9 * std::abs(one.tension.cost));
+  EXPECT_NEAR(one.load.cost, two.load.cost, 1e-9 * std::abs(one.load.cost));
+  EXPECT_TRUE(two.check.ok());
+}
+
 #if defined(__SANITIZE_ADDRESS__)
 #define SLUNG_TEST_UNDER_ASAN 1
 #elif defined(__has_feature)
