@@ -1192,9 +1192,10 @@ Linearization linearize(const TensionInput& in, const TensionSettings& st, const
     const int P = static_cast<int>(sectors.size()) / nB;
     lin.sector_normals.assign(n, std::vector<std::vector<Vec3>>(sectors.size()));
     const SafeFlightSector floor = elevation_floor(std::max(3, st.sector_vertices), in.bounds.beta_min);
-    for (int i = 0; i < n; ++i)
-      for (int q = 0; q < static_cast<int>(sectors.size()); ++q) {
-        if (sectors[q].free_space) continue;
+    // every (vehicle, sector) on its own: both cores (the free cones are most of the time)
+    parallel_for(n * static_cast<int>(sectors.size()), st.threads, [&](int iq) {
+        const int i = iq / static_cast<int>(sectors.size()), q = iq % static_cast<int>(sectors.size());
+        if (sectors[q].free_space) return;
         const int k = q / P;
         const double u0 = static_cast<double>(q % P) / P, u1 = static_cast<double>(q % P + 1) / P;
         const Vec3 md = P == 1 ? mean_dir[i][k] : mean_direction(ref[i], (k + u0) * Tseg, (k + u1) * Tseg);
@@ -1217,7 +1218,7 @@ Linearization linearize(const TensionInput& in, const TensionSettings& st, const
           cone.insert(cone.end(), low.begin(), low.end());
           if (margin(cone) > margin(lin.sector_normals[i][q])) lin.sector_normals[i][q] = std::move(cone);
         }
-      }
+      });
   }
   // Seed form: |T_a - T_b| >= delta_RSFS excludes every pair closer than theta_sep when both
   // magnitudes are in [T_min', T_max'] (convex in the magnitudes: largest at a corner).
