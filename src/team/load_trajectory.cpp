@@ -7,7 +7,6 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <array>
-#include <exception>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -644,16 +643,7 @@ LoadTrajectoryResult plan_load_trajectory(const Scenario& sc, const OccupancyGri
     res.qp = axis_qp({0, 1, 2});
   } else {
     std::array<ConvexResult, 3> part;
-    std::array<std::exception_ptr, 3> error;
-    parallel_for(3, sc.team_planner.threads, [&](int a) {
-      try {
-        part[static_cast<std::size_t>(a)] = axis_qp({a});
-      } catch (...) {
-        error[static_cast<std::size_t>(a)] = std::current_exception();
-      }
-    });
-    for (const auto& e : error)
-      if (e) std::rethrow_exception(e);
+    parallel_for(3, sc.team_planner.threads, [&](int a) { part[static_cast<std::size_t>(a)] = axis_qp({a}); });
     ConvexResult& r = res.qp;
     r = ConvexResult{};
     r.status = Status::Solved;

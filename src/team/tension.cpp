@@ -2129,6 +2129,8 @@ TensionResult plan_tensions(const TensionInput& in, const TensionSettings& st) {
       if (cands.empty()) break;
       t = Clock::now();
       // A candidate that solves makes the later ones of its batch moot: they are cancelled.
+      // Errors are kept per candidate (not left to parallel_for): a later candidate's error
+      // counts only when the earlier ones fail, as in the serial order.
       std::array<std::atomic<int>, 2> cancel{};
       parallel_for(static_cast<int>(cands.size()), st.threads, [&](int c) {
         Candidate& cd = cands[static_cast<std::size_t>(c)];

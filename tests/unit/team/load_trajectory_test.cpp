@@ -4,8 +4,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <stdexcept>
+#include <string>
+#include <vector>
 
 #include "slung/core/error.hpp"
+#include "slung/core/parallel.hpp"
 #include "slung/core/random.hpp"
 #include "slung/geometry/shapes.hpp"
 #include "slung/team/load_trajectory.hpp"
@@ -199,6 +203,24 @@ TEST(LoadTrajectory, OneQpPerAxisHasTheOptimumOfTheCoupledQp) {
     EXPECT_NEAR(split.cost, joint.cost, 1e-3 * joint.cost) << vehicles;
     EXPECT_LT((split.trajectory.control_points() - joint.trajectory.control_points()).cwiseAbs().maxCoeff(), 1e-3)
         << vehicles;
+  }
+}
+
+// slung::parallel_for (core, used here for the per-axis QPs): an exception in a worker reaches
+// the caller, the one of the lowest index, on one thread and on two.
+TEST(LoadTrajectory, ParallelForPassesExceptionsOn) {
+  for (int threads : {1, 2}) {
+    std::vector<int> done(64, 0);
+    try {
+      slung::parallel_for(64, threads, [&](int i) {
+        if (i == 5 || i == 40) throw std::runtime_error(std::to_string(i));
+        done[static_cast<std::size_t>(i)] = 1;
+      });
+      ADD_FAILURE() << "no exception, threads " << threads;
+    } catch (const std::runtime_error& e) {
+      EXPECT_STREQ(e.what(), "5") << threads;
+    }
+    EXPECT_EQ(done[0], 1) << threads;
   }
 }
 
