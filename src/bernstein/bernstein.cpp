@@ -69,21 +69,32 @@ void basis_derivative_into(int d, int r, double tau, double T, double* out) {
   for (int j = 0; j <= d; ++j) out[j] = 0.0;
   if (r > d) return;
   const int dl = d - r;
-  std::array<double, kMaxDegree + 1> low;
+  // Powers as running products: the same products, in the same order, as ipow (bit-identical),
+  // in O(d) instead of O(d^2) (evaluate3 is called ~1e5 times per team plan).
+  std::array<double, kMaxDegree + 1> low, tp, sp;
   const double s = 1.0 - tau;
-  for (int j = 0; j <= dl; ++j) low[static_cast<std::size_t>(j)] = binomial(dl, j) * ipow(tau, j) * ipow(s, dl - j);
+  tp[0] = sp[0] = 1.0;
+  for (int j = 1; j <= dl; ++j) {
+    tp[static_cast<std::size_t>(j)] = tp[static_cast<std::size_t>(j - 1)] * tau;
+    sp[static_cast<std::size_t>(j)] = sp[static_cast<std::size_t>(j - 1)] * s;
+  }
+  for (int j = 0; j <= dl; ++j)
+    low[static_cast<std::size_t>(j)] =
+        binomial(dl, j) * tp[static_cast<std::size_t>(j)] * sp[static_cast<std::size_t>(dl - j)];
   if (r == 0) {
     for (int j = 0; j <= d; ++j) out[j] = low[static_cast<std::size_t>(j)];
     return;
   }
   // d^r/dtau^r B_{d,j} = d!/(d-r)! sum_i (-1)^(r-i) C(r,i) B_{d-r, j-i}
   const double scale = falling(d, r) / ipow(T, r);
+  std::array<double, kMaxDegree + 1> coef;  // (-1)^(r-i) C(r, i)
+  for (int i = 0; i <= r; ++i) coef[static_cast<std::size_t>(i)] = (((r - i) % 2) ? -1.0 : 1.0) * binomial(r, i);
   for (int j = 0; j <= d; ++j) {
     double acc = 0.0;
     for (int i = 0; i <= r; ++i) {
       const int m = j - i;
       if (m < 0 || m > dl) continue;
-      acc += (((r - i) % 2) ? -1.0 : 1.0) * binomial(r, i) * low[static_cast<std::size_t>(m)];
+      acc += coef[static_cast<std::size_t>(i)] * low[static_cast<std::size_t>(m)];
     }
     out[j] = scale * acc;
   }
