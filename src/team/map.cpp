@@ -56,8 +56,14 @@ bool within(const Obstacle& ob, const Vec3& p, double thr) {
 
 // One 1-D squared-distance pass over `lines` independent lines of n cells (cell q of line L at
 // index(L, q) in g), in chunks on both cores; pad adds one occupied cell beyond each end.
+// binary: g holds only 0 (occupied) and free_value (the first pass), and each line is two sweeps
+// for its nearest occupied cell instead of the lower envelope of parabolas: the same squared
+// distances (integers, exact in float) wherever a line has an occupied cell, and free_value on
+// a line without one (where the envelope gives free_value plus rounding; every user reads both
+// as far: >= free_value / 2).
 template <class Index>
-void edt_pass(std::vector<float>& g, int lines, int n, int pad, int threads, Index&& index) {
+void edt_pass(std::vector<float>& g, int lines, int n, int pad, int threads, bool binary, float free_value,
+              Index&& index) {
   const int chunks = std::min(lines, 4 * resolve_threads(threads));
   parallel_for(chunks, threads, [&](int c) {
     std::vector<float> f(n + 2 * pad), d(n + 2 * pad), z(n + 2 * pad + 1);
@@ -65,6 +71,21 @@ void edt_pass(std::vector<float>& g, int lines, int n, int pad, int threads, Ind
     const int L0 = static_cast<int>(static_cast<long>(lines) * c / chunks);
     const int L1 = static_cast<int>(static_cast<long>(lines) * (c + 1) / chunks);
     for (int L = L0; L < L1; ++L) {
+      if (binary) {
+        constexpr int kNone = std::numeric_limits<int>::min() / 4;
+        int last = pad ? -1 : kNone;  // nearest occupied cell at or before q
+        for (int q = 0; q < n; ++q) {
+          if (g[index(L, q)] == 0.0f) last = q;
+          v[q] = last;
+        }
+        int next = pad ? n : -kNone;  // nearest occupied cell at or after q
+        for (int q = n - 1; q >= 0; --q) {
+          if (g[index(L, q)] == 0.0f) next = q;
+          const long dq = std::min(static_cast<long>(q) - v[q], static_cast<long>(next) - q);
+          g[index(L, q)] = dq >= static_cast<long>(n) + 2 ? free_value : static_cast<float>(dq * dq);
+        }
+        continue;
+      }
       if (pad) f[0] = f[n + 1] = 0.0f;
       for (int q = 0; q < n; ++q) f[q + pad] = g[index(L, q)];
       distance_transform_1d(f.data(), n + 2 * pad, d.data(), v.data(), z.data());
@@ -261,9 +282,9 @@ std::vector<float> OccupancyGrid::horizontal_sq_distance(bool border_occupied, i
   std::vector<float> g(occ_.size());
   for (std::size_t i = 0; i < occ_.size(); ++i) g[i] = occ_[i] ? 0.0f : big;
   throw_if_deadline_passed("map");
-  edt_pass(g, ny * nz, nx, pad, threads, [&](int L, int q) { return linear(Index3(q, L % ny, L / ny)); });
+  edt_pass(g, ny * nz, nx, pad, threads, true, big, [&](int L, int q) { return linear(Index3(q, L % ny, L / ny)); });
   throw_if_deadline_passed("map");
-  edt_pass(g, nx * nz, ny, pad, threads, [&](int L, int q) { return linear(Index3(L % nx, q, L / nx)); });
+  edt_pass(g, nx * nz, ny, pad, threads, false, big, [&](int L, int q) { return linear(Index3(L % nx, q, L / nx)); });
   return g;
 }
 
@@ -291,11 +312,11 @@ void OccupancyGrid::compute_distance_field(int threads) {
   std::vector<float> g(occ_.size());
   for (std::size_t i = 0; i < occ_.size(); ++i) g[i] = occ_[i] ? 0.0f : big;
   throw_if_deadline_passed("map");
-  edt_pass(g, ny * nz, nx, 0, threads, [&](int L, int q) { return linear(Index3(q, L % ny, L / ny)); });
+  edt_pass(g, ny * nz, nx, 0, threads, true, big, [&](int L, int q) { return linear(Index3(q, L % ny, L / ny)); });
   throw_if_deadline_passed("map");
-  edt_pass(g, nx * nz, ny, 0, threads, [&](int L, int q) { return linear(Index3(L % nx, q, L / nx)); });
+  edt_pass(g, nx * nz, ny, 0, threads, false, big, [&](int L, int q) { return linear(Index3(L % nx, q, L / nx)); });
   throw_if_deadline_passed("map");
-  edt_pass(g, nx * ny, nz, 0, threads, [&](int L, int q) { return linear(Index3(L % nx, L / nx, q)); });
+  edt_pass(g, nx * ny, nz, 0, threads, false, big, [&](int L, int q) { return linear(Index3(L % nx, L / nx, q)); });
   dist_.resize(occ_.size());
   for (std::size_t i = 0; i < occ_.size(); ++i)
     dist_[i] = g[i] >= 0.5f * big ? 1e9f : static_cast<float>(std::sqrt(g[i]) * h_);
