@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include "slung/core/error.hpp"
@@ -109,6 +110,38 @@ TEST(Map, DistanceTransformMatchesBruteForce) {
         for (const auto& o : occ) best = std::min(best, (Index3(i, j, k) - o).cast<double>().norm() * 0.1);
         EXPECT_NEAR(g.distance(Index3(i, j, k)), best, 1e-5);
       }
+}
+
+// The horizontal transform (per layer, in squared cells) against brute force, with and without
+// the world's walls as occupied cells beyond the grid; a layer with nothing occupied is "far".
+TEST(Map, HorizontalTransformMatchesBruteForce) {
+  for (bool border : {false, true}) {
+    OccupancyGrid g(Vec3::Zero(), Vec3(1.7, 1.1, 0.5), 0.1);
+    std::mt19937 rng(border ? 11 : 7);
+    std::uniform_int_distribution<int> ui(0, g.nx() - 1), uj(0, g.ny() - 1);
+    std::vector<Index3> occ;
+    for (int k = 0; k + 1 < g.nz(); ++k)  // the top layer stays empty
+      for (int i = 0; i < 3 * k; ++i) {   // and so does the bottom one
+        const Index3 c(ui(rng), uj(rng), k);
+        g.set_occupied(c);
+        occ.push_back(c);
+      }
+    const std::vector<float> h = g.horizontal_sq_distance(border, 2);
+    for (int k = 0; k < g.nz(); ++k)
+      for (int j = 0; j < g.ny(); ++j)
+        for (int i = 0; i < g.nx(); ++i) {
+          double best = std::numeric_limits<double>::infinity();
+          for (const auto& o : occ)
+            if (o.z() == k) best = std::min(best, double((i - o.x()) * (i - o.x()) + (j - o.y()) * (j - o.y())));
+          if (border)
+            for (int w : {i + 1, g.nx() - i, j + 1, g.ny() - j}) best = std::min(best, double(w) * w);
+          const float got = h[static_cast<std::size_t>((k * g.ny() + j) * g.nx() + i)];
+          if (std::isinf(best))
+            EXPECT_GE(got, 1e11f) << i << " " << j << " " << k;
+          else
+            EXPECT_EQ(got, static_cast<float>(best)) << i << " " << j << " " << k << " border " << border;
+        }
+  }
 }
 
 TEST(Map, IntegralBoxQueriesMatchLoops) {
