@@ -184,6 +184,43 @@ TEST(Tension, SectorExpansionAvoidsObstacleAndIsConvex) {
     }
 }
 
+// Algorithm 6's sector on random obstacle caps: no direction inside it comes within a cap's
+// angular radius of the cap's direction (checked with acos, independently of the wedge test's
+// sines and cosines).
+TEST(Tension, SectorsFromRandomCapsLeaveEveryCapOut) {
+  sim::Rng rng(23);
+  auto unit = [&](double zmin) {
+    Vec3 v;
+    do v = Vec3(2 * rng.uniform() - 1, 2 * rng.uniform() - 1, 2 * rng.uniform() - 1);
+    while (v.norm() < 0.1 || v.norm() > 1.0 || v.normalized().z() < zmin);
+    return Vec3(v.normalized());
+  };
+  TensionSettings st;
+  int built = 0, inside = 0;
+  for (int trial = 0; trial < 150; ++trial) {
+    SectorObstacles ob;
+    const int m = 1 + static_cast<int>(rng.uniform() * 40);
+    for (int j = 0; j < m; ++j) {
+      ob.direction.push_back(unit(-0.3));
+      ob.angle.push_back(0.02 + 0.3 * rng.uniform());
+    }
+    SafeFlightSector s;
+    if (!build_safe_flight_sector(ob, 8, M_PI / 6, st.sector_dbeta, s)) continue;
+    ++built;
+    ASSERT_TRUE(sector_free(s, ob)) << "trial " << trial;
+    for (int q = 0; q < 400; ++q) {
+      const Vec3 u = unit(0.0);
+      if (!s.contains(u)) continue;
+      ++inside;
+      for (int j = 0; j < m; ++j)
+        EXPECT_GE(std::acos(std::clamp(u.dot(ob.direction[j]), -1.0, 1.0)), ob.angle[j] - 1e-9)
+            << "trial " << trial << " cap " << j;
+    }
+  }
+  EXPECT_GT(built, 50);
+  EXPECT_GT(inside, 1000);
+}
+
 // The free cone (per-vehicle sector grown around a reference direction): on random obstacle caps,
 // no direction inside it comes closer to an obstacle direction than its angular radius, and the
 // reference direction is inside whenever it is clear of every cap.
