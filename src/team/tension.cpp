@@ -2078,12 +2078,19 @@ TensionResult plan_tensions(const TensionInput& in, const TensionSettings& st) {
       r.message = "solved";
     };
     t = Clock::now();
-    auto solve = [&](const std::vector<PiecewiseBernstein>& ref) {
-      const Problem3Solve p = solve_problem3(in, st, base, r.sectors, lin, ref, cost_scale);
+    // The counters of one solve of Problem 3: a pass, and its lazy re-solves; the rows are
+    // those of the real problem (not of the elastic copy).
+    auto account = [&](const Problem3Solve& p, bool real) {
+      ++r.socp_passes;
       r.lazy_rounds += p.rounds;
       r.socp_passes += p.rounds;
+      if (!real) return;
       r.sector_rows = p.rows;
       r.sector_rows_kept = p.kept;
+    };
+    auto solve = [&](const std::vector<PiecewiseBernstein>& ref) {
+      const Problem3Solve p = solve_problem3(in, st, base, r.sectors, lin, ref, cost_scale);
+      account(p, true);
       return p.sol;
     };
     // The linearization points, in order: Algorithm 5's result, then (when it has no feasible
@@ -2156,11 +2163,7 @@ TensionResult plan_tensions(const TensionInput& in, const TensionSettings& st) {
       r.timing.socp_ms += ms_since(t);
       for (Candidate& cd : cands) {  // in order, as if solved one after the other
         if (cd.error) std::rethrow_exception(cd.error);
-        ++r.socp_passes;
-        r.lazy_rounds += cd.p.rounds;
-        r.socp_passes += cd.p.rounds;
-        r.sector_rows = cd.p.rows;
-        r.sector_rows_kept = cd.p.kept;
+        account(cd.p, true);
         lin = std::move(cd.lin);
         lin_ref = std::move(cd.ref);
         if (first) sol = cd.p.sol;
@@ -2179,11 +2182,9 @@ TensionResult plan_tensions(const TensionInput& in, const TensionSettings& st) {
     for (int pass = 0; pass < st.sequential_passes; ++pass) {
       t = Clock::now();
       Problem3Solve ep = solve_problem3(in, st, base, r.sectors, lin, lin_ref, cost_scale, true);
-      r.lazy_rounds += ep.rounds;
-      r.socp_passes += ep.rounds;
+      account(ep, false);
       const ConvexResult& er = ep.sol;
       r.diagnosis = diagnose(*ep.elastic, er);
-      ++r.socp_passes;
       r.timing.socp_ms += ms_since(t);
       if (!er.ok()) break;
       const auto ref = extract_tensions(in, base, er.x);
@@ -2194,7 +2195,6 @@ TensionResult plan_tensions(const TensionInput& in, const TensionSettings& st) {
       if (r.diagnosis.total_slack > st.elastic_tolerance) continue;
       // relaxation gone: the real problem around the elastic solution
       t = Clock::now();
-      ++r.socp_passes;
       sol = solve(ref);
       r.timing.socp_ms += ms_since(t);
       if (sol.ok()) {
