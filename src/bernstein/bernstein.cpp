@@ -15,7 +15,7 @@ namespace {
 using SpMat = Eigen::SparseMatrix<double>;
 using Trip = Eigen::Triplet<double>;
 
-constexpr int kMaxDegree = 40;
+constexpr int kMaxDegree = 40;  // <= kTable: the basis reads Pascal's triangle directly
 
 void check_degree(int d, const char* field) {
   if (d < 0 || d > kMaxDegree)
@@ -44,18 +44,26 @@ double falling(int d, int r) {
 
 }  // namespace
 
+namespace {
+// Pascal's triangle is exact in doubles up to here (< 2^53); built at compile time, so a lookup
+// needs no initialization guard (binomial runs in evaluate3's inner loop).
+constexpr int kTable = 56;
+static_assert(kMaxDegree <= kTable, "the basis reads Pascal's triangle up to kMaxDegree");
+constexpr auto kPascal = [] {
+  std::array<std::array<double, kTable + 1>, kTable + 1> c{};
+  for (int i = 0; i <= kTable; ++i) {
+    c[static_cast<std::size_t>(i)][0] = c[static_cast<std::size_t>(i)][static_cast<std::size_t>(i)] = 1.0;
+    for (int j = 1; j < i; ++j)
+      c[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)] =
+          c[static_cast<std::size_t>(i - 1)][static_cast<std::size_t>(j - 1)] + c[static_cast<std::size_t>(i - 1)][static_cast<std::size_t>(j)];
+  }
+  return c;
+}();
+}  // namespace
+
 double binomial(int n, int k) {
   if (k < 0 || k > n || n < 0) return 0.0;
-  constexpr int kTable = 56;  // Pascal's triangle is exact in doubles up to here (< 2^53)
-  static const auto table = [] {
-    std::array<std::array<double, kTable + 1>, kTable + 1> c{};
-    for (int i = 0; i <= kTable; ++i) {
-      c[i][0] = c[i][i] = 1.0;
-      for (int j = 1; j < i; ++j) c[i][j] = c[i - 1][j - 1] + c[i - 1][j];
-    }
-    return c;
-  }();
-  if (n <= kTable) return table[static_cast<std::size_t>(n)][static_cast<std::size_t>(k)];
+  if (n <= kTable) return kPascal[static_cast<std::size_t>(n)][static_cast<std::size_t>(k)];
   k = std::min(k, n - k);
   double r = 1.0;
   for (int i = 1; i <= k; ++i) r = r * (n - k + i) / i;
@@ -80,7 +88,8 @@ void basis_derivative_into(int d, int r, double tau, double T, double* out) {
   }
   for (int j = 0; j <= dl; ++j)
     low[static_cast<std::size_t>(j)] =
-        binomial(dl, j) * tp[static_cast<std::size_t>(j)] * sp[static_cast<std::size_t>(dl - j)];
+        kPascal[static_cast<std::size_t>(dl)][static_cast<std::size_t>(j)] * tp[static_cast<std::size_t>(j)] *
+        sp[static_cast<std::size_t>(dl - j)];
   if (r == 0) {
     for (int j = 0; j <= d; ++j) out[j] = low[static_cast<std::size_t>(j)];
     return;
@@ -88,7 +97,8 @@ void basis_derivative_into(int d, int r, double tau, double T, double* out) {
   // d^r/dtau^r B_{d,j} = d!/(d-r)! sum_i (-1)^(r-i) C(r,i) B_{d-r, j-i}
   const double scale = falling(d, r) / ipow(T, r);
   std::array<double, kMaxDegree + 1> coef;  // (-1)^(r-i) C(r, i)
-  for (int i = 0; i <= r; ++i) coef[static_cast<std::size_t>(i)] = (((r - i) % 2) ? -1.0 : 1.0) * binomial(r, i);
+  for (int i = 0; i <= r; ++i)
+    coef[static_cast<std::size_t>(i)] = (((r - i) % 2) ? -1.0 : 1.0) * kPascal[static_cast<std::size_t>(r)][static_cast<std::size_t>(i)];
   for (int j = 0; j <= d; ++j) {
     double acc = 0.0;
     for (int i = 0; i <= r; ++i) {

@@ -812,10 +812,12 @@ SectorObstacles relative_obstacles(const std::vector<Vec3>& points, const Piecew
     // A ball keeps its radius more from the vehicle sphere and the cable than a point.
     const double grow = ip >= first_ball ? ball : 0.0;
     const double rv = rv0 + grow, rc = rc0 + grow, reach = l + rv;
+    const double reach2 = reach * reach, inner2 = in.load_radius * in.load_radius;
     for (const auto& x : xs) {
       const Vec3 r = p - x;
-      const double rho = r.norm();
-      if (rho > reach || rho < in.load_radius) continue;
+      const double rho2 = r.squaredNorm();
+      if (rho2 > reach2 || rho2 < inner2) continue;  // out of reach, or inside the load
+      const double rho = std::sqrt(rho2);
       if (!first_in_cell(r, grow > 0.0)) continue;
       // Angular radius phi*: vehicle sphere |p - l u| < rv, or cable segment within rc.
       double phi = 0.0;
