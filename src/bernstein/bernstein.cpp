@@ -42,9 +42,6 @@ double falling(int d, int r) {
   return f;
 }
 
-}  // namespace
-
-namespace {
 // Pascal's triangle is exact in doubles up to here (< 2^53); built at compile time, so a lookup
 // needs no initialization guard (binomial runs in evaluate3's inner loop).
 constexpr int kTable = 56;

@@ -782,6 +782,7 @@ SectorObstacles relative_obstacles(const std::vector<Vec3>& points, const Piecew
   const double rv0 = in.vehicle_radius + st.clearance_margin + slack;
   const double rc0 = in.cable_radius + st.clearance_margin + slack;
   const double ball = std::max(0.0, ball_radius);
+  const double inner2 = in.load_radius * in.load_radius;  // points inside the load are skipped
   Vec3 lo = xs[0], hi = xs[0];
   for (const auto& x : xs) {
     lo = lo.cwiseMin(x);
@@ -812,7 +813,7 @@ SectorObstacles relative_obstacles(const std::vector<Vec3>& points, const Piecew
     // A ball keeps its radius more from the vehicle sphere and the cable than a point.
     const double grow = ip >= first_ball ? ball : 0.0;
     const double rv = rv0 + grow, rc = rc0 + grow, reach = l + rv;
-    const double reach2 = reach * reach, inner2 = in.load_radius * in.load_radius;
+    const double reach2 = reach * reach;
     for (const auto& x : xs) {
       const Vec3 r = p - x;
       const double rho2 = r.squaredNorm();
